@@ -1,0 +1,64 @@
+# MobilePoser C++: one CMake library per folder under src/ (DESIGN.md "Layout").
+cmake_minimum_required(VERSION 3.22)
+project(mobileposer VERSION 0.1.0 LANGUAGES C CXX)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(MP_WERROR "Treat warnings as errors on project targets (CI)" OFF)
+option(MP_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(MP_BUILD_BENCH "Build the Google Benchmark micro benchmarks" ON)
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  # pch_defines/time_macros/include_file_*: required for ccache hits with precompiled headers
+  # (ccache manual, "Precompiled headers").
+  set(CMAKE_C_COMPILER_LAUNCHER ${CMAKE_COMMAND} -E env
+      "CCACHE_SLOPPINESS=pch_defines,time_macros,include_file_mtime,include_file_ctime" ${CCACHE_PROGRAM})
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${CMAKE_C_COMPILER_LAUNCHER})
+endif()
+
+find_package(Torch REQUIRED)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(HDF5 REQUIRED COMPONENTS C)
+# libzip's CMake package file references its command-line tools (not installed with the -dev
+# package), so it is found through pkg-config.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip)
+find_package(tomlplusplus REQUIRED)
+find_package(cxxopts REQUIRED)
+find_package(Threads REQUIRED)
+
+# LibTorch as an interface target whose headers count as system headers, so our warning flags
+# (and -Werror in CI) apply to our code only.
+add_library(mp_torch INTERFACE)
+target_include_directories(mp_torch SYSTEM INTERFACE ${TORCH_INCLUDE_DIRS})
+target_link_libraries(mp_torch INTERFACE ${TORCH_LIBRARIES})
+separate_arguments(MP_TORCH_CXX_FLAGS UNIX_COMMAND "${TORCH_CXX_FLAGS}")
+target_compile_options(mp_torch INTERFACE ${MP_TORCH_CXX_FLAGS})
+
+add_library(mp_hdf5 INTERFACE)
+target_include_directories(mp_hdf5 SYSTEM INTERFACE ${HDF5_INCLUDE_DIRS})
+target_link_libraries(mp_hdf5 INTERFACE ${HDF5_C_LIBRARIES})
+target_compile_definitions(mp_hdf5 INTERFACE ${HDF5_DEFINITIONS})
+
+include(cmake/mp_targets.cmake)
+
+add_subdirectory(src)
+if(MP_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+  add_subdirectory(tests)
+endif()
+if(MP_BUILD_BENCH)
+  find_package(benchmark QUIET)
+  if(benchmark_FOUND)
+    add_subdirectory(bench)
+  endif()
+endif()

@@ -1,0 +1,1 @@
+# Micro benchmarks (Google Benchmark); pipeline figures come from `mobileposer bench`.

@@ -1,0 +1,45 @@
+# Helpers that give every project target the same flags, so precompiled headers can be shared
+# with REUSE_FROM (which requires identical compile options).
+
+function(mp_warnings target)
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow)
+  if(MP_WERROR)
+    target_compile_options(${target} PRIVATE -Werror)
+  endif()
+endfunction()
+
+# A precompiled <torch/torch.h> shared by the torch-heavy libraries (STYLE.md §11).
+set(MP_TORCH_PCH_TARGET "" CACHE INTERNAL "")
+function(mp_use_torch_pch target)
+  if(CMAKE_DISABLE_PRECOMPILE_HEADERS)
+    return()
+  endif()
+  if(NOT MP_TORCH_PCH_TARGET)
+    target_precompile_headers(${target} PRIVATE <torch/torch.h>)
+    set(MP_TORCH_PCH_TARGET ${target} CACHE INTERNAL "")
+  else()
+    target_precompile_headers(${target} REUSE_FROM ${MP_TORCH_PCH_TARGET})
+  endif()
+endfunction()
+
+# mp_library(<name> SOURCES ... DEPS ...): static library mp_<name>, alias mp::<name>,
+# includes rooted at src/.
+function(mp_library name)
+  cmake_parse_arguments(A "" "" "SOURCES;DEPS;PRIVATE_DEPS" ${ARGN})
+  add_library(mp_${name} STATIC ${A_SOURCES})
+  add_library(mp::${name} ALIAS mp_${name})
+  target_include_directories(mp_${name} PUBLIC ${PROJECT_SOURCE_DIR}/src)
+  target_link_libraries(mp_${name} PUBLIC ${A_DEPS} PRIVATE ${A_PRIVATE_DEPS})
+  mp_warnings(mp_${name})
+endfunction()
+
+# mp_test(<lib> SOURCES ... DEPS ...): one GoogleTest executable per library, registered with ctest.
+function(mp_test name)
+  cmake_parse_arguments(A "" "" "SOURCES;DEPS" ${ARGN})
+  add_executable(${name}_tests ${A_SOURCES})
+  target_link_libraries(${name}_tests PRIVATE ${A_DEPS} GTest::gtest GTest::gtest_main)
+  target_include_directories(${name}_tests PRIVATE ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}/tests)
+  mp_warnings(${name}_tests)
+  gtest_discover_tests(${name}_tests DISCOVERY_MODE PRE_TEST
+    PROPERTIES ENVIRONMENT "MP_BINARY=${PROJECT_BINARY_DIR}/mobileposer;MP_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+endfunction()
