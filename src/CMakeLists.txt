@@ -1,1 +1,6 @@
-add_subdirectory(core)
+# Libraries in dependency order (DESIGN.md "Layout").
+foreach(lib core io body data models train physics infer eval export cli)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${lib}/CMakeLists.txt)
+    add_subdirectory(${lib})
+  endif()
+endforeach()

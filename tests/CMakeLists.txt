@@ -1,1 +1,6 @@
-add_subdirectory(core)
+# One GoogleTest executable per library, plus end-to-end tests of the CLI.
+foreach(lib core io body data models train physics infer eval export e2e)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${lib}/CMakeLists.txt)
+    add_subdirectory(${lib})
+  endif()
+endforeach()
