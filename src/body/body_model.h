@@ -78,7 +78,7 @@ struct RestShape {
   at::Tensor vertices;  // [K,3] float32, the requested vertices (all if none were requested)
 };
 
-// betas undefined or all zeros: joints = J - J[0], vertices = v_template - J[0] (the stored J).
+// betas undefined: joints = J - J[0], vertices = v_template - J[0] (the stored J).
 // betas [10]: v = v_template + shapedirs·β, joints = J_regressor·v, both shifted by -joints[0].
 // `vertex_ids` empty = all vertices. The regressor still uses the full mesh.
 RestShape rest_shape(const BodyModel& model, const at::Tensor& betas,

@@ -1,0 +1,5 @@
+set(MP_BODY_SOURCES body_model.cpp forward_kinematics.cpp lbs.cpp)
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/builtin_body.cpp)
+  list(APPEND MP_BODY_SOURCES builtin_body.cpp)
+endif()
+mp_library(body SOURCES ${MP_BODY_SOURCES} DEPS mp::io)

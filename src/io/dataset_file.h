@@ -1,0 +1,94 @@
+// The project's HDF5 dataset format (DESIGN.md "Data formats the project owns"): frames of all
+// sequences concatenated, per-sequence offsets, names and shapes, root attributes. Written
+// incrementally (one sequence at a time) to <path>.tmp and renamed on close().
+#pragma once
+
+#include <ATen/core/Tensor.h>
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace mp::io {
+
+constexpr int kNumSlots = 5;
+constexpr int kDatasetVersion = 1;
+
+struct DatasetAttributes {
+  double fps = 30;                 // Hz
+  std::string source = "amass";    // amass, dip, totalcapture, imuposer, synthetic
+  bool has_translation = true;     // false: tran is zeros (DIP-IMU)
+  std::string sensor_set = "mobileposer";
+  std::string body_model_sha256;
+  std::string body_model = "builtin";  // name or path of the body model used
+};
+
+// One sequence; every tensor has N frames first. dtypes are converted on write.
+struct SequenceRecord {
+  std::string name;  // source file, relative to the input root
+  at::Tensor acc;      // [N,5,3] float32, m/s², world, gravity-free, unscaled
+  at::Tensor ori;      // [N,5,3,3] float32, sensor -> world
+  at::Tensor pose;     // [N,24,3,3] float32, local rotations (joint 0 = global root)
+  at::Tensor tran;     // [N,3] float32, m
+  at::Tensor joints;   // [N,24,3] float32, mean shape, root at origin, world axes
+  at::Tensor contact;  // [N,2] uint8, left/right foot
+  at::Tensor present;  // [N,5] uint8, 1 where the slot has a real sensor signal
+  at::Tensor shape;    // [10] float32
+  int64_t frames() const { return pose.defined() ? pose.size(0) : 0; }
+};
+
+struct DatasetWriterOptions {
+  int compression_level = 1;  // deflate 0..9 (0 = none); 1 keeps synthesis I/O-cheap
+  int64_t chunk_frames = 2048;
+  bool resume = false;        // continue <path>.tmp or <path> from an interrupted or earlier run
+};
+
+class DatasetWriter {
+ public:
+  // kBadInput if the folder is missing or unwritable, or (resume) the existing file's
+  // attributes differ from `attributes`.
+  DatasetWriter(const std::string& path, const DatasetAttributes& attributes,
+                const DatasetWriterOptions& options = {});
+  ~DatasetWriter();  // without close(): removes the temp file unless resume is on (then kept)
+  DatasetWriter(const DatasetWriter&) = delete;
+  DatasetWriter& operator=(const DatasetWriter&) = delete;
+
+  // Names already in the file (resume).
+  const std::vector<std::string>& names() const;
+  // Validates shapes ("<name>: acc: expected ..."), appends and flushes.
+  void append(const SequenceRecord& record);
+  void close();  // renames <path>.tmp -> <path>
+  int64_t num_frames() const;
+  int64_t num_sequences() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+class DatasetReader {
+ public:
+  // kBadInput "<path>: ..." if not a mobileposer-dataset file or a field is missing/mis-shaped.
+  explicit DatasetReader(const std::string& path);
+  ~DatasetReader();
+  DatasetReader(DatasetReader&&) noexcept;
+  DatasetReader& operator=(DatasetReader&&) noexcept;
+
+  const std::string& path() const;
+  const DatasetAttributes& attributes() const;
+  int64_t num_sequences() const;
+  int64_t num_frames() const;
+  const std::vector<int64_t>& offsets() const;  // S+1
+  const std::vector<std::string>& names() const;
+  at::Tensor shapes() const;  // [S,10]
+  SequenceRecord read_sequence(int64_t index) const;
+  // Frames [begin, end) of one field ("acc", "ori", "pose", "tran", "joints", "contact", "present").
+  at::Tensor read_frames(const std::string& field, int64_t begin, int64_t end) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace mp::io
