@@ -154,6 +154,13 @@ std::shared_ptr<const BodyModel> BodyModel::load_npz(const std::string& path) {
       if (stored.dim() == 2 && stored.size(0) >= kNumJoints) a.rest_joints = stored.narrow(0, 0, kNumJoints);
     }
     if (npz.has("posedirs")) a.posedirs = npz.float_tensor("posedirs");
+    if (npz.has("mp_sensor_site_names") && npz.has("mp_sensor_site_vertices")) {
+      const auto names = npz.read("mp_sensor_site_names").to_strings();
+      const auto ids = npz.tensor("mp_sensor_site_vertices").to(at::kLong).reshape({-1});
+      MP_CHECK_INPUT(static_cast<int64_t>(names.size()) == ids.numel(),
+                     "mp_sensor_site_vertices: expected one vertex per site name");
+      for (size_t i = 0; i < names.size(); ++i) a.sensor_sites[names[i]] = ids[static_cast<int64_t>(i)].item<int64_t>();
+    }
     for (int i = 0; i < kNumJoints; ++i) {
       a.parents[i] = i == 0 ? -1 : static_cast<int>(kintree[0][i].item<int64_t>());
     }
@@ -162,6 +169,32 @@ std::shared_ptr<const BodyModel> BodyModel::load_npz(const std::string& path) {
   } catch (const Error& e) {
     throw e.with_file(path);
   }
+}
+
+void save_npz(const BodyModel& model, const std::string& path) {
+  io::NpzWriter npz(path);
+  npz.add("v_template", model.v_template());
+  npz.add("shapedirs", model.shapedirs());
+  npz.add("J_regressor", model.j_regressor());
+  npz.add("weights", model.weights());
+  npz.add("f", model.faces().to(at::kInt));
+  npz.add("J", model.stored_rest_joints());
+  std::vector<int64_t> kintree(2 * kNumJoints);
+  for (int i = 0; i < kNumJoints; ++i) {
+    // The SMPL files store the root's parent as the uint32 maximum; -1 reads the same after int64.
+    kintree[i] = model.parents()[i];
+    kintree[kNumJoints + i] = i;
+  }
+  npz.add("kintree_table", at::tensor(kintree, at::kLong).reshape({2, kNumJoints}));
+  std::vector<std::string> names;
+  std::vector<int64_t> ids;
+  for (const auto& [site, id] : model.sensor_sites()) {
+    names.push_back(site);
+    ids.push_back(id);
+  }
+  npz.add_npy("mp_sensor_site_names", io::encode_npy_strings(names, false, {static_cast<int64_t>(names.size())}));
+  npz.add("mp_sensor_site_vertices", at::tensor(ids, at::kLong));
+  npz.close();
 }
 
 std::shared_ptr<const BodyModel> BodyModel::builtin() {

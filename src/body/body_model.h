@@ -72,6 +72,10 @@ class BodyModel {
   BodyModelArrays arrays_;
 };
 
+// Writes `model` in the SMPL npz layout (plus its sensor sites under mp_sensor_site_names /
+// mp_sensor_site_vertices), loadable with BodyModel::load_npz.
+void save_npz(const BodyModel& model, const std::string& path);
+
 // Rest pose of one body shape, root at the origin (method.md §1.8 "Zero-pose joints").
 struct RestShape {
   at::Tensor joints;    // [24,3] float32, m, joints[0] = 0

@@ -6,6 +6,7 @@
 #include <cstdio>
 
 #include "core/detail/terminal.h"
+#include "core/interrupt.h"
 
 namespace mp::core {
 namespace {
@@ -46,6 +47,7 @@ Progress::Progress(std::string label, int64_t total, std::string unit)
 Progress::~Progress() { finish(); }
 
 void Progress::advance(int64_t count) {
+  throw_if_interrupted();
   std::lock_guard<std::mutex> lock(mutex_);
   count_ += count;
   if (!enabled() || finished_) return;

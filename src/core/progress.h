@@ -23,6 +23,7 @@ class Progress {
   Progress(const Progress&) = delete;
   Progress& operator=(const Progress&) = delete;
 
+  // Also the place long loops notice Ctrl-C: throws via core::throw_if_interrupted().
   void advance(int64_t count = 1);
   // Extra text after the rate, e.g. "loss 0.0123" or "81234 frames".
   void set_note(const std::string& note);

@@ -10,6 +10,7 @@
 #include <system_error>
 
 #include "core/error.h"
+#include "core/interrupt.h"
 #include "core/tensor_check.h"
 
 namespace mp::io {
@@ -342,7 +343,8 @@ DatasetWriter::~DatasetWriter() {
   m.names_dataset.reset();
   m.shapes.reset();
   m.file.reset();
-  if (!m.keep_temp) {
+  // After Ctrl-C the partial file is kept so that --resume can continue it.
+  if (!m.keep_temp && !core::interrupted()) {
     std::error_code ec;
     fs::remove(m.temp_path, ec);
   }

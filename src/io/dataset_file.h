@@ -50,7 +50,7 @@ class DatasetWriter {
   // attributes differ from `attributes`.
   DatasetWriter(const std::string& path, const DatasetAttributes& attributes,
                 const DatasetWriterOptions& options = {});
-  ~DatasetWriter();  // without close(): removes the temp file unless resume is on (then kept)
+  ~DatasetWriter();  // without close(): removes the temp file unless resume is on or Ctrl-C was hit
   DatasetWriter(const DatasetWriter&) = delete;
   DatasetWriter& operator=(const DatasetWriter&) = delete;
 

@@ -1,0 +1,32 @@
+#!/usr/bin/env bash
+# Installs the system packages MobilePoser C++ needs (Debian 12) and builds the project.
+# Idempotent: packages already installed are not fetched again; the build is incremental.
+# Usage: scripts/setup.sh [extra cmake arguments]   (BUILD_DIR=build by default)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+PACKAGES=(
+  build-essential cmake ninja-build ccache pkg-config
+  libtorch-dev libopenblas-dev         # LibTorch CPU; OpenBLAS (reference BLAS is ~12x slower for LSTMs)
+  libeigen3-dev libhdf5-dev libzip-dev zlib1g-dev
+  libcxxopts-dev libtomlplusplus-dev
+  libgtest-dev libgmock-dev libbenchmark-dev
+  python3-numpy                        # scripts/convert_pickle.py only
+)
+
+missing=()
+for p in "${PACKAGES[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "setup: installing ${missing[*]}"
+  SUDO=""
+  [ "$(id -u)" -ne 0 ] && SUDO="sudo"
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq "${missing[@]}" >/dev/null
+fi
+
+BUILD_DIR=${BUILD_DIR:-build}
+cmake -S . -B "$BUILD_DIR" -G Ninja -DCMAKE_BUILD_TYPE=Release "$@" >/dev/null
+cmake --build "$BUILD_DIR" -j"$(nproc)"
+echo "setup: built $BUILD_DIR/mobileposer"

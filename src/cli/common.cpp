@@ -1,0 +1,93 @@
+// Shared CLI plumbing.
+#include "cli/common.h"
+
+#include <cstdio>
+#include <iostream>
+
+#include "core/error.h"
+#include "core/log.h"
+#include "core/progress.h"
+#include "core/runtime.h"
+
+namespace mp::cli {
+
+cxxopts::Options make_options(const std::string& command, const std::string& description) {
+  cxxopts::Options options("mobileposer " + command, description);
+  options.set_width(100);
+  options.add_options("shared")
+      ("h,help", "show this help and exit")
+      ("threads", "CPU threads (0 = all cores)", cxxopts::value<int>()->default_value("0"))
+      ("seed", "random seed for reproducible runs", cxxopts::value<uint64_t>()->default_value("42"))
+      ("compat", "reproduce the original implementation's behaviour (method.md §12)")
+      ("progress", "always draw progress bars")
+      ("no-progress", "never draw progress bars")
+      ("q,quiet", "only warnings and errors on stderr");
+  return options;
+}
+
+void add_config_options(cxxopts::Options& options) {
+  options.add_options("config")
+      ("config", "TOML config file (sections per stage; see configs/)", cxxopts::value<std::string>())
+      ("set", "override a config value, e.g. --set train.lr=5e-4 (repeatable)",
+       cxxopts::value<std::vector<std::string>>());
+}
+
+bool parse(cxxopts::Options& options, int argc, char** argv, const std::string& example,
+           cxxopts::ParseResult& result) {
+  const std::string program = options.program();
+  try {
+    result = options.parse(argc, argv);
+  } catch (const cxxopts::exceptions::no_such_option& e) {
+    // cxxopts words it "Option 'fsp' does not exist"; find the raw argument for our message.
+    std::string text = e.what();
+    const auto a = text.find('\''), b = text.rfind('\'');
+    std::string name = (a != std::string::npos && b > a) ? text.substr(a + 1, b - a - 1) : text;
+    name = (name.size() == 1 ? "-" : "--") + name;
+    throw Error::bad_input("unknown option '" + name + "' (see '" + program + " --help')");
+  } catch (const cxxopts::exceptions::exception& e) {
+    throw Error::bad_input(std::string(e.what()) + " (see '" + program + " --help')");
+  }
+  if (result.count("help")) {
+    std::cout << options.help() << "\nExample:\n  " << example << "\n";
+    return false;
+  }
+  if (!result.unmatched().empty()) {
+    throw Error::bad_input("unexpected argument '" + result.unmatched().front() + "' (see '" + program +
+                           " --help')");
+  }
+  return true;
+}
+
+CommonFlags apply_common(const cxxopts::ParseResult& result) {
+  CommonFlags flags;
+  try {
+    flags.threads = result["threads"].as<int>();
+    flags.seed = result["seed"].as<uint64_t>();
+    flags.compat = result.count("compat") > 0;
+  } catch (const cxxopts::exceptions::exception& e) {
+    throw Error::bad_input(e.what());
+  }
+  if (flags.threads < 0) throw Error::bad_input("--threads " + std::to_string(flags.threads) + ": must be >= 0");
+  if (result.count("progress")) core::set_progress_mode(core::ProgressMode::kAlways);
+  if (result.count("no-progress")) core::set_progress_mode(core::ProgressMode::kNever);
+  if (result.count("quiet")) core::set_log_level(core::LogLevel::kWarning);
+  core::configure_threads(flags.threads);
+  core::set_global_seed(flags.seed);
+  if (result.arguments().size() > 0) {
+    for (const auto& kv : result.arguments()) {
+      if (kv.key() == "config") flags.config = core::Config::load_file(kv.value());
+    }
+    for (const auto& kv : result.arguments()) {
+      if (kv.key() == "set") flags.config.set(kv.value());
+    }
+  }
+  return flags;
+}
+
+void print_wrote(const std::string& path, const std::string& details) {
+  std::cout << "wrote " << path;
+  if (!details.empty()) std::cout << " (" << details << ")";
+  std::cout << std::endl;
+}
+
+}  // namespace mp::cli

@@ -1,0 +1,38 @@
+// Shared command-line plumbing: option parsing with project-style errors, the shared flags
+// (--threads, --seed, --compat, --config, --set, --progress), and output helpers.
+#pragma once
+
+#include <cxxopts.hpp>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/config.h"
+
+namespace mp::cli {
+
+struct CommonFlags {
+  int threads = 0;        // 0 = all cores
+  uint64_t seed = 42;
+  bool compat = false;
+  core::Config config;    // --config file, then --set overrides
+};
+
+// A cxxopts parser for `mobileposer <command>` with --help and the shared flags added.
+cxxopts::Options make_options(const std::string& command, const std::string& description);
+// Adds --config/--set (for commands that read TOML sections).
+void add_config_options(cxxopts::Options& options);
+
+// Parses; prints help (with `example`) and returns false for --help. Unknown options and bad
+// values become kBadInput "unknown option '--fsp' (see 'mobileposer synth --help')".
+bool parse(cxxopts::Options& options, int argc, char** argv, const std::string& example,
+           cxxopts::ParseResult& result);
+
+// Applies --threads/--seed/--progress and loads --config/--set.
+CommonFlags apply_common(const cxxopts::ParseResult& result);
+
+// Writes "wrote <path> (<details>)" on stdout.
+void print_wrote(const std::string& path, const std::string& details);
+
+}  // namespace mp::cli

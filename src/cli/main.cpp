@@ -1,0 +1,68 @@
+// The `mobileposer` binary: one table of subcommands, and the one place that maps errors to
+// exit codes (0 ok, 2 bad input, 1 internal, 130 Ctrl-C; STYLE.md §5).
+#include <cstdio>
+#include <cstring>
+#include <exception>
+#include <iostream>
+#include <string>
+
+#include "cli/commands.h"
+#include "core/error.h"
+#include "core/interrupt.h"
+#include "core/log.h"
+
+namespace {
+
+struct Command {
+  const char* name;
+  int (*run)(int, char**);
+  const char* summary;
+};
+
+const Command kCommands[] = {
+    {"motions", mp::cli::run_motions, "write generated AMASS-format motion clips (no download needed)"},
+    {"synth", mp::cli::run_synth, "synthesize IMU training data from AMASS files into an HDF5 dataset"},
+    {"inspect", mp::cli::run_inspect, "print a summary of a dataset file"},
+    {"body", mp::cli::run_body, "describe a body model (or the built-in body) and optionally export it"},
+    {"bench", mp::cli::run_bench, "print performance figures (synth, ...)"},
+    {"demo", mp::cli::run_demo, "run the main job end to end on generated data"},
+};
+
+void print_usage() {
+  std::cout << "usage: mobileposer <command> [options]   ('mobileposer <command> --help' for details)\n\n"
+               "MobilePoser C++: full-body pose and translation from the IMUs of phones, watches and earbuds.\n\n"
+               "commands:\n";
+  for (const auto& c : kCommands) std::printf("  %-9s %s\n", c.name, c.summary);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2 || !std::strcmp(argv[1], "--help") || !std::strcmp(argv[1], "-h") || !std::strcmp(argv[1], "help")) {
+    print_usage();
+    return argc < 2 ? 2 : 0;
+  }
+  if (!std::strcmp(argv[1], "--version")) {
+    std::cout << "mobileposer 0.1.0\n";
+    return 0;
+  }
+  mp::core::install_interrupt_handler();
+  for (const auto& c : kCommands) {
+    if (std::string(argv[1]) != c.name) continue;
+    try {
+      return c.run(argc - 1, argv + 1);
+    } catch (const mp::Error& e) {
+      if (mp::core::interrupted()) {
+        mp::core::write_stderr_line("error: interrupted");
+        return 130;
+      }
+      mp::core::write_stderr_line(std::string("error: ") + e.what());
+      return e.kind() == mp::Error::Kind::kBadInput ? 2 : 1;
+    } catch (const std::exception& e) {
+      mp::core::write_stderr_line(std::string("error: internal: ") + e.what());
+      return 1;
+    }
+  }
+  mp::core::write_stderr_line(std::string("error: unknown command '") + argv[1] + "' (see 'mobileposer --help')");
+  return 2;
+}

@@ -1,0 +1,47 @@
+// `mobileposer synth`: AMASS folder -> HDF5 dataset.
+#include <cstdio>
+#include <iostream>
+
+#include "cli/commands.h"
+#include "cli/common.h"
+#include "cli/summaries.h"
+#include "data/synthesize_dataset.h"
+
+namespace mp::cli {
+
+int run_synth(int argc, char** argv) {
+  auto options = make_options("synth",
+                              "Synthesize IMU data (acceleration + orientation of 5 device slots) from every\n"
+                              "AMASS *_poses.npz / *_stageii.npz under a folder into one HDF5 dataset.");
+  add_config_options(options);
+  options.add_options()
+      ("amass", "AMASS root folder (searched recursively)", cxxopts::value<std::string>())
+      ("body-model", "SMPL-layout body model .npz (default: the built-in body)", cxxopts::value<std::string>())
+      ("out", "output dataset file (.h5)", cxxopts::value<std::string>())
+      ("fps", "target frame rate, Hz", cxxopts::value<double>()->default_value("30"))
+      ("sensors", "sensor set: mobileposer (thigh pockets) or transpose (lower legs)",
+       cxxopts::value<std::string>()->default_value("mobileposer"))
+      ("jobs", "files processed in parallel (0 = one per core)", cxxopts::value<int>()->default_value("0"))
+      ("resume", "continue an interrupted run; files already in the output are skipped");
+  cxxopts::ParseResult result;
+  if (!parse(options, argc, argv, "mobileposer synth --amass ~/AMASS --body-model smpl_male.npz --out train.h5",
+             result)) {
+    return 0;
+  }
+  const auto common = apply_common(result);
+  auto opts = data::SynthOptions::from_config(common.config);
+  if (result.count("amass")) opts.amass_dir = result["amass"].as<std::string>();
+  if (result.count("body-model")) opts.body_model = result["body-model"].as<std::string>();
+  if (result.count("out")) opts.out = result["out"].as<std::string>();
+  if (result.count("fps")) opts.fps = result["fps"].as<double>();
+  if (result.count("sensors")) opts.sensors = result["sensors"].as<std::string>();
+  if (result.count("jobs")) opts.jobs = result["jobs"].as<int>();
+  if (result.count("resume")) opts.resume = true;
+  if (common.compat) opts.compat = true;
+  if (opts.jobs == 0) opts.jobs = common.threads;
+  const auto summary = data::synthesize_dataset(opts);
+  print_synth_summary(summary, std::cout);
+  return 0;
+}
+
+}  // namespace mp::cli

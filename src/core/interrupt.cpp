@@ -1,0 +1,20 @@
+// SIGINT flag.
+#include "core/interrupt.h"
+
+#include <csignal>
+
+#include "core/error.h"
+
+namespace mp::core {
+namespace {
+volatile std::sig_atomic_t g_interrupted = 0;
+extern "C" void on_sigint(int) { g_interrupted = 1; }
+}  // namespace
+
+void install_interrupt_handler() { std::signal(SIGINT, on_sigint); }
+bool interrupted() { return g_interrupted != 0; }
+void throw_if_interrupted() {
+  if (g_interrupted) throw Error::bad_input("interrupted");
+}
+
+}  // namespace mp::core

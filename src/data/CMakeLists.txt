@@ -1,0 +1,7 @@
+set(MP_DATA_SOURCES amass.cpp sensor_set.cpp synthesis.cpp synthesize_dataset.cpp)
+foreach(source motions.cpp)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${source})
+    list(APPEND MP_DATA_SOURCES ${source})
+  endif()
+endforeach()
+mp_library(data SOURCES ${MP_DATA_SOURCES} DEPS mp::body)

@@ -1,0 +1,301 @@
+// The synth job: discovery, a worker pool, ordered writing and the summary.
+#include "data/synthesize_dataset.h"
+
+#include <ATen/ATen.h>
+#include <ATen/Parallel.h>
+
+#include <algorithm>
+#include <atomic>
+#include <condition_variable>
+#include <filesystem>
+#include <map>
+#include <mutex>
+#include <optional>
+#include <set>
+#include <thread>
+
+#include "body/body_model.h"
+#include "core/config.h"
+#include "core/error.h"
+#include "core/log.h"
+#include "core/progress.h"
+#include "core/runtime.h"
+#include "data/amass.h"
+#include "data/sensor_set.h"
+#include "data/synthesis.h"
+#include "io/dataset_file.h"
+
+namespace mp::data {
+namespace fs = std::filesystem;
+
+void SynthOptions::validate() const {
+  MP_CHECK_INPUT(!amass_dir.empty(), "synth: --amass is required");
+  MP_CHECK_INPUT(!out.empty(), "synth: --out is required");
+  MP_CHECK_INPUT(fps > 0 && fps <= 1000, "synth.fps = " + std::to_string(fps) + ": must be in (0, 1000]");
+  MP_CHECK_INPUT(jobs >= 0, "synth.jobs = " + std::to_string(jobs) + ": must be >= 0");
+  MP_CHECK_INPUT(min_frames >= 1, "synth.min_frames = " + std::to_string(min_frames) + ": must be >= 1");
+  MP_CHECK_INPUT(compression_level >= 0 && compression_level <= 9,
+                 "synth.compression_level = " + std::to_string(compression_level) + ": must be in 0..9");
+  MP_CHECK_INPUT(!patterns.empty(), "synth.patterns: must not be empty");
+  sensor_set(sensors);
+}
+
+SynthOptions SynthOptions::from_config(const core::Config& config) {
+  SynthOptions d;
+  config.check_known_keys("synth", {"fps", "sensors", "jobs", "compat", "min_frames", "exclude", "patterns",
+                                    "compression_level", "body_model"});
+  d.fps = config.get_double("synth.fps", d.fps);
+  d.sensors = config.get_string("synth.sensors", d.sensors);
+  d.jobs = static_cast<int>(config.get_int("synth.jobs", d.jobs));
+  d.compat = config.get_bool("synth.compat", d.compat);
+  d.min_frames = static_cast<int>(config.get_int("synth.min_frames", d.min_frames));
+  d.exclude = config.get_string_list("synth.exclude", d.exclude);
+  d.patterns = config.get_string_list("synth.patterns", d.patterns);
+  d.compression_level = static_cast<int>(config.get_int("synth.compression_level", d.compression_level));
+  d.body_model = config.get_string("synth.body_model", d.body_model);
+  return d;
+}
+
+std::vector<std::string> find_motion_files(const std::string& root, const std::vector<std::string>& patterns) {
+  std::error_code ec;
+  if (!fs::is_directory(root, ec)) throw Error::bad_input(root + ": not a folder");
+  std::vector<std::string> files;
+  for (auto it = fs::recursive_directory_iterator(root, fs::directory_options::follow_directory_symlink, ec);
+       it != fs::recursive_directory_iterator(); it.increment(ec)) {
+    if (ec) break;
+    if (!it->is_regular_file(ec)) continue;
+    const std::string name = it->path().filename().string();
+    for (const auto& pattern : patterns) {
+      if (name.size() >= pattern.size() && name.compare(name.size() - pattern.size(), pattern.size(), pattern) == 0) {
+        files.push_back(fs::relative(it->path(), root, ec).generic_string());
+        break;
+      }
+    }
+  }
+  std::sort(files.begin(), files.end());
+  return files;
+}
+
+namespace {
+
+enum class Outcome { kRecord, kShort, kRate, kBad };
+
+struct FileResult {
+  Outcome outcome = Outcome::kBad;
+  io::SequenceRecord record;
+  std::string reason;
+  ResampleKind kind = ResampleKind::kDecimate;
+  int64_t step = 1;
+};
+
+FileResult process_file(const std::string& root, const std::string& relative, const body::BodyModel& model,
+                        const SensorSet& sensors, const SynthOptions& options) {
+  FileResult result;
+  const std::string path = (fs::path(root) / relative).string();
+  AmassMotion motion;
+  try {
+    motion = read_amass_npz(path);
+  } catch (const Error& e) {
+    result.outcome = Outcome::kBad;
+    result.reason = e.what();
+    return result;
+  }
+  AmassConversionOptions conversion;
+  conversion.target_fps = options.fps;
+  conversion.compat = options.compat;
+  ResampleInfo plan;
+  try {
+    plan = plan_resampling(motion.mocap_framerate, conversion);
+  } catch (const Error& e) {
+    result.outcome = Outcome::kRate;
+    result.reason = Error(e).with_file(path).what();
+    return result;
+  }
+  const auto sequence = convert_amass(motion, conversion);
+  result.kind = plan.kind;
+  result.step = plan.step;
+  if (sequence.local_rot.size(0) < options.min_frames) {
+    result.outcome = Outcome::kShort;
+    result.reason = path + ": " + std::to_string(sequence.local_rot.size(0)) + " frames at " +
+                    std::to_string(static_cast<int>(options.fps)) + " fps (minimum " +
+                    std::to_string(options.min_frames) + ")";
+    return result;
+  }
+  result.record = synthesize_sequence(model, sensors, sequence, relative);
+  result.outcome = Outcome::kRecord;
+  return result;
+}
+
+bool excluded(const std::string& relative, const SynthOptions& options) {
+  if (options.compat) return false;
+  const std::string top = relative.substr(0, relative.find('/'));
+  if (top == relative) return false;  // files directly in the root belong to no sub-dataset
+  return std::find(options.exclude.begin(), options.exclude.end(), top) != options.exclude.end();
+}
+
+}  // namespace
+
+SynthSummary synthesize_dataset(const SynthOptions& options) {
+  options.validate();
+  const auto started = std::chrono::steady_clock::now();
+  SynthSummary summary;
+  summary.out = options.out;
+  summary.fps = options.fps;
+  const auto& sensors = sensor_set(options.sensors);
+  const auto model = body::BodyModel::load(options.body_model);
+  summary.body_model = model->is_builtin() ? "builtin" : options.body_model;
+  if (model->is_builtin()) {
+    core::log_info("synth: no --body-model given: using the built-in body (not SMPL; results differ from SMPL-based data)");
+  }
+  sensor_vertices(*model, sensors);  // fails early if the model lacks the sites
+
+  auto all_files = find_motion_files(options.amass_dir, options.patterns);
+  summary.files_found = static_cast<int64_t>(all_files.size());
+  std::vector<std::string> files;
+  for (const auto& f : all_files) {
+    if (excluded(f, options)) {
+      ++summary.excluded;
+    } else {
+      files.push_back(f);
+    }
+  }
+  if (summary.excluded > 0) {
+    core::log_info("synth: left out " + std::to_string(summary.excluded) +
+                   " files of excluded sub-datasets (test sets; use --compat or synth.exclude = [] to include)");
+  }
+  if (files.empty()) {
+    std::string patterns;
+    for (const auto& p : options.patterns) patterns += (patterns.empty() ? "*" : ", *") + p;
+    throw Error::bad_input(options.amass_dir + ": no motion files (" + patterns + ") found");
+  }
+
+  io::DatasetAttributes attributes;
+  attributes.fps = options.fps;
+  attributes.source = "amass";
+  attributes.has_translation = true;
+  attributes.sensor_set = sensors.name;
+  attributes.body_model_sha256 = model->sha256();
+  attributes.body_model = summary.body_model;
+  io::DatasetWriterOptions writer_options;
+  writer_options.compression_level = options.compression_level;
+  writer_options.resume = options.resume;
+  io::DatasetWriter writer(options.out, attributes, writer_options);
+
+  std::vector<std::string> todo;
+  {
+    const std::set<std::string> done(writer.names().begin(), writer.names().end());
+    for (const auto& f : files) {
+      if (done.count(f)) {
+        ++summary.files_resumed;
+      } else {
+        todo.push_back(f);
+      }
+    }
+    if (summary.files_resumed > 0) {
+      core::log_info("synth: --resume: " + std::to_string(summary.files_resumed) + " files already done");
+    }
+  }
+
+  const int jobs = std::max(1, options.jobs > 0 ? options.jobs : core::hardware_threads());
+  // Parallelism across files, not inside ops: one intra-op thread per worker avoids oversubscription.
+  const int saved_threads = at::get_num_threads();
+  if (jobs > 1) at::set_num_threads(1);
+
+  core::Progress progress("synth", static_cast<int64_t>(todo.size()), "files");
+  std::mutex mutex;
+  std::condition_variable ready_cv, space_cv;
+  std::map<size_t, FileResult> ready;
+  std::atomic<size_t> next_index{0};
+  size_t next_to_write = 0;
+  bool stop = false;
+  const size_t window = static_cast<size_t>(2 * jobs + 2);  // bounded memory: pending results
+
+  auto worker = [&] {
+    for (;;) {
+      const size_t index = next_index.fetch_add(1);
+      if (index >= todo.size()) return;
+      {
+        std::unique_lock<std::mutex> lock(mutex);
+        space_cv.wait(lock, [&] { return stop || index < next_to_write + window; });
+        if (stop) return;
+      }
+      FileResult result;
+      try {
+        result = process_file(options.amass_dir, todo[index], *model, sensors, options);
+      } catch (const std::exception& e) {
+        result.outcome = Outcome::kBad;
+        result.reason = (fs::path(options.amass_dir) / todo[index]).string() + ": " + e.what();
+      }
+      std::lock_guard<std::mutex> lock(mutex);
+      ready.emplace(index, std::move(result));
+      ready_cv.notify_all();
+    }
+  };
+  std::vector<std::thread> threads;
+  for (int i = 0; i < jobs; ++i) threads.emplace_back(worker);
+
+  int64_t new_frames = 0;
+  try {
+    for (size_t index = 0; index < todo.size(); ++index) {
+      FileResult result;
+      {
+        std::unique_lock<std::mutex> lock(mutex);
+        ready_cv.wait(lock, [&] { return ready.count(index) != 0; });
+        result = std::move(ready[index]);
+        ready.erase(index);
+        next_to_write = index + 1;
+        space_cv.notify_all();
+      }
+      ++summary.files_read;
+      switch (result.outcome) {
+        case Outcome::kRecord:
+          writer.append(result.record);
+          new_frames += result.record.frames();
+          (result.kind == ResampleKind::kResample ? summary.resampled : summary.decimated)++;
+          break;
+        case Outcome::kShort:
+          ++summary.skipped_short;
+          summary.skipped.emplace_back(todo[index], "too short: " + result.reason);
+          break;
+        case Outcome::kRate:
+          ++summary.skipped_rate;
+          core::log_warning("skipped " + result.reason);
+          summary.skipped.emplace_back(todo[index], result.reason);
+          break;
+        case Outcome::kBad:
+          ++summary.skipped_bad;
+          core::log_warning("skipped " + result.reason);
+          summary.skipped.emplace_back(todo[index], result.reason);
+          break;
+      }
+      progress.set_note(std::to_string(new_frames) + " frames, " +
+                        std::to_string(static_cast<int64_t>(new_frames / std::max(progress.elapsed_s(), 1e-9))) +
+                        " frames/s");
+      progress.advance();
+    }
+  } catch (...) {
+    {
+      std::lock_guard<std::mutex> lock(mutex);
+      stop = true;
+      space_cv.notify_all();
+    }
+    for (auto& t : threads) t.join();
+    at::set_num_threads(saved_threads);
+    throw;
+  }
+  for (auto& t : threads) t.join();
+  at::set_num_threads(saved_threads);
+  progress.finish();
+
+  summary.sequences = writer.num_sequences();
+  summary.frames = writer.num_frames();
+  if (summary.sequences == 0) {
+    throw Error::bad_input(options.amass_dir + ": no usable sequences (" + std::to_string(summary.files_read) +
+                           " files read, all skipped); nothing written");
+  }
+  writer.close();
+  summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  return summary;
+}
+
+}  // namespace mp::data

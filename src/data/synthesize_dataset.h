@@ -1,0 +1,55 @@
+// The `synth` job: every AMASS file under a folder -> one HDF5 dataset (DESIGN.md), files
+// processed in parallel and written in sorted order, resumable, with a summary.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace mp::core {
+class Config;
+}
+
+namespace mp::data {
+
+struct SynthOptions {
+  std::string amass_dir;      // root folder, searched recursively
+  std::string body_model;     // SMPL-layout .npz; empty = the built-in body
+  std::string out;            // output .h5
+  double fps = 30;            // target rate, Hz (method.md §1.1); > 0
+  std::string sensors = "mobileposer";  // sensor set (data/sensor_set.h)
+  int jobs = 0;               // worker threads; 0 = one per core
+  bool resume = false;        // skip files already in <out> or <out>.tmp
+  bool compat = false;        // original frame-rate filter and sub-dataset list (D12, D17)
+  int min_frames = 13;        // sequences with fewer output frames are skipped (≤ 12, method.md §2.5)
+  // Top-level sub-dataset folders left out; TotalCapture is a test set (D17). Ignored with compat.
+  std::vector<std::string> exclude = {"TotalCapture"};
+  std::vector<std::string> patterns = {"_poses.npz", "_stageii.npz"};  // file name endings
+  int compression_level = 1;  // HDF5 deflate level 0..9
+
+  void validate() const;
+  // Reads section [synth] (keys = field names); unknown keys are errors.
+  static SynthOptions from_config(const core::Config& config);
+};
+
+struct SynthSummary {
+  std::string out;
+  int64_t files_found = 0, files_read = 0, files_resumed = 0;
+  int64_t skipped_short = 0, skipped_rate = 0, skipped_bad = 0, excluded = 0;
+  int64_t resampled = 0, decimated = 0;
+  int64_t sequences = 0, frames = 0;  // in the output (including resumed ones)
+  double fps = 30, seconds = 0;
+  std::string body_model;
+  std::vector<std::pair<std::string, std::string>> skipped;  // file, reason
+  double minutes() const { return static_cast<double>(frames) / fps / 60.0; }
+};
+
+// Runs the job; kBadInput if the folder has no matching files or nothing usable was found (then
+// no output is written). Bad files are skipped with a warning and counted.
+SynthSummary synthesize_dataset(const SynthOptions& options);
+
+// Matching files under `root`, sorted, as paths relative to root.
+std::vector<std::string> find_motion_files(const std::string& root, const std::vector<std::string>& patterns);
+
+}  // namespace mp::data

@@ -1,0 +1,5 @@
+set(MP_BODY_TESTS body_model_test.cpp forward_kinematics_test.cpp)
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/builtin_body_test.cpp)
+  list(APPEND MP_BODY_TESTS builtin_body_test.cpp)
+endif()
+mp_test(body SOURCES ${MP_BODY_TESTS} DEPS mp::body)

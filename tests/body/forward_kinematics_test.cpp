@@ -1,0 +1,109 @@
+// FK, rotation-only FK/IK and LBS against hand-computed poses (method.md §1.8).
+#include "body/forward_kinematics.h"
+
+#include <ATen/ATen.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "body/lbs.h"
+#include "body/test_body.h"
+#include "core/rotations.h"
+
+namespace mp::body {
+namespace {
+
+at::Tensor identity_pose(int64_t frames) { return at::eye(3).expand({frames, 24, 3, 3}).contiguous(); }
+
+at::Tensor rot_z(double angle) {
+  return core::axis_angle_to_matrix(at::tensor({0.0, 0.0, angle}, at::kDouble)).to(at::kFloat);
+}
+
+TEST(ForwardKinematics, IdentityPoseGivesRestJointsPlusTranslation) {
+  const auto rest = testing_body::test_rest_joints() - testing_body::test_rest_joints()[0];
+  const auto tran = at::tensor({1.f, 2.f, 3.f, -1.f, 0.f, 0.5f}).reshape({2, 3});
+  const auto fk = forward_kinematics(identity_pose(2), rest, tran);
+  EXPECT_TRUE(at::allclose(fk.joints[1], rest + tran[1], 1e-6, 1e-6));
+  EXPECT_TRUE(at::allclose(fk.global_rot, identity_pose(2)));
+}
+
+TEST(ForwardKinematics, HipRotationMovesItsChainOnly) {
+  const auto rest = testing_body::test_rest_joints() - testing_body::test_rest_joints()[0];
+  auto pose = identity_pose(1);
+  pose[0][1].copy_(rot_z(M_PI / 2));  // left hip +90° about z: (x, y) -> (-y, x)
+  const auto fk = forward_kinematics(pose, rest);
+  // Left knee: hip (0.1,-0.1,0) + Rz·(0,-0.35,0) = (0.1+0.35, -0.1, 0).
+  EXPECT_NEAR(fk.joints[0][4][0].item<float>(), 0.45f, 1e-6);
+  EXPECT_NEAR(fk.joints[0][4][1].item<float>(), -0.1f, 1e-6);
+  // Left foot: hip + Rz·(0,-0.78,0.1) = (0.1+0.78, -0.1, 0.1).
+  EXPECT_NEAR(fk.joints[0][10][0].item<float>(), 0.88f, 1e-6);
+  EXPECT_NEAR(fk.joints[0][10][2].item<float>(), 0.1f, 1e-6);
+  EXPECT_TRUE(at::allclose(fk.joints[0][5], rest[5]));  // right leg untouched
+  EXPECT_TRUE(at::allclose(fk.global_rot[0][7], rot_z(M_PI / 2), 1e-6, 1e-6));
+}
+
+TEST(ForwardKinematics, RootRotationRotatesEverythingAboutTheRoot) {
+  const auto rest = testing_body::test_rest_joints() - testing_body::test_rest_joints()[0];
+  auto pose = identity_pose(1);
+  pose[0][0].copy_(rot_z(M_PI));
+  const auto fk = forward_kinematics(pose, rest);
+  EXPECT_TRUE(at::allclose(fk.joints[0], at::matmul(rest, rot_z(M_PI).t()), 1e-6, 1e-6));
+}
+
+TEST(GlobalLocal, RoundTripsRandomPoses) {
+  at::manual_seed(1);
+  const auto local = core::axis_angle_to_matrix(at::randn({5, 24, 3}, at::kDouble));
+  const auto global = local_to_global(local);
+  EXPECT_LT((global_to_local(global) - local).abs().max().item<double>(), 1e-12);
+  // R^g_4 = R^g_1 · R^l_4 = R^l_0 · R^l_1 · R^l_4
+  const auto expected = at::matmul(at::matmul(local.select(1, 0), local.select(1, 1)), local.select(1, 4));
+  EXPECT_LT((global.select(1, 4) - expected).abs().max().item<double>(), 1e-12);
+}
+
+TEST(Lbs, RigidVerticesFollowTheirJoint) {
+  const auto model = testing_body::make_test_body();
+  auto pose = identity_pose(1);
+  pose[0][1].copy_(rot_z(M_PI / 2));
+  const auto tran = at::tensor({0.f, 1.f, 0.f}).reshape({1, 3});
+  const auto posed = pose_body(*model, pose, at::Tensor(), tran, {2 * 4 + 1, 2 * 5 + 1});
+  // Knee vertex = knee + Rz·(0.03,0,0) = (0.45, -0.1, 0) + (0, 0.03, 0), plus tran.
+  EXPECT_NEAR(posed.vertices[0][0][0].item<float>(), 0.45f, 1e-6);
+  EXPECT_NEAR(posed.vertices[0][0][1].item<float>(), -0.07f + 1.f, 1e-6);
+  // Right knee vertex unchanged: (-0.1, -0.45, 0) + (0.03, 0, 0) + tran.
+  EXPECT_NEAR(posed.vertices[0][1][0].item<float>(), -0.07f, 1e-6);
+  EXPECT_NEAR(posed.vertices[0][1][1].item<float>(), -0.45f + 1.f, 1e-6);
+}
+
+TEST(Lbs, BlendedWeightsAverageTheTransforms) {
+  const auto rest = testing_body::test_rest_joints() - testing_body::test_rest_joints()[0];
+  auto pose = identity_pose(1);
+  pose[0][1].copy_(rot_z(M_PI / 2));
+  const auto fk = forward_kinematics(pose, rest);
+  auto weights = at::zeros({1, 24});
+  weights[0][0] = 0.5f;
+  weights[0][1] = 0.5f;
+  const auto v_rest = rest[4].reshape({1, 3});  // the knee's rest position
+  const auto v = lbs(fk, rest, v_rest, weights);
+  // Half of rest knee (0.1,-0.45,0), half of the rotated knee (0.45,-0.1,0).
+  EXPECT_TRUE(at::allclose(v[0][0], at::tensor({0.275f, -0.275f, 0.f}), 1e-6, 1e-6));
+}
+
+TEST(RestShape, UsesStoredJointsWithoutBetasAndRegressorWithBetas) {
+  auto arrays = testing_body::make_test_body_arrays();
+  arrays.rest_joints = arrays.rest_joints + 0.001f;  // stored J differs slightly from the regressor
+  const BodyModel model(arrays);
+  const auto mean = rest_shape(model, at::Tensor());
+  EXPECT_TRUE(at::allclose(mean.joints, testing_body::test_rest_joints() - testing_body::test_rest_joints()[0], 1e-6,
+                           1e-6));
+  EXPECT_TRUE(at::equal(mean.joints[0], at::zeros({3})));
+  auto betas = at::zeros({10});
+  betas[0] = 1.f;
+  const auto shaped = rest_shape(model, betas, {2 * 15 + 1});
+  // β0 stretches y by 10 %: head at y 1.6·1.1 = 1.76, root 0.9·1.1 = 0.99 -> 0.77 above the root.
+  EXPECT_NEAR(shaped.joints[15][1].item<float>(), 0.77f, 1e-5);
+  EXPECT_EQ(shaped.vertices.size(0), 1);
+  EXPECT_NEAR(shaped.vertices[0][1].item<float>(), 0.77f, 1e-5);
+}
+
+}  // namespace
+}  // namespace mp::body

@@ -1,0 +1,7 @@
+set(MP_DATA_TESTS amass_test.cpp synthesis_test.cpp)
+foreach(source motions_test.cpp synthesize_dataset_test.cpp)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${source})
+    list(APPEND MP_DATA_TESTS ${source})
+  endif()
+endforeach()
+mp_test(data SOURCES ${MP_DATA_TESTS} DEPS mp::data)
