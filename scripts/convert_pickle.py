@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/python3
 """Convert pickle-only source files to .npz, with only numpy installed (formats.md §8.3).
 
 Kinds:

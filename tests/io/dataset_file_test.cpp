@@ -89,6 +89,7 @@ TEST(DatasetFile, RejectsMisShapedRecordNamingSequenceAndField) {
 TEST(DatasetFile, ResumeContinuesAndKeepsFinishedSequences) {
   const std::string path = testing::TempDir() + "/dataset_resume.h5";
   fs::remove(path);
+  fs::remove(path + ".tmp");
   DatasetWriterOptions options;
   options.resume = true;
   {
