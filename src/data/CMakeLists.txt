@@ -1,4 +1,5 @@
-set(MP_DATA_SOURCES amass.cpp sensor_set.cpp synthesis.cpp synthesize_dataset.cpp)
+set(MP_DATA_SOURCES amass.cpp sensor_set.cpp synthesis.cpp synthesize_dataset.cpp device_combo.cpp
+                    training_data.cpp)
 foreach(source motions.cpp)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${source})
     list(APPEND MP_DATA_SOURCES ${source})
