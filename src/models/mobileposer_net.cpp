@@ -1,0 +1,34 @@
+// The composite network (method.md §5.6).
+#include "models/mobileposer_net.h"
+
+#include <torch/torch.h>
+
+#include "core/tensor_check.h"
+#include "models/network_sizes.h"
+#include "models/post_process.h"
+
+namespace mp::models {
+
+MobilePoserNetImpl::MobilePoserNetImpl() {
+  pose = register_module("pose", Poser());
+  joints = register_module("joints", Joints());
+  foot_contact = register_module("foot_contact", FootContact());
+  velocity = register_module("velocity", Velocity());
+}
+
+MobilePoserOutput MobilePoserNetImpl::forward(const at::Tensor& imu, const at::Tensor& lengths,
+                                              const LstmState& velocity_state) {
+  MP_CHECK_SHAPE(imu, {-1, -1, kImuInputSize}, "imu input");
+  MobilePoserOutput out;
+  out.joints = joints(imu, lengths).output;
+  const auto joints_imu = torch::cat({out.joints, imu}, -1);
+  out.pose_r6d = pose(joints_imu, lengths).output;
+  out.pose = post_process_pose(out.pose_r6d);
+  out.contact = foot_contact(joints_imu, lengths).output;
+  auto vel = velocity(joints_imu, lengths, velocity_state);
+  out.velocity = vel.output;
+  out.velocity_state = vel.state;
+  return out;
+}
+
+}  // namespace mp::models

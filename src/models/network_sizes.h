@@ -1,0 +1,19 @@
+// Input and output sizes of the MobilePoser networks (method.md §4.3, §5.2). The joint sets
+// themselves are body/joint_sets.h's (data needs them too).
+#pragma once
+
+#include <cstdint>
+
+namespace mp::models {
+
+constexpr int64_t kNumDeviceSlots = 5;  // lw, rw, lp, rp, h (method.md §1.4)
+// Network input per frame: 5×3 acc (/30), then 5×9 row-major orientations (method.md §4.3).
+constexpr int64_t kImuInputSize = 60;
+constexpr int64_t kJointsOutputSize = 72;    // 24 joints × xyz, root at origin, world axes
+constexpr int64_t kPoseOutputSize = 96;      // 16 reduced joints × r6d, global
+constexpr int64_t kContactOutputSize = 2;    // left/right foot logits
+constexpr int64_t kVelocityOutputSize = 72;  // 24 joints × xyz, velocity × 15
+// Input of Poser, FootContact and Velocity: [joints 72, imu 60] (joints first, method.md §5.2).
+constexpr int64_t kJointsImuInputSize = kJointsOutputSize + kImuInputSize;
+
+}  // namespace mp::models

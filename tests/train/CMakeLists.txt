@@ -1,0 +1,1 @@
+mp_test(train SOURCES losses_test.cpp DEPS mp::train)
