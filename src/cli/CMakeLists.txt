@@ -1,4 +1,5 @@
-add_executable(mobileposer main.cpp common.cpp summaries.cpp synth.cpp inspect.cpp body.cpp)
+add_executable(mobileposer main.cpp common.cpp summaries.cpp synth.cpp inspect.cpp body.cpp motions.cpp
+                           bench.cpp demo.cpp)
 target_link_libraries(mobileposer PRIVATE mp::data cxxopts::cxxopts)
 target_include_directories(mobileposer PRIVATE ${PROJECT_SOURCE_DIR}/src)
 set_target_properties(mobileposer PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -3,6 +3,7 @@
 
 #include <cstdio>
 #include <iostream>
+#include <utility>
 
 #include "core/error.h"
 #include "core/log.h"
@@ -38,10 +39,17 @@ bool parse(cxxopts::Options& options, int argc, char** argv, const std::string& 
   try {
     result = options.parse(argc, argv);
   } catch (const cxxopts::exceptions::no_such_option& e) {
-    // cxxopts words it "Option 'fsp' does not exist"; find the raw argument for our message.
+    // cxxopts words it "Option ‘fsp’ does not exist" (curly or straight quotes).
     std::string text = e.what();
-    const auto a = text.find('\''), b = text.rfind('\'');
-    std::string name = (a != std::string::npos && b > a) ? text.substr(a + 1, b - a - 1) : text;
+    std::string name = text;
+    for (const auto& [open, close] : {std::pair<std::string, std::string>{"\u2018", "\u2019"}, {"'", "'"}}) {
+      const auto a = text.find(open);
+      const auto b = a == std::string::npos ? a : text.find(close, a + open.size());
+      if (b != std::string::npos) {
+        name = text.substr(a + open.size(), b - a - open.size());
+        break;
+      }
+    }
     name = (name.size() == 1 ? "-" : "--") + name;
     throw Error::bad_input("unknown option '" + name + "' (see '" + program + " --help')");
   } catch (const cxxopts::exceptions::exception& e) {

@@ -3,6 +3,8 @@
 
 #include <ATen/ATen.h>
 
+#include <cmath>
+
 #include "core/tensor_check.h"
 
 namespace mp::core {
@@ -27,8 +29,52 @@ at::Tensor skew(const at::Tensor& v) {
 
 }  // namespace
 
+namespace {
+
+// Rodrigues per rotation on contiguous memory: the same formula as the tensor path below, without
+// the ~20 tensor ops per call that dominated AMASS conversion (43k rotations took 32 ms).
+template <typename T>
+void rodrigues_kernel(const T* aa, T* out, int64_t count) {
+  for (int64_t k = 0; k < count; ++k, aa += 3, out += 9) {
+    const T x = aa[0], y = aa[1], z = aa[2];
+    const T theta = std::sqrt(x * x + y * y + z * z);
+    if (theta == T(0)) {
+      for (int i = 0; i < 9; ++i) out[i] = (i % 4 == 0) ? T(1) : T(0);
+      continue;
+    }
+    const T ax = x / theta, ay = y / theta, az = z / theta;
+    const T c = std::cos(theta), s = std::sin(theta), v = T(1) - c;
+    out[0] = c + v * ax * ax;
+    out[1] = v * ax * ay - s * az;
+    out[2] = v * ax * az + s * ay;
+    out[3] = v * ay * ax + s * az;
+    out[4] = c + v * ay * ay;
+    out[5] = v * ay * az - s * ax;
+    out[6] = v * az * ax - s * ay;
+    out[7] = v * az * ay + s * ax;
+    out[8] = c + v * az * az;
+  }
+}
+
+}  // namespace
+
 at::Tensor axis_angle_to_matrix(const at::Tensor& axis_angle) {
   check_last(axis_angle, {3}, "axis_angle_to_matrix");
+  if (!axis_angle.requires_grad() && axis_angle.device().is_cpu() &&
+      (axis_angle.scalar_type() == at::kFloat || axis_angle.scalar_type() == at::kDouble)) {
+    const auto input = axis_angle.contiguous();
+    auto sizes = input.sizes().vec();
+    sizes.back() = 3;
+    sizes.push_back(3);
+    auto out = at::empty(sizes, input.options());
+    const int64_t count = input.numel() / 3;
+    if (input.scalar_type() == at::kFloat) {
+      rodrigues_kernel(input.data_ptr<float>(), out.data_ptr<float>(), count);
+    } else {
+      rodrigues_kernel(input.data_ptr<double>(), out.data_ptr<double>(), count);
+    }
+    return out;
+  }
   const auto theta = axis_angle.norm(2, -1, /*keepdim=*/true);  // [...,1]
   const auto safe = at::where(theta > 0, theta, at::ones_like(theta));
   const auto axis = at::where(theta > 0, axis_angle / safe, at::zeros_like(axis_angle));

@@ -144,9 +144,6 @@ SynthSummary synthesize_dataset(const SynthOptions& options) {
   const auto& sensors = sensor_set(options.sensors);
   const auto model = body::BodyModel::load(options.body_model);
   summary.body_model = model->is_builtin() ? "builtin" : options.body_model;
-  if (model->is_builtin()) {
-    core::log_info("synth: no --body-model given: using the built-in body (not SMPL; results differ from SMPL-based data)");
-  }
   sensor_vertices(*model, sensors);  // fails early if the model lacks the sites
 
   auto all_files = find_motion_files(options.amass_dir, options.patterns);
@@ -169,6 +166,9 @@ SynthSummary synthesize_dataset(const SynthOptions& options) {
     throw Error::bad_input(options.amass_dir + ": no motion files (" + patterns + ") found");
   }
 
+  if (model->is_builtin()) {
+    core::log_info("synth: no --body-model given: using the built-in body (not SMPL; results differ from SMPL-based data)");
+  }
   io::DatasetAttributes attributes;
   attributes.fps = options.fps;
   attributes.source = "amass";

@@ -244,7 +244,46 @@ struct DatasetWriter::Impl {
   std::vector<std::string> names;
   std::vector<int64_t> offset_values{0};
   bool closed = false, keep_temp = false;
+  // Sequences not yet on disk. Writing whole chunks at once keeps HDF5 from re-reading and
+  // re-compressing a partial chunk per sequence (10x slower on short clips).
+  std::vector<io::SequenceRecord> pending;
+  int64_t pending_frames = 0;
+  size_t written_sequences = 0;
+
+  void write_pending();
 };
+
+void DatasetWriter::Impl::write_pending() {
+  if (pending.empty()) return;
+  for (const auto& spec : field_specs()) {
+    std::vector<at::Tensor> parts;
+    for (const auto& record : pending) {
+      const std::map<std::string, const at::Tensor*> fields = {
+          {"acc", &record.acc},       {"ori", &record.ori},         {"pose", &record.pose},
+          {"tran", &record.tran},     {"joints", &record.joints},   {"contact", &record.contact},
+          {"present", &record.present}};
+      parts.push_back(*fields.at(spec.name));
+    }
+    const auto block = at::cat(parts, 0).contiguous();
+    append_rows(frames[spec.name].get(), spec.is_u8 ? H5T_NATIVE_UINT8 : H5T_NATIVE_FLOAT, block.data_ptr(),
+                static_cast<hsize_t>(block.size(0)));
+  }
+  // Frames first, then the sequence tables: a file cut off in between still lists only complete
+  // sequences, which is what --resume relies on.
+  const Handle type = string_type();
+  std::vector<const char*> new_names;
+  std::vector<at::Tensor> new_shapes;
+  for (size_t i = written_sequences; i < names.size(); ++i) new_names.push_back(names[i].c_str());
+  for (const auto& record : pending) new_shapes.push_back(record.shape);
+  append_rows(names_dataset.get(), type.get(), new_names.data(), new_names.size());
+  const auto shape_block = at::stack(new_shapes, 0).contiguous();
+  append_rows(shapes.get(), H5T_NATIVE_FLOAT, shape_block.data_ptr<float>(), pending.size());
+  append_rows(offsets.get(), H5T_NATIVE_INT64, offset_values.data() + written_sequences + 1, pending.size());
+  H5Fflush(file.get(), H5F_SCOPE_GLOBAL);
+  written_sequences = names.size();
+  pending.clear();
+  pending_frames = 0;
+}
 
 DatasetWriter::DatasetWriter(const std::string& path, const DatasetAttributes& attributes,
                              const DatasetWriterOptions& options)
@@ -309,6 +348,7 @@ DatasetWriter::DatasetWriter(const std::string& path, const DatasetAttributes& a
     set_rows(m.offsets.get(), sequences + 1);
     set_rows(m.names_dataset.get(), sequences);
     set_rows(m.shapes.get(), sequences);
+    m.written_sequences = sequences;
     return;
   }
   write_string_attribute(root, "format", "mobileposer-dataset");
@@ -338,6 +378,12 @@ DatasetWriter::DatasetWriter(const std::string& path, const DatasetAttributes& a
 DatasetWriter::~DatasetWriter() {
   auto& m = *impl_;
   if (m.closed) return;
+  if (m.keep_temp || core::interrupted()) {
+    try {
+      m.write_pending();  // keep finished sequences for --resume
+    } catch (const std::exception&) {
+    }
+  }
   m.frames.clear();
   m.offsets.reset();
   m.names_dataset.reset();
@@ -367,26 +413,27 @@ void DatasetWriter::append(const SequenceRecord& record) {
   shape = shape.reshape({-1}).to(at::kFloat).contiguous();
   MP_CHECK_INPUT(shape.numel() == 10, record.name + ": shape: expected 10 values, found " +
                                           std::to_string(shape.numel()));
-  // Frames first, then the sequence tables: a file cut off in between still lists only complete
-  // sequences, which is what --resume relies on.
-  for (const auto& spec : field_specs()) {
-    append_rows(m.frames[spec.name].get(), spec.is_u8 ? H5T_NATIVE_UINT8 : H5T_NATIVE_FLOAT,
-                ready[spec.name].data_ptr(), static_cast<hsize_t>(n));
-  }
-  const Handle type = string_type();
-  const char* name = record.name.c_str();
-  append_rows(m.names_dataset.get(), type.get(), &name, 1);
-  append_rows(m.shapes.get(), H5T_NATIVE_FLOAT, shape.data_ptr<float>(), 1);
-  const int64_t end = m.offset_values.back() + n;
-  append_rows(m.offsets.get(), H5T_NATIVE_INT64, &end, 1);
-  m.offset_values.push_back(end);
+  io::SequenceRecord ready_record;
+  ready_record.name = record.name;
+  ready_record.acc = ready["acc"];
+  ready_record.ori = ready["ori"];
+  ready_record.pose = ready["pose"];
+  ready_record.tran = ready["tran"];
+  ready_record.joints = ready["joints"];
+  ready_record.contact = ready["contact"];
+  ready_record.present = ready["present"];
+  ready_record.shape = shape;
+  m.pending.push_back(std::move(ready_record));
+  m.pending_frames += n;
+  m.offset_values.push_back(m.offset_values.back() + n);
   m.names.push_back(record.name);
-  H5Fflush(m.file.get(), H5F_SCOPE_GLOBAL);
+  if (m.pending_frames >= m.options.chunk_frames) m.write_pending();
 }
 
 void DatasetWriter::close() {
   auto& m = *impl_;
   if (m.closed) return;
+  m.write_pending();
   m.frames.clear();
   m.offsets.reset();
   m.names_dataset.reset();

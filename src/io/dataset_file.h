@@ -56,7 +56,8 @@ class DatasetWriter {
 
   // Names already in the file (resume).
   const std::vector<std::string>& names() const;
-  // Validates shapes ("<name>: acc: expected ..."), appends and flushes.
+  // Validates shapes ("<name>: acc: expected ..."); buffered and written a chunk at a time
+  // (chunk_frames), each write followed by a flush, so an interrupted file is consistent.
   void append(const SequenceRecord& record);
   void close();  // renames <path>.tmp -> <path>
   int64_t num_frames() const;

@@ -107,3 +107,47 @@ TEST(RestShape, UsesStoredJointsWithoutBetasAndRegressorWithBetas) {
 
 }  // namespace
 }  // namespace mp::body
+
+namespace mp::body {
+namespace {
+
+// The no-gradient kernel and the differentiable tensor path must agree.
+TEST(ForwardKinematics, FastKernelMatchesDifferentiablePath) {
+  at::manual_seed(4);
+  const auto local = core::axis_angle_to_matrix(at::randn({7, 24, 3}, at::kDouble));
+  const auto rest = at::randn({24, 3}, at::kDouble);
+  const auto tran = at::randn({7, 3}, at::kDouble);
+  const auto fast = forward_kinematics(local, rest, tran);
+  const auto slow = forward_kinematics(local.clone().requires_grad_(true), rest, tran);
+  EXPECT_LT((fast.joints - slow.joints).abs().max().item<double>(), 1e-12);
+  EXPECT_LT((fast.global_rot - slow.global_rot).abs().max().item<double>(), 1e-12);
+  const auto aa = at::randn({50, 3}, at::kDouble);
+  EXPECT_LT((core::axis_angle_to_matrix(aa) - core::axis_angle_to_matrix(aa.clone().requires_grad_(true)))
+                .abs().max().item<double>(),
+            1e-12);
+}
+
+}  // namespace
+}  // namespace mp::body
+
+namespace mp::body {
+namespace {
+
+TEST(Lbs, FastKernelMatchesDifferentiablePath) {
+  at::manual_seed(6);
+  const auto local = core::axis_angle_to_matrix(at::randn({4, 24, 3}, at::kDouble));
+  const auto rest = at::randn({24, 3}, at::kDouble);
+  const auto fk = forward_kinematics(local, rest, at::randn({4, 3}, at::kDouble));
+  const auto vertices = at::randn({6, 3}, at::kDouble);
+  auto weights = at::rand({6, 24}, at::kDouble) * (at::rand({6, 24}, at::kDouble) > 0.7);
+  weights[0].zero_();
+  weights[0][3] = 1.0;
+  weights = weights / weights.sum(1, true);
+  const auto fast = lbs(fk, rest, vertices, weights);
+  KinematicsResult grad_fk{fk.global_rot.clone().requires_grad_(true), fk.joints};
+  const auto slow = lbs(grad_fk, rest, vertices, weights);
+  EXPECT_LT((fast - slow).abs().max().item<double>(), 1e-12);
+}
+
+}  // namespace
+}  // namespace mp::body

@@ -1,0 +1,40 @@
+// `mobileposer bench <what>`: performance figures as a table (or --json).
+#include <iostream>
+
+#include "cli/commands.h"
+#include "cli/common.h"
+#include "core/error.h"
+#include "core/runtime.h"
+#include "data/synth_benchmark.h"
+
+namespace mp::cli {
+
+int run_bench(int argc, char** argv) {
+  auto options = make_options("bench", "Print performance figures: mean ± sd over repetitions after a warm-up,\n"
+                                       "with the machine and thread count. WHAT: synth.");
+  options.add_options()
+      ("what", "what to measure: synth", cxxopts::value<std::string>())
+      ("json", "print one JSON object whose keys carry their units")
+      ("repetitions", "timed repetitions per figure", cxxopts::value<int>()->default_value("5"))
+      ("duration-scale", "synth: scale of the generated motion library", cxxopts::value<double>()->default_value("1"));
+  options.parse_positional({"what"});
+  options.positional_help("WHAT");
+  cxxopts::ParseResult result;
+  if (!parse(options, argc, argv, "mobileposer bench synth --json", result)) return 0;
+  apply_common(result);
+  if (!result.count("what")) throw Error::bad_input("bench: say what to measure (synth); see 'mobileposer bench --help'");
+  const std::string what = result["what"].as<std::string>();
+  core::BenchmarkReport report;
+  if (what == "synth") {
+    data::SynthBenchmarkOptions opts;
+    opts.repetitions = result["repetitions"].as<int>();
+    opts.duration_scale = result["duration-scale"].as<double>();
+    report = data::benchmark_synth(opts);
+  } else {
+    throw Error::bad_input("bench: unknown benchmark '" + what + "' (known: synth)");
+  }
+  std::cout << (result.count("json") ? report.json() : report.markdown());
+  return 0;
+}
+
+}  // namespace mp::cli

@@ -1,0 +1,70 @@
+// Benchmark report formatting.
+#include "core/benchmark.h"
+
+#include <cmath>
+#include <cstdio>
+#include <numeric>
+#include <sstream>
+
+namespace mp::core {
+namespace {
+std::string number(double v) {
+  char buffer[64];
+  if (std::abs(v) >= 100) {
+    std::snprintf(buffer, sizeof buffer, "%.0f", v);
+  } else if (std::abs(v) >= 1) {
+    std::snprintf(buffer, sizeof buffer, "%.2f", v);
+  } else {
+    std::snprintf(buffer, sizeof buffer, "%.4f", v);
+  }
+  return buffer;
+}
+std::string escape(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    if (c == '"' || c == '\\') out += '\\';
+    if (c == '\n') {
+      out += "\\n";
+      continue;
+    }
+    out += c;
+  }
+  return out;
+}
+}  // namespace
+
+double BenchmarkFigure::mean() const {
+  return samples.empty() ? NAN : std::accumulate(samples.begin(), samples.end(), 0.0) / samples.size();
+}
+
+double BenchmarkFigure::sd() const {
+  if (samples.size() < 2) return 0;
+  const double m = mean();
+  double sum = 0;
+  for (double s : samples) sum += (s - m) * (s - m);
+  return std::sqrt(sum / static_cast<double>(samples.size() - 1));
+}
+
+std::string BenchmarkReport::markdown() const {
+  std::ostringstream out;
+  out << title << " — " << machine << "\n\n| figure | mean ± sd | unit | runs | target |\n|---|---|---|---|---|\n";
+  for (const auto& f : figures) {
+    out << "| " << f.name << " | " << number(f.mean()) << " ± " << number(f.sd()) << " | " << f.unit << " | "
+        << f.samples.size() << " | " << (f.target.empty() ? "" : f.target) << " |\n";
+  }
+  if (!notes.empty()) out << "\n" << notes << "\n";
+  return out.str();
+}
+
+std::string BenchmarkReport::json() const {
+  std::ostringstream out;
+  out.precision(10);
+  out << "{\"title\": \"" << escape(title) << "\", \"machine\": \"" << escape(machine) << "\"";
+  for (const auto& f : figures) {
+    out << ", \"" << escape(f.key) << "\": " << f.mean() << ", \"" << escape(f.key) << "_sd\": " << f.sd();
+  }
+  out << "}\n";
+  return out.str();
+}
+
+}  // namespace mp::core

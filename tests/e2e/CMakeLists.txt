@@ -1,0 +1,8 @@
+set(MP_E2E_TESTS synth_e2e_test.cpp)
+foreach(source motions_e2e_test.cpp body_e2e_test.cpp convert_pickle_test.cpp)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${source})
+    list(APPEND MP_E2E_TESTS ${source})
+  endif()
+endforeach()
+mp_test(e2e SOURCES ${MP_E2E_TESTS} DEPS mp::data)
+add_dependencies(e2e_tests mobileposer)
