@@ -1,5 +1,5 @@
 set(MP_DATA_SOURCES amass.cpp sensor_set.cpp synthesis.cpp synthesize_dataset.cpp device_combo.cpp
-                    training_data.cpp)
+                    training_data.cpp synth_benchmark.cpp)
 foreach(source motions.cpp)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${source})
     list(APPEND MP_DATA_SOURCES ${source})

@@ -34,7 +34,8 @@ TEST(Sha256, MatchesFipsVectorForOneMillionA) {
 }
 
 TEST(Sha256, GivesTheSameDigestForAnySplitOfTheInput) {
-  const std::string text = "abcdbcdecdefdefgefghfghighijhijkijkljklmklmnlmnomnopnopq0123456789abcdefgh";
+  const std::string text =
+      "abcdbcdecdefdefgefghfghighijhijkijkljklmklmnlmnomnopnopq0123456789abcdefgh";
   const std::string whole = hash_of(text);
   for (size_t split = 0; split <= text.size(); split += 7) {
     Sha256 hash;
