@@ -50,7 +50,8 @@ NUMPY_ALLOWED = {
     ("numpy._core.numeric", "_frombuffer"),
 }
 BUILTINS_ALLOWED = {("copy_reg", "_reconstructor"), ("copyreg", "_reconstructor"),
-                    ("__builtin__", "object"), ("builtins", "object")}
+                    ("__builtin__", "object"), ("builtins", "object"),
+                    ("_codecs", "encode")}  # protocol-2 pickles from Python 3 encode bytes this way
 
 
 class SafeUnpickler(pickle.Unpickler):
@@ -58,7 +59,9 @@ class SafeUnpickler(pickle.Unpickler):
         if (module, name) in NUMPY_ALLOWED:
             return getattr(sys.modules[module] if module in sys.modules else __import__(module, fromlist=[name]), name)
         if (module, name) in BUILTINS_ALLOWED:
-            return object if name == "object" else __import__("copyreg")._reconstructor
+            if name == "object":
+                return object
+            return __import__("codecs").encode if name == "encode" else __import__("copyreg")._reconstructor
         return make_standin(module, name)
 
 

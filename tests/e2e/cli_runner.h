@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -29,6 +30,7 @@ inline std::string read_text(const std::string& path) {
 
 // `args` is appended to the binary path as is (the caller quotes).
 inline CommandResult run_cli(const std::string& args, const std::string& scratch) {
+  std::filesystem::create_directories(scratch);
   const std::string out = scratch + "/.stdout", err = scratch + "/.stderr";
   const std::string command = binary() + " " + args + " >" + out + " 2>" + err + " </dev/null";
   const int status = std::system(command.c_str());
