@@ -133,25 +133,50 @@ std::shared_ptr<const BodyModel> BodyModel::load_npz(const std::string& path) {
     const int64_t joints = kintree.size(1);
     MP_CHECK_INPUT(joints >= kNumJoints, "kintree_table: expected at least 24 joints, found " +
                                              std::to_string(joints));
-    // SMPL+H/SMPL-X files carry 52+ joints; their first 24 rows/columns are the SMPL body joints
-    // except 22/23 (hands), whose rows still regress hand positions (formats.md §2.5).
-    if (a.j_regressor.dim() == 2 && a.j_regressor.size(0) == joints && joints != kNumJoints) {
-      a.j_regressor = a.j_regressor.narrow(0, 0, kNumJoints);
-    }
-    if (a.weights.dim() == 2 && a.weights.size(1) == joints && joints != kNumJoints) {
-      // Weights of finger joints go to their SMPL-24 ancestor so skinning stays a partition of unity.
-      auto w = a.weights.narrow(1, 0, kNumJoints).clone();
-      const auto parents = kintree[0];
-      for (int64_t j = kNumJoints; j < joints; ++j) {
-        int64_t anc = j;
-        while (anc >= kNumJoints) anc = parents[anc].item<int64_t>();
-        w.select(1, anc) += a.weights.select(1, j);
+    // SMPL+H (52) / SMPL-X (55) files: SMPL joint 22 <- the first joint hanging off the left
+    // wrist (20), SMPL 23 <- the first off the right wrist (21), as the pose mapping of
+    // method.md §2.3 (SMPL+H 22 and 37); other extra joints' skinning weights go to the hand
+    // joint of their wrist, or to their nearest body ancestor (SMPL-X jaw and eyes -> head).
+    std::vector<int64_t> source_joint(kNumJoints);
+    for (int i = 0; i < kNumJoints; ++i) source_joint[i] = i;
+    std::vector<int64_t> file_parents(joints);
+    for (int64_t j = 0; j < joints; ++j) file_parents[j] = j == 0 ? -1 : kintree[0][j].item<int64_t>();
+    if (joints > kNumJoints) {
+      for (int hand = 0; hand < 2; ++hand) {
+        for (int64_t j = 22; j < joints; ++j) {
+          if (file_parents[j] == 20 + hand) {
+            source_joint[22 + hand] = j;
+            break;
+          }
+        }
       }
-      a.weights = w;
+      for (int64_t j = 0; j < joints; ++j) {
+        MP_CHECK_INPUT(file_parents[j] < j, "kintree_table: joint " + std::to_string(j) + " has parent " +
+                                                std::to_string(file_parents[j]) + "; parents must come first");
+      }
+      const auto rows = at::tensor(source_joint, at::kLong);
+      if (a.j_regressor.dim() == 2 && a.j_regressor.size(0) == joints) a.j_regressor = a.j_regressor.index_select(0, rows);
+      if (a.weights.dim() == 2 && a.weights.size(1) == joints) {
+        auto w = at::zeros({a.weights.size(0), kNumJoints}, a.weights.options());
+        for (int64_t j = 0; j < joints; ++j) {
+          int64_t target = j;
+          if (j >= 22) {
+            int64_t anc = j;
+            while (anc >= 22 && file_parents[anc] != 20 && file_parents[anc] != 21) anc = file_parents[anc];
+            target = anc >= 22 ? 22 + (file_parents[anc] - 20) : anc;
+          }
+          w.select(1, target) += a.weights.select(1, j);
+        }
+        a.weights = w;
+      }
     }
     if (npz.has("J")) {
       auto stored = npz.float_tensor("J");
-      if (stored.dim() == 2 && stored.size(0) >= kNumJoints) a.rest_joints = stored.narrow(0, 0, kNumJoints);
+      if (stored.dim() == 2 && stored.size(0) == joints) {
+        a.rest_joints = stored.index_select(0, at::tensor(source_joint, at::kLong));
+      } else {
+        a.rest_joints = stored;  // validated (and rejected if mis-shaped) by the constructor
+      }
     }
     if (npz.has("posedirs")) a.posedirs = npz.float_tensor("posedirs");
     if (npz.has("mp_sensor_site_names") && npz.has("mp_sensor_site_vertices")) {
@@ -162,7 +187,7 @@ std::shared_ptr<const BodyModel> BodyModel::load_npz(const std::string& path) {
       for (size_t i = 0; i < names.size(); ++i) a.sensor_sites[names[i]] = ids[static_cast<int64_t>(i)].item<int64_t>();
     }
     for (int i = 0; i < kNumJoints; ++i) {
-      a.parents[i] = i == 0 ? -1 : static_cast<int>(kintree[0][i].item<int64_t>());
+      a.parents[i] = i == 0 ? -1 : static_cast<int>(file_parents[source_joint[i]]);
     }
     a.sha256 = file_sha256(path);
     return std::make_shared<const BodyModel>(std::move(a));

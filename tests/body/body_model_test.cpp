@@ -6,6 +6,7 @@
 
 #include "body/test_body.h"
 #include "core/error.h"
+#include "io/npz.h"
 
 namespace mp::body {
 namespace {
@@ -62,6 +63,61 @@ TEST(BodyModel, NpzRoundTripKeepsArraysAndSites) {
 TEST(BodyModel, LoadNpzNamesMissingArrays) {
   const std::string path = testing::TempDir() + "/missing_file_xyz.npz";
   EXPECT_THROW(BodyModel::load_npz(path), Error);
+}
+
+}  // namespace
+}  // namespace mp::body
+
+namespace mp::body {
+namespace {
+
+// AMASS's SMPL+H model.npz: 52 joints; the first 24 rows of the regressor are used and finger
+// weights are folded into their SMPL-24 ancestor (the wrist), so skinning stays a partition of 1.
+TEST(BodyModel, ReadsSmplhLayoutUsingTheFirst24Joints) {
+  const auto base = testing_body::make_test_body_arrays();
+  const std::string path = testing::TempDir() + "/smplh_model.npz";
+  {
+    io::NpzWriter npz(path);
+    npz.add("v_template", base.v_template);
+    npz.add("shapedirs", at::zeros({48, 3, 16}));
+    auto regressor = at::zeros({52, 48});
+    regressor.narrow(0, 0, 23).copy_(base.j_regressor.narrow(0, 0, 23));
+    regressor[37].copy_(base.j_regressor[23]);
+    npz.add("J_regressor", regressor);
+    auto weights = at::zeros({48, 52});
+    weights.narrow(1, 0, 24).copy_(base.weights);
+    // Vertex 41 (left wrist) gives half its weight to a left finger tip (joint 30); SMPL+H's
+    // right index base (37) regresses where SMPL's right hand (23) is.
+    weights[41][20] = 0.5f;
+    weights[41][30] = 0.5f;
+    weights.select(1, 37).copy_(weights.select(1, 23));
+    weights.select(1, 23).zero_();
+    npz.add("weights", weights);
+    // SMPL+H tree: body 0-21 as SMPL; five 3-joint fingers per hand, left 22-36 off joint 20,
+    // right 37-51 off joint 21 (formats.md §1.5).
+    std::vector<int64_t> kintree(2 * 52);
+    for (int i = 0; i < 22; ++i) kintree[i] = smpl_parents()[i];
+    for (int i = 22; i < 52; ++i) kintree[i] = (i - 22) % 3 == 0 ? (i < 37 ? 20 : 21) : i - 1;
+    for (int i = 0; i < 52; ++i) kintree[52 + i] = i;
+    npz.add("kintree_table", at::tensor(kintree).reshape({2, 52}));
+    npz.add("f", base.faces);
+    npz.add("posedirs", at::zeros({48, 3, 459}));
+    npz.close();
+  }
+  const auto model = BodyModel::load_npz(path);
+  EXPECT_EQ(model->j_regressor().sizes(), (std::vector<int64_t>{24, 48}));
+  EXPECT_EQ(model->weights().sizes(), (std::vector<int64_t>{48, 24}));
+  EXPECT_FLOAT_EQ(model->weights()[41][20].item<float>(), 0.5f);  // wrist keeps its half
+  EXPECT_FLOAT_EQ(model->weights()[41][22].item<float>(), 0.5f);  // the finger's half -> left hand
+  EXPECT_TRUE(at::equal(model->weights(), [&] {
+    auto w = base.weights.clone();
+    w[41][20] = 0.5f;
+    w[41][22] = 0.5f;
+    return w;
+  }()));
+  EXPECT_TRUE(at::equal(model->j_regressor(), base.j_regressor));
+  EXPECT_EQ(model->shapedirs().size(2), 10);
+  EXPECT_EQ(model->parents(), smpl_parents());
 }
 
 }  // namespace

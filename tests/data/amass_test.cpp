@@ -146,3 +146,32 @@ TEST(ReadAmassNpz, WriteReadRoundTrip) {
 
 }  // namespace
 }  // namespace mp::data
+
+namespace mp::data {
+namespace {
+
+TEST(ReadAmassNpz, ReadsSmplxStageIIFilesBySeparateArrays) {
+  const std::string path = testing::TempDir() + "/clip_stageii.npz";
+  {
+    io::NpzWriter npz(path);
+    npz.add("root_orient", at::full({4, 3}, 0.1, at::kDouble));
+    npz.add("pose_body", at::full({4, 63}, 0.2, at::kDouble));
+    auto hands = at::zeros({4, 90}, at::kDouble);
+    hands.narrow(1, 0, 3).fill_(0.3);   // left index base -> SMPL 22
+    hands.narrow(1, 45, 3).fill_(0.4);  // right index base -> SMPL 23
+    npz.add("pose_hand", hands);
+    npz.add("trans", at::zeros({4, 3}, at::kDouble));
+    npz.add("betas", at::zeros({16}, at::kDouble));
+    npz.add("mocap_frame_rate", at::scalar_tensor(120.0, at::kDouble));
+    npz.close();
+  }
+  const auto m = read_amass_npz(path);
+  EXPECT_DOUBLE_EQ(m.poses[0][0].item<double>(), 0.1);
+  EXPECT_DOUBLE_EQ(m.poses[0][3 * 21].item<double>(), 0.2);
+  EXPECT_DOUBLE_EQ(m.poses[0][3 * 22].item<double>(), 0.3);
+  EXPECT_DOUBLE_EQ(m.poses[0][3 * 37].item<double>(), 0.4);
+  EXPECT_DOUBLE_EQ(m.mocap_framerate, 120);
+}
+
+}  // namespace
+}  // namespace mp::data
