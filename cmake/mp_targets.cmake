@@ -40,7 +40,8 @@ function(mp_test name)
   target_link_libraries(${name}_tests PRIVATE ${A_DEPS} GTest::gtest GTest::gtest_main)
   target_include_directories(${name}_tests PRIVATE ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}/tests)
   mp_warnings(${name}_tests)
-  target_compile_definitions(${name}_tests PRIVATE MP_DEFAULT_BINARY="${PROJECT_BINARY_DIR}/mobileposer")
+  target_compile_definitions(${name}_tests PRIVATE MP_DEFAULT_BINARY="${PROJECT_BINARY_DIR}/mobileposer"
+                             MP_SOURCE_DIR_FALLBACK="${PROJECT_SOURCE_DIR}")
   # One ctest entry per executable: each test process loads LibTorch (~0.5 s), so per-test
   # registration would spend most of the suite's time starting processes.
   add_test(NAME ${name} COMMAND ${name}_tests --gtest_brief=1)

@@ -1,0 +1,616 @@
+// Per-frame optimizer (physics.md §4, §8.4) and its options (§4.3, method.md D18). The QP is solved
+// in z = [q̈; λ] with τ eliminated exactly: τ = M·q̈ + h − Jcᵀ·λ, so the equation of motion
+// disappears and only the friction and velocity inequalities remain.
+//
+// Gains at 30 fps (why the defaults differ from D18(b)'s literal "PIP's other gains"): one
+// semi-implicit Euler step of the angle servo q̈ = kp·e − kd·q̇ maps (e, ė·Δt) by a matrix with
+// determinant 1 − kd·Δt and trace 2 − kp·Δt² − kd·Δt. PIP at 60 fps has kd·Δt = 1 and
+// kp·Δt² = 0.667: eigenvalues 0 and 0.333, a well-damped filter. The same gains at 30 fps give
+// kd·Δt = 2 and kp·Δt² = 2.67: eigenvalues 0.33 and −3.0, i.e. divergence of the DoFs that only the
+// angle PD drives (feet, hands), and the velocity servo v⁺ = (1 − kd·Δt)·v + kd·Δt·v̂ = 2v̂ − v
+// never settles. Scaling kp by (Δt_PIP/Δt)² and kd by Δt_PIP/Δt keeps PIP's per-frame eigenvalues
+// at any frame rate.
+#include "physics/optimizer.h"
+
+#include <cmath>
+#include <limits>
+#include <sstream>
+#include <vector>
+
+#include "core/config.h"
+#include "core/error.h"
+#include "core/log.h"
+#include "physics/euler.h"
+
+namespace mp::physics {
+
+const std::array<int, 16> kContactTestJoints{1,  2,  3,  4,  5,  6,  9,  16,
+                                             17, 15, 18, 19, 22, 23, 10, 11};
+const std::array<int, 20> kLinearTrackedJoints{0,  1,  2,  3,  4,  5,  6,  7,  8,  9,
+                                               12, 13, 14, 15, 16, 17, 18, 19, 20, 21};
+
+namespace {
+
+constexpr int kNv = kNumCharacterDofs;
+constexpr std::array<int, 2> kFootJoints{10, 11};  // left, right: contact logits 0, 1
+static_assert(kMaxContactPoints == 4 * static_cast<int>(kContactTestJoints.size()),
+              "4 points per test body");
+constexpr int kMaxUnknowns = kNv + 3 * kMaxContactPoints;
+// 4 friction rows per point, 6 box rows per non-foot test body and per foot.
+constexpr int kMaxInequalities =
+    4 * kMaxContactPoints + 6 * static_cast<int>(kContactTestJoints.size());
+constexpr double kPipDeltaTLiteral = 0.0166667;  // PIP's parameter file (physics.md §4.3)
+
+bool is_foot(int joint) { return joint == kFootJoints[0] || joint == kFootJoints[1]; }
+
+void pose_to_q_into(const CharacterModel& model, const Pose& pose, Eigen::Ref<Eigen::VectorXd> q) {
+  q.head<3>().setZero();
+  for (int j = 0; j < kNumSmplJoints; ++j) {
+    const Eigen::Vector3d angles = matrix_to_euler_xyz(pose[static_cast<size_t>(j)]);
+    for (int a = 0; a < 3; ++a) q[model.joint_first_dof(j) + a] = wrap_angle(angles[a]);
+  }
+}
+
+std::string format_value(double value) {
+  std::ostringstream out;
+  out << value;
+  return out.str();
+}
+
+}  // namespace
+
+OptimizerOptions OptimizerOptions::pip_compat() {
+  OptimizerOptions o;
+  o.delta_t = kPipDeltaTLiteral;
+  o.floor_y = -0.87;
+  o.kp_angular = 2400;
+  o.kd_angular = 60;
+  o.kp_linear = 3600;
+  o.kd_linear = 60;
+  o.reset_per_sequence = false;
+  o.global_joint_velocity = false;
+  o.physics_translation = TranslationSource::kFused;
+  return o;
+}
+
+double OptimizerOptions::effective_delta_t() const { return delta_t ? *delta_t : 1.0 / fps; }
+double OptimizerOptions::effective_kp_angular() const {
+  const double ratio = kPipDeltaT / effective_delta_t();
+  return kp_angular ? *kp_angular : 2400 * ratio * ratio;
+}
+double OptimizerOptions::effective_kd_angular() const {
+  return kd_angular ? *kd_angular : 60 * kPipDeltaT / effective_delta_t();
+}
+double OptimizerOptions::effective_kd_linear() const {
+  return kd_linear ? *kd_linear : 60 * kPipDeltaT / effective_delta_t();
+}
+double OptimizerOptions::effective_kp_linear() const {
+  return kp_linear ? *kp_linear : effective_kd_linear() / effective_delta_t();
+}
+double OptimizerOptions::effective_floor_y(const CharacterModel& model) const {
+  if (floor_y) return *floor_y;
+  MP_CHECK(model.has_smpl_joints(), "floor_y from the rest pose needs a character model");
+  return std::min(model.rest_joints()(kFootJoints[0], 1), model.rest_joints()(kFootJoints[1], 1));
+}
+
+void OptimizerOptions::validate() const {
+  auto fail = [](const std::string& field, double value, const std::string& rule) {
+    throw Error::bad_input("physics." + field + " = " + format_value(value) + ": " + rule);
+  };
+  auto positive = [&](const std::string& field, double value) {
+    if (!(value > 0) || !std::isfinite(value)) fail(field, value, "must be finite and > 0");
+  };
+  auto non_negative = [&](const std::string& field, double value) {
+    if (!(value >= 0) || !std::isfinite(value)) fail(field, value, "must be finite and >= 0");
+  };
+  positive("fps", fps);
+  if (delta_t && !(*delta_t > 0 && *delta_t <= 0.1)) {
+    fail("delta_t", *delta_t, "must be in (0, 0.1] s");
+  }
+  if (floor_y && !std::isfinite(*floor_y)) fail("floor_y", *floor_y, "must be finite");
+  for (const auto& [name, value] :
+       {std::pair<const char*, const std::optional<double>*>{"kp_angular", &kp_angular},
+        {"kd_angular", &kd_angular},
+        {"kp_linear", &kp_linear},
+        {"kd_linear", &kd_linear}}) {
+    if (*value) non_negative(name, **value);
+  }
+  non_negative("coeff_jvel", coeff_jvel);
+  // Strict convexity of the unreduced QP needs positive weights on λ and τ (physics.md §4.8).
+  positive("coeff_lambda", coeff_lambda);
+  positive("coeff_virtual", coeff_virtual);
+  positive("coeff_tau", coeff_tau);
+  positive("friction_mu", friction_mu);
+  non_negative("support_half_side_m", support_half_side_m);
+  non_negative("foot_contact_margin_m", foot_contact_margin_m);
+  positive("min_contact_height_m", min_contact_height_m);
+  non_negative("nonfoot_max_slide_mps", nonfoot_max_slide_mps);
+  non_negative("nonfoot_max_rise_mps", nonfoot_max_rise_mps);
+  if (!(foot_prob_pin > 0 && foot_prob_pin <= 1)) {
+    fail("foot_prob_pin", foot_prob_pin, "must be in (0, 1]");
+  }
+  if (!(foot_prob_clamp > 0 && foot_prob_clamp < foot_prob_pin)) {
+    fail("foot_prob_clamp", foot_prob_clamp, "must be in (0, foot_prob_pin)");
+  }
+  non_negative("foot_bound_eps_mps", foot_bound_eps_mps);
+  positive("blowup_norm", blowup_norm);
+  if (max_qp_iterations < 1) fail("max_qp_iterations", max_qp_iterations, "must be >= 1");
+  positive("vel_scale", vel_scale);
+}
+
+const std::vector<std::string>& OptimizerOptions::config_keys() {
+  // clang-format off
+  static const std::vector<std::string> keys{
+      "compat", "fps", "delta_t", "floor_y", "kp_angular", "kd_angular", "kp_linear", "kd_linear",
+      "coeff_jvel", "coeff_lambda", "coeff_virtual", "coeff_tau", "friction_mu",
+      "support_half_side_m", "foot_contact_margin_m", "min_contact_height_m",
+      "nonfoot_max_slide_mps", "nonfoot_max_rise_mps", "foot_prob_pin", "foot_prob_clamp",
+      "foot_bound_eps_mps", "blowup_norm", "max_qp_iterations", "reset_per_sequence",
+      "physics_translation", "global_joint_velocity", "vel_scale"};
+  // clang-format on
+  return keys;
+}
+
+OptimizerOptions OptimizerOptions::from_config(const core::Config& config, bool compat) {
+  config.check_known_keys("physics", config_keys());
+  const std::string prefix = "physics.";
+  compat = config.get_bool(prefix + "compat", compat);
+  OptimizerOptions o = compat ? OptimizerOptions::pip_compat() : OptimizerOptions();
+  auto read = [&](const char* key, double& field) {
+    field = config.get_double(prefix + key, field);
+  };
+  // Optional values: a number, or "auto" for the derived default.
+  auto read_optional = [&](const char* key, std::optional<double>& field) {
+    const auto it = config.entries().find(prefix + key);
+    if (it == config.entries().end()) return;
+    if (it->second.type == core::Config::Value::Type::kString && it->second.string == "auto") {
+      field.reset();
+    } else {
+      field = config.get_double(prefix + key, 0);
+    }
+  };
+  read("fps", o.fps);
+  read_optional("delta_t", o.delta_t);
+  read_optional("floor_y", o.floor_y);
+  read_optional("kp_angular", o.kp_angular);
+  read_optional("kd_angular", o.kd_angular);
+  read_optional("kp_linear", o.kp_linear);
+  read_optional("kd_linear", o.kd_linear);
+  read("coeff_jvel", o.coeff_jvel);
+  read("coeff_lambda", o.coeff_lambda);
+  read("coeff_virtual", o.coeff_virtual);
+  read("coeff_tau", o.coeff_tau);
+  read("friction_mu", o.friction_mu);
+  read("support_half_side_m", o.support_half_side_m);
+  read("foot_contact_margin_m", o.foot_contact_margin_m);
+  read("min_contact_height_m", o.min_contact_height_m);
+  read("nonfoot_max_slide_mps", o.nonfoot_max_slide_mps);
+  read("nonfoot_max_rise_mps", o.nonfoot_max_rise_mps);
+  read("foot_prob_pin", o.foot_prob_pin);
+  read("foot_prob_clamp", o.foot_prob_clamp);
+  read("foot_bound_eps_mps", o.foot_bound_eps_mps);
+  read("blowup_norm", o.blowup_norm);
+  read("vel_scale", o.vel_scale);
+  o.max_qp_iterations =
+      static_cast<int>(config.get_int(prefix + "max_qp_iterations", o.max_qp_iterations));
+  o.reset_per_sequence = config.get_bool(prefix + "reset_per_sequence", o.reset_per_sequence);
+  o.global_joint_velocity =
+      config.get_bool(prefix + "global_joint_velocity", o.global_joint_velocity);
+  if (config.has(prefix + "physics_translation")) {
+    const std::string source = config.get_string(prefix + "physics_translation", "");
+    if (source == "fused") {
+      o.physics_translation = TranslationSource::kFused;
+    } else if (source == "physics") {
+      o.physics_translation = TranslationSource::kPhysics;
+    } else {
+      throw Error::bad_input(
+          config.entries().at(prefix + "physics_translation").where +
+          ": physics.physics_translation: unknown source; expected 'fused' or 'physics', found '" +
+          source + "'");
+    }
+  }
+  try {
+    o.validate();
+  } catch (const Error& e) {
+    // Name the config line of the offending key: the message starts with "physics.<field> =".
+    const std::string message = e.what();
+    const auto end = message.find(" =");
+    const auto it = end == std::string::npos ? config.entries().end()
+                                             : config.entries().find(message.substr(0, end));
+    if (it == config.entries().end()) throw;
+    throw Error::bad_input(it->second.where + ": " + message);
+  }
+  return o;
+}
+
+double foot_velocity_bound(double contact_probability, const OptimizerOptions& options) {
+  return -std::log(std::min(contact_probability, options.foot_prob_clamp) / options.foot_prob_pin);
+}
+
+JointVelocities physics_joint_velocity(const JointVelocities& v_hat,
+                                       const OptimizerOptions& options) {
+  JointVelocities out = options.vel_scale * v_hat;
+  if (options.global_joint_velocity) {
+    // D18(a): MobilePoser's non-root velocities are root-relative; PIP expects global ones.
+    for (int j = 1; j < kNumSmplJoints; ++j) out.row(j) += options.vel_scale * v_hat.row(0);
+  }
+  return out;
+}
+
+Eigen::VectorXd pose_to_q(const CharacterModel& model, const Pose& pose) {
+  Eigen::VectorXd q(kNv);
+  pose_to_q_into(model, pose, q);
+  return q;
+}
+
+Pose q_to_pose(const CharacterModel& model, const Eigen::VectorXd& q) {
+  Pose pose;
+  for (int j = 0; j < kNumSmplJoints; ++j) {
+    pose[static_cast<size_t>(j)] = euler_xyz_to_matrix(q.segment<3>(model.joint_first_dof(j)));
+  }
+  return pose;
+}
+
+PhysicsState::PhysicsState(const PhysicsOptimizer& optimizer)
+    : q_(Eigen::VectorXd::Zero(kNv)),
+      qd_(Eigen::VectorXd::Zero(kNv)),
+      q_target_(Eigen::VectorXd::Zero(kNv)),
+      data_(optimizer.model()),
+      point_jacobian_(3, kNv),
+      tau_rows_(kNv, kMaxUnknowns),
+      coupling_(kNv, 3 * kMaxContactPoints),
+      weighted_h_(kNv),
+      h_ff_(kNv, kNv),
+      x_fc_(kNv, kMaxUnknowns),
+      h_red_(kMaxUnknowns, kMaxUnknowns),
+      g_red_(kMaxInequalities, kMaxUnknowns),
+      c_red_(kMaxUnknowns),
+      y_f_(kNv),
+      z_kept_(kMaxUnknowns) {
+  free_.reserve(kMaxUnknowns);
+  kept_.reserve(kMaxUnknowns);
+  Problem& p = problem_;
+  p.contact_jacobian.setZero(3 * kMaxContactPoints, kNv);
+  p.lambda_weight.setZero(3 * kMaxContactPoints);
+  p.track_jacobian.setZero(3 * static_cast<int>(kLinearTrackedJoints.size()), kNv);
+  p.track_target.setZero(3 * static_cast<int>(kLinearTrackedJoints.size()));
+  p.angle_target.setZero(kNv);
+  p.hessian.setZero(kMaxUnknowns, kMaxUnknowns);
+  p.gradient.setZero(kMaxUnknowns);
+  p.constraint_matrix.setZero(kMaxInequalities, kMaxUnknowns);
+  p.constraint_bound.setZero(kMaxInequalities);
+  p.solution.setZero(kMaxUnknowns);
+  p.tau.setZero(kNv);
+}
+
+void PhysicsState::reset() {
+  has_state_ = false;
+  q_.setZero();
+  qd_.setZero();
+}
+
+PhysicsOptimizer::PhysicsOptimizer(CharacterModel model, OptimizerOptions options)
+    : model_(std::move(model)), options_(std::move(options)) {
+  options_.validate();
+  MP_CHECK_INPUT(model_.has_smpl_joints() && model_.nv() == kNv,
+                 "physics: the optimizer needs the 75-DoF character of build_character_model");
+  delta_t_ = options_.effective_delta_t();
+  floor_y_ = options_.effective_floor_y(model_);
+  kp_angular_ = options_.effective_kp_angular();
+  kd_angular_ = options_.effective_kd_angular();
+  kp_linear_ = options_.effective_kp_linear();
+  kd_linear_ = options_.effective_kd_linear();
+}
+
+bool PhysicsOptimizer::solve_frame(PhysicsState& state, const PhysicsInput& input,
+                                   PhysicsFrameInfo& info) const {
+  const OptimizerOptions& o = options_;
+  CharacterData& data = state.data_;
+  PhysicsState::Problem& pr = state.problem_;
+  const Eigen::VectorXd& q = state.q_;
+  const Eigen::VectorXd& qd = state.qd_;
+  const double dt = delta_t_;
+
+  // Kinematics and dynamics at the current state (physics.md §4.5).
+  compute_all_terms(model_, data, q, qd);
+  const Eigen::MatrixXd& mass = data.mass_matrix;
+  const Eigen::VectorXd& h = data.nonlinear_effects;
+
+  // Angle PD targets (§4.8 item 1); only the difference is wrapped.
+  pose_to_q_into(model_, input.pose, state.q_target_);
+  pr.angle_target.head<3>().setZero();
+  for (int i = 3; i < kNv; ++i) {
+    pr.angle_target[i] = kp_angular_ * wrap_angle(state.q_target_[i] - q[i]) - kd_angular_ * qd[i];
+  }
+  // Linear PD (§4.8 item 2): J·q̈ + J̇q̇ ≈ kp·Δt·v̂ − kd·J·q̇.
+  for (size_t r = 0; r < kLinearTrackedJoints.size(); ++r) {
+    const int joint = kLinearTrackedJoints[r];
+    const int body = model_.joint_body(joint);
+    const Eigen::Vector3d& p = data.position[static_cast<size_t>(body)];
+    point_jacobian(model_, data, body, p,
+                   pr.track_jacobian.middleRows(3 * static_cast<Eigen::Index>(r), 3));
+    const Eigen::Vector3d v_hat = input.joint_velocity.row(joint).transpose();
+    pr.track_target.segment<3>(3 * static_cast<Eigen::Index>(r)) =
+        kp_linear_ * dt * v_hat - kd_linear_ * point_velocity(data, body, p) -
+        point_bias_acceleration(data, body, p);
+  }
+
+  // Contact detection (§4.6) and the velocity boxes (§4.10).
+  const std::array<double, 2> prob{1 / (1 + std::exp(-input.contact_logits[0])),
+                                   1 / (1 + std::exp(-input.contact_logits[1]))};
+  int nc = 0;
+  struct Box {
+    int body;
+    Eigen::Vector3d lo, hi;
+  };
+  std::array<Box, kContactTestJoints.size()> boxes;
+  int num_boxes = 0;
+  for (const int joint : kContactTestJoints) {
+    const int body = model_.joint_body(joint);
+    const Eigen::Vector3d& origin = data.position[static_cast<size_t>(body)];
+    const double y = origin.y();
+    const bool foot = is_foot(joint);
+    const int side = joint == kFootJoints[0] ? 0 : 1;
+    const bool contact = y <= floor_y_ || (foot && prob[static_cast<size_t>(side)] > 0.5 &&
+                                           y <= floor_y_ + o.foot_contact_margin_m);
+    if (contact) {
+      ++info.contact_bodies;
+      if (foot) info.foot_contact[static_cast<size_t>(side)] = true;
+      const double weight = o.coeff_lambda * std::max(y - floor_y_, o.min_contact_height_m);
+      const double e = o.support_half_side_m;
+      for (const auto& corner : {Eigen::Vector2d(e, e), Eigen::Vector2d(e, -e),
+                                 Eigen::Vector2d(-e, e), Eigen::Vector2d(-e, -e)}) {
+        const Eigen::Vector3d point = origin + Eigen::Vector3d(corner[0], 0, corner[1]);
+        point_jacobian(model_, data, body, point, pr.contact_jacobian.middleRows(3 * nc, 3));
+        state.contact_body_[static_cast<size_t>(nc)] = body;
+        pr.lambda_weight.segment<3>(3 * nc).setConstant(weight);
+        ++nc;
+      }
+    }
+    if (foot) {
+      // Both feet, every frame: th from the contact probability; th_y returns a foot to the floor.
+      const double th = foot_velocity_bound(prob[static_cast<size_t>(side)], o);
+      const double th_y = (floor_y_ - y) / dt;
+      boxes[static_cast<size_t>(num_boxes++)] = {
+          body, Eigen::Vector3d(-th, th_y, -th),
+          Eigen::Vector3d(th, std::max(th, th_y) + o.foot_bound_eps_mps, th)};
+    } else if (y <= floor_y_) {
+      const double slide = o.nonfoot_max_slide_mps;
+      boxes[static_cast<size_t>(num_boxes++)] = {
+          body, Eigen::Vector3d(-slide, 0, -slide),
+          Eigen::Vector3d(slide, o.nonfoot_max_rise_mps, slide)};
+    }
+  }
+  const int n = kNv + 3 * nc;
+  pr.num_contact_points = nc;
+  pr.n = n;
+
+  // Reduced Hessian and gradient (§8.4), with T = W·[M, −Jcᵀ] the weighted torque rows:
+  // H = TᵀT + blockdiag(S + w²·ΣJᵀJ, D²), c = Tᵀ·W·h − [S·s + w²·ΣJᵀb; 0]. Only the lower triangle
+  // is accumulated. Point Jacobians vanish outside the point's supporting DoFs (≤ 27 of 75), which
+  // the tracking and contact-coupling blocks exploit; M·W²·M is a dense product.
+  Eigen::Matrix<double, kNv, 1> w;
+  w.head<6>().setConstant(o.coeff_virtual);
+  w.tail<kNv - 6>().setConstant(o.coeff_tau);
+  auto t_rows = state.tau_rows_.leftCols(n);
+  auto wm = t_rows.leftCols(kNv);
+  wm.noalias() = w.asDiagonal() * mass;
+  auto hess = pr.hessian.topLeftCorner(n, n);
+  hess.setZero();
+  hess.topLeftCorner(kNv, kNv).selfadjointView<Eigen::Lower>().rankUpdate(wm.transpose());
+  const double w_jvel_sq = o.coeff_jvel * o.coeff_jvel;
+  for (size_t r = 0; r < kLinearTrackedJoints.size(); ++r) {
+    const std::vector<int>& dofs =
+        model_.supporting_dofs(model_.joint_body(kLinearTrackedJoints[r]));
+    // Fixed maximum sizes keep these small temporaries on the stack.
+    const Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, kNv> j_sub =
+        pr.track_jacobian.middleRows(3 * static_cast<Eigen::Index>(r), 3)(Eigen::all, dofs);
+    Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kNv, kNv> jtj;
+    jtj.noalias() = w_jvel_sq * j_sub.transpose() * j_sub;
+    hess(dofs, dofs) += jtj;  // both triangles; the upper one is overwritten below
+  }
+  hess.diagonal().segment(3, kNv - 3).array() += 1;
+  if (nc > 0) {
+    auto wjc = t_rows.rightCols(3 * nc);
+    wjc.noalias() = -(w.asDiagonal() * pr.contact_jacobian.topRows(3 * nc).transpose());
+    // H_aλ = (W·M)ᵀ·(−W·Jcᵀ): column by column over the point's supporting DoFs (M symmetric, so
+    // row i of W·M is w_i·M.col(i)ᵀ).
+    auto coupling = state.coupling_.leftCols(3 * nc);
+    coupling.setZero();
+    for (int k = 0; k < nc; ++k) {
+      for (const int i : model_.supporting_dofs(state.contact_body_[static_cast<size_t>(k)])) {
+        for (int col = 3 * k; col < 3 * k + 3; ++col) {
+          coupling.col(col).noalias() += (w[i] * wjc(i, col)) * mass.col(i);
+        }
+      }
+    }
+    hess.bottomLeftCorner(3 * nc, kNv) = coupling.transpose();
+    hess.bottomRightCorner(3 * nc, 3 * nc)
+        .selfadjointView<Eigen::Lower>()
+        .rankUpdate(wjc.transpose());
+    hess.diagonal().tail(3 * nc) += pr.lambda_weight.head(3 * nc).cwiseAbs2();
+  }
+  state.weighted_h_ = w.cwiseProduct(h);
+  auto grad = pr.gradient.head(n);
+  grad.noalias() = t_rows.transpose() * state.weighted_h_;
+  grad.segment(3, kNv - 3) -= pr.angle_target.tail(kNv - 3);
+  grad.head(kNv).noalias() -= w_jvel_sq * (pr.track_jacobian.transpose() * pr.track_target);
+
+  // Inequalities G·z ≤ g (§4.10): friction pyramids on λ, velocity boxes Δt·J·q̈ ∈ [lo, hi] − v.
+  const int m = 4 * nc + 6 * num_boxes;
+  pr.m = m;
+  auto g_mat = pr.constraint_matrix.topLeftCorner(m, n);
+  auto g_vec = pr.constraint_bound.head(m);
+  g_mat.setZero();
+  g_vec.setZero();
+  int row = 0;
+  const double sqrt2 = std::sqrt(2.0);
+  for (int k = 0; k < nc; ++k) {
+    const int base = kNv + 3 * k;
+    for (const int tangent : {0, 2}) {
+      for (const double sign : {1.0, -1.0}) {
+        g_mat(row, base + tangent) = sign * sqrt2;  // √2·|λ_t| ≤ μ·λ_y
+        g_mat(row, base + 1) = -o.friction_mu;
+        ++row;
+      }
+    }
+  }
+  for (int b = 0; b < num_boxes; ++b) {
+    const Box& box = boxes[static_cast<size_t>(b)];
+    const Eigen::Vector3d& origin = data.position[static_cast<size_t>(box.body)];
+    point_jacobian(model_, data, box.body, origin, state.point_jacobian_);
+    const Eigen::Vector3d v = point_velocity(data, box.body, origin);
+    for (int a = 0; a < 3; ++a) {
+      g_mat.row(row).head(kNv) = dt * state.point_jacobian_.row(a);
+      g_vec[row++] = box.hi[a] - v[a];
+      g_mat.row(row).head(kNv) = -dt * state.point_jacobian_.row(a);
+      g_vec[row++] = v[a] - box.lo[a];
+    }
+  }
+  MP_CHECK(row == m, "constraint row count");
+  // A finite but diverged state (e.g. unstable user gains) can overflow M or h; such a frame is
+  // treated like bad input rather than handed to the solver.
+  if (!hess.allFinite() || !grad.allFinite() || !g_mat.allFinite() ||
+      (g_vec.array() != g_vec.array()).any()) {
+    return false;
+  }
+
+  // Condensing (a numerical choice; PIP hands the whole problem to quadprog): q̈ DoFs that no
+  // inequality touches (usually spine, arms and head, 45 of 75) are minimised out exactly by a
+  // Schur complement, H_red = H_CC − H_CF·H_FF⁻¹·H_FC, c_red = c_C − H_CF·H_FF⁻¹·c_F. The QP then
+  // has 30 + 3·nc instead of 75 + 3·nc unknowns (its factorisations cost ∝ n³), which about halves
+  // the frame time; the optimum is the same because the eliminated block is unconstrained:
+  // z_F = −H_FF⁻¹·(c_F + H_FC·z_C).
+  hess.triangularView<Eigen::StrictlyUpper>() = hess.transpose();
+  std::vector<int>& free_dofs = state.free_;
+  std::vector<int>& kept = state.kept_;
+  free_dofs.clear();
+  kept.clear();
+  for (int i = 0; i < n; ++i) {
+    const bool constrained = i >= kNv || (m > 0 && g_mat.col(i).cwiseAbs().maxCoeff() > 0);
+    (constrained ? kept : free_dofs).push_back(i);
+  }
+  const int nf = static_cast<int>(free_dofs.size());
+  const int nk = static_cast<int>(kept.size());
+  auto h_red = state.h_red_.topLeftCorner(nk, nk);
+  auto c_red = state.c_red_.head(nk);
+  auto g_red = state.g_red_.topLeftCorner(m, nk);
+  h_red = hess(kept, kept);
+  c_red = grad(kept);
+  g_red = g_mat(Eigen::all, kept);
+  Eigen::Ref<Eigen::MatrixXd> h_ff = state.h_ff_.topLeftCorner(nf, nf);
+  auto x_fc = state.x_fc_.topLeftCorner(nf, nk);
+  auto y_f = state.y_f_.head(nf);
+  if (nf > 0) h_ff = hess(free_dofs, free_dofs);
+  Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>, Eigen::Lower> llt_free(h_ff);  // in place
+  if (nf > 0) {
+    // H is positive definite, so only overflow can fail here.
+    if (llt_free.info() != Eigen::Success) return false;
+    x_fc = hess(free_dofs, kept);
+    llt_free.matrixL().solveInPlace(x_fc);  // L_F⁻¹·H_FC
+    y_f = grad(free_dofs);
+    llt_free.matrixL().solveInPlace(y_f);  // L_F⁻¹·c_F
+    h_red.selfadjointView<Eigen::Lower>().rankUpdate(x_fc.transpose(), -1.0);
+    c_red.noalias() -= x_fc.transpose() * y_f;
+  }
+
+  QpOptions qp_options;
+  qp_options.max_iterations = o.max_qp_iterations;
+  const Eigen::MatrixXd no_equalities(0, nk);
+  const Eigen::VectorXd no_bounds(0);
+  const QpStatus status =
+      state.solver_.solve(h_red, c_red, no_equalities, no_bounds, g_red, g_vec, qp_options);
+  ++state.stats_.qp_solves;
+  info.qp_status = status;
+  info.qp_iterations = state.solver_.iterations();
+  state.stats_.max_qp_iterations =
+      std::max<int64_t>(state.stats_.max_qp_iterations, state.solver_.iterations());
+  auto z_kept = state.z_kept_.head(nk);
+  if (status == QpStatus::kOptimal) z_kept = state.solver_.x();
+  auto z = pr.solution.head(n);
+  auto expand = [&]() {
+    z(kept) = z_kept;
+    if (nf > 0) {
+      y_f.noalias() += x_fc * z_kept;
+      llt_free.matrixU().solveInPlace(y_f);
+      z(free_dofs) = -y_f;
+    }
+  };
+  if (status == QpStatus::kOptimal) expand();
+  if (status != QpStatus::kOptimal || z.norm() > o.blowup_norm) {
+    // Fallback of PIP's live-demo branch (physics.md §4.12, §8.5): drop the inequalities.
+    info.qp_fallback = true;
+    ++state.stats_.qp_fallbacks;
+    if (status == QpStatus::kNotConvex) return false;
+    if (status == QpStatus::kOptimal) {  // y_f was consumed by the expansion above
+      y_f = grad(free_dofs);
+      if (nf > 0) llt_free.matrixL().solveInPlace(y_f);
+    }
+    z_kept = state.solver_.unconstrained_x();
+    expand();
+  }
+
+  const auto qdd = z.head(kNv);
+  pr.tau.noalias() = mass * qdd + h;
+  if (nc > 0) pr.tau.noalias() -= pr.contact_jacobian.topRows(3 * nc).transpose() * z.tail(3 * nc);
+  for (int k = 0; k < nc; ++k) info.contact_force += z.segment<3>(kNv + 3 * k);
+
+  // Semi-implicit Euler (§4.13).
+  state.qd_ += dt * qdd;
+  state.q_ += dt * state.qd_;
+  return true;
+}
+
+PhysicsOutput PhysicsOptimizer::step(PhysicsState& state, const PhysicsInput& input) const {
+  PhysicsOutput out;
+  PhysicsStats& stats = state.stats_;
+  ++stats.frames;
+  bool finite = input.joint_velocity.allFinite() && input.contact_logits.allFinite();
+  for (const auto& r : input.pose) finite = finite && r.allFinite();
+  auto pass_through = [&](const char* why) {
+    out.pose = input.pose;
+    out.translation = state.has_state_ && state.q_.head<3>().allFinite()
+                          ? Eigen::Vector3d(state.q_.head<3>())
+                          : Eigen::Vector3d::Zero();
+    out.info.passed_through = true;
+    state.reset();
+    const int64_t count = ++stats.passed_through;
+    // Counted, and rate-limited so that a broken stream cannot flood stderr.
+    if (count <= 3 || count % 1000 == 0) {
+      core::log_warning("physics: frame " + std::to_string(stats.frames - 1) + ": " + why +
+                        "; passed through unrefined and state reset (" + std::to_string(count) +
+                        " so far)");
+    }
+    return out;
+  };
+  if (!finite) return pass_through("non-finite pose, joint velocity or contact input");
+
+  if (!state.has_state_) {
+    // First frame (physics.md §4.4): q ← q̂ (translation 0), q̇ = 0, no QP.
+    pose_to_q_into(model_, input.pose, state.q_);
+    state.qd_.setZero();
+    state.has_state_ = true;
+    out.pose = input.pose;
+    out.info.first_frame = true;
+    return out;
+  }
+  if (!solve_frame(state, input, out.info) || !state.q_.allFinite() || !state.qd_.allFinite()) {
+    return pass_through("the state diverged (non-finite dynamics or solution)");
+  }
+  out.pose = q_to_pose(model_, state.q_);
+  out.translation = state.q_.head<3>();
+  return out;
+}
+
+std::vector<PhysicsOutput> optimize_sequence(const PhysicsOptimizer& optimizer,
+                                             const std::vector<PhysicsInput>& frames,
+                                             PhysicsStats* stats) {
+  PhysicsState state(optimizer);
+  std::vector<PhysicsOutput> out;
+  out.reserve(frames.size());
+  for (const auto& frame : frames) out.push_back(optimizer.step(state, frame));
+  if (stats) *stats = state.stats();
+  return out;
+}
+
+}  // namespace mp::physics

@@ -1,0 +1,243 @@
+// The per-frame physics-aware motion optimizer (PIP style, physics.md §4–6, method.md §9 and D18):
+// PhysicsOptimizer (model + options, constant, shareable) and PhysicsState (q, q̇, buffers,
+// counters; one per sequence or live stream). Each frame solves one QP in [q̈; λ] after eliminating
+// τ (§8.4) and integrates by semi-implicit Euler.
+#pragma once
+
+#include <Eigen/Core>
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "physics/character_model.h"
+#include "physics/dynamics.h"
+#include "physics/qp_solver.h"
+
+namespace mp::core {
+class Config;
+}
+
+namespace mp::physics {
+
+// 24 rotation matrices: SMPL local rotations, joint 0 = global root orientation (method.md §1.7).
+using Pose = std::array<Eigen::Matrix3d, kNumSmplJoints>;
+using JointVelocities = Eigen::Matrix<double, kNumSmplJoints, 3>;
+
+// Which translation the caller keeps (D18(d)); the optimizer always outputs its own.
+enum class TranslationSource { kFused, kPhysics };
+
+// PIP's tuning rate: its gains are per-frame-equivalent at this Δt (physics.md §4.3).
+constexpr double kPipDeltaT = 1.0 / 60;
+
+// Parameters of physics.md §4.3 (names as PIP's parameter file) and the fixes of D18. Gains left
+// empty are derived from Δt so that one frame behaves like one of PIP's frames at 60 fps:
+// kp = kp_PIP·(Δt_PIP/Δt)², kd = kd_PIP·(Δt_PIP/Δt), and kp_linear·Δt = kd_linear (unit servo
+// gain, physics.md §6.2). At 30 fps: kp_angular 600, kd_angular 30, kp_linear 900, kd_linear 30.
+// PIP's literal gains at 30 fps are unstable: with kd·Δt = 2 the explicit damping flips the
+// velocity every frame (angle servo eigenvalue −3.0, linear servo −1); see optimizer.cpp.
+struct OptimizerOptions {
+  // Hz, rate of the data; Δt = 1/fps unless delta_t is set (D18(b)).
+  double fps = 30;
+  // s, explicit Δt (compat: PIP's 0.0166667, also on 30-fps data). Range (0, 0.1].
+  std::optional<double> delta_t;
+  // m, floor height relative to the initial root height; empty = the lowest rest-pose foot joint
+  // (physics.md §6.1 recommendation); compat: PIP's −0.87.
+  std::optional<double> floor_y;
+  // Angle PD (§4.8 item 1): stiffness 1/s², empty = 2400·(Δt_PIP/Δt)²; damping 1/s, empty =
+  // 60·(Δt_PIP/Δt).
+  std::optional<double> kp_angular;
+  std::optional<double> kd_angular;
+  // Joint position PD (§4.8 item 2): stiffness 1/s², empty = kd_linear/Δt; damping 1/s, empty =
+  // 60·(Δt_PIP/Δt).
+  std::optional<double> kp_linear;
+  std::optional<double> kd_linear;
+  // Row weights; PIP multiplies rows, so they enter the cost squared (§4.8). > 0 except coeff_jvel.
+  double coeff_jvel = 1;       // linear PD rows, [0, 4] in PIP's tool
+  double coeff_lambda = 10;    // 1/m: contact force weight per metre above the floor
+  double coeff_virtual = 0.1;  // the 6 root residual forces
+  double coeff_tau = 0.01;     // the 69 joint torques
+  // Constants hard-coded in PIP's optimizer (§4.3, §4.6, §4.10).
+  double friction_mu = 0.6;             // friction coefficient of the pyramid
+  double support_half_side_m = 0.1;     // contact points at (x ± this, y, z ± this)
+  double foot_contact_margin_m = 0.03;  // feet with p > 0.5 touch up to this above the floor
+  double min_contact_height_m = 0.005;  // lower clamp of the height in the λ weight
+  double nonfoot_max_slide_mps = 0.1;   // horizontal box of non-foot bodies below the floor
+  double nonfoot_max_rise_mps = 100;    // upper vertical bound of that box
+  double foot_prob_pin = 0.85;          // th = −ln(min(p, clamp)/pin): ≈ 0 from this p on
+  double foot_prob_clamp = 0.84999;     // in (0, foot_prob_pin)
+  double foot_bound_eps_mps = 1e-6;     // added to the upper vertical foot bound
+  double blowup_norm = 1e4;             // ‖[q̈; λ]‖ above this: failed solve (§4.12)
+  // Active-set changes per frame (>= 1); reaching it falls back like an infeasible QP.
+  int max_qp_iterations = 1000;
+  // For the caller: D18(c) reset at every sequence (compat: false) and D18(d) which translation
+  // to keep. D18(a) for physics_joint_velocity: add the root velocity (compat: false), and
+  // MobilePoser's velocity scale (method.md §9).
+  bool reset_per_sequence = true;
+  TranslationSource physics_translation = TranslationSource::kFused;
+  bool global_joint_velocity = true;
+  double vel_scale = 2;
+
+  // PIP's published parameters as the original MobilePoser uses them (D18 compat): Δt 0.0166667,
+  // kp/kd 2400/60 angular, 3600/60 linear, floor_y −0.87, no reset, root-relative velocities.
+  static OptimizerOptions pip_compat();
+  // Section [physics] of a config (keys = field names; optional gains, delta_t and floor_y also
+  // take "auto"; physics_translation is "fused" or "physics"). Starts from pip_compat() when
+  // physics.compat (default: the `compat` argument) is true, else from the defaults. Unknown keys
+  // and invalid values are kBadInput naming file and line.
+  static OptimizerOptions from_config(const core::Config& config, bool compat = false);
+  static const std::vector<std::string>& config_keys();  // keys accepted in [physics]
+
+  double effective_delta_t() const;
+  double effective_kp_angular() const;
+  double effective_kd_angular() const;
+  double effective_kp_linear() const;
+  double effective_kd_linear() const;
+  double effective_floor_y(const CharacterModel& model) const;
+
+  // kBadInput "physics: <field> = <value>: <rule>".
+  void validate() const;
+};
+
+// One frame of network output (physics.md §4.1).
+struct PhysicsInput {
+  Pose pose;                       // local rotations, root global
+  JointVelocities joint_velocity;  // m/s, world axes, global (see physics_joint_velocity)
+  Eigen::Vector2d contact_logits;  // left, right foot; sigmoid applied inside
+};
+
+struct PhysicsFrameInfo {
+  bool first_frame = false;  // no state yet: input passed through, translation 0 (physics.md §4.4)
+  bool passed_through = false;  // non-finite input: passed through unrefined, state reset
+  bool qp_fallback = false;  // QP failed or blew up; the inequality-free solution was used (§8.5)
+  QpStatus qp_status = QpStatus::kOptimal;
+  int qp_iterations = 0;
+  int contact_bodies = 0;  // test bodies in contact (4 points each)
+  std::array<bool, 2> foot_contact{false, false};
+  Eigen::Vector3d contact_force = Eigen::Vector3d::Zero();  // Σλ over all contact points, N, world
+};
+
+struct PhysicsOutput {
+  Pose pose;                                              // refined local rotations, root global
+  Eigen::Vector3d translation = Eigen::Vector3d::Zero();  // q[0:3], m, relative to the first frame
+  PhysicsFrameInfo info;
+};
+
+struct PhysicsStats {
+  int64_t frames = 0;
+  int64_t qp_solves = 0;
+  int64_t qp_fallbacks = 0;
+  int64_t passed_through = 0;     // non-finite inputs or diverged states
+  int64_t max_qp_iterations = 0;  // most active-set changes in one frame
+};
+
+class PhysicsOptimizer;
+
+// 16 test bodies × 4 points (physics.md §4.11).
+constexpr int kMaxContactPoints = 64;
+
+// The per-stream state: q, q̇ and every buffer of the per-frame problem (physics.md §5), sized for
+// the worst case, so frames do not allocate (the QP workspace grows to the largest problem once).
+class PhysicsState {
+ public:
+  explicit PhysicsState(const PhysicsOptimizer& optimizer);
+
+  // q = none, q̇ = 0 (physics.md §5); counters are kept.
+  void reset();
+  bool has_state() const { return has_state_; }
+  const Eigen::VectorXd& q() const { return q_; }
+  const Eigen::VectorXd& qd() const { return qd_; }
+  const PhysicsStats& stats() const { return stats_; }
+
+  // The last frame's problem, for tests and diagnostics (valid after a frame that solved a QP).
+  struct Problem {
+    int num_contact_points = 0;
+    Eigen::MatrixXd contact_jacobian;  // Jc, (3·nc) × 75 (top rows valid)
+    Eigen::VectorXd lambda_weight;     // D diagonal, 3·nc (head valid)
+    Eigen::MatrixXd track_jacobian;    // stacked J_j of the linear PD joints, 60 × 75
+    Eigen::VectorXd track_target;      // b_j = kp·Δt·v̂ − kd·J·q̇ − J̇q̇, 60
+    Eigen::VectorXd angle_target;      // s, 75 (0 on DoFs 0–2)
+    // The τ-free QP of §8.4 in z = [q̈; λ] (n = 75 + 3·nc), before condensing: ½zᵀHz + cᵀz with
+    // G·z ≤ g (m rows); top-left blocks valid, H symmetric.
+    int n = 0, m = 0;
+    Eigen::MatrixXd hessian;
+    Eigen::VectorXd gradient;
+    Eigen::MatrixXd constraint_matrix;
+    Eigen::VectorXd constraint_bound;
+    Eigen::VectorXd solution;  // z used for the step (n)
+    Eigen::VectorXd tau;       // recovered τ = M·q̈ + h − Jcᵀ·λ (75)
+  };
+  const Problem& problem() const { return problem_; }
+  // The solver of the condensed problem; its inequality multipliers belong to problem()'s G rows.
+  const QpSolver& solver() const { return solver_; }
+  // Kinematics, M and h of the last solved frame.
+  const CharacterData& data() const { return data_; }
+
+ private:
+  friend class PhysicsOptimizer;
+  bool has_state_ = false;
+  Eigen::VectorXd q_, qd_, q_target_;
+  CharacterData data_;
+  Problem problem_;
+  Eigen::MatrixXd point_jacobian_;                     // 3 × 75
+  Eigen::MatrixXd tau_rows_;                           // W·[M, −Jcᵀ], 75 × n
+  Eigen::MatrixXd coupling_;                           // H_aλ, 75 × 3nc
+  std::array<int, kMaxContactPoints> contact_body_{};  // body of each contact point
+  Eigen::VectorXd weighted_h_;                         // W·h
+  // Condensed QP (optimizer.cpp): free q̈ DoFs eliminated, the rest kept.
+  std::vector<int> free_, kept_;
+  Eigen::MatrixXd h_ff_, x_fc_, h_red_, g_red_;
+  Eigen::VectorXd c_red_, y_f_, z_kept_;
+  QpSolver solver_;
+  PhysicsStats stats_;
+};
+
+class PhysicsOptimizer {
+ public:
+  // Validates the options; the model must come from build_character_model.
+  PhysicsOptimizer(CharacterModel model, OptimizerOptions options);
+
+  // One frame (physics.md §4): refines `input` given the state and advances the state by Δt. The
+  // first frame after construction or reset passes the pose through with translation 0. Non-finite
+  // input passes through unrefined with a counted warning and resets the state.
+  PhysicsOutput step(PhysicsState& state, const PhysicsInput& input) const;
+
+  const CharacterModel& model() const { return model_; }
+  const OptimizerOptions& options() const { return options_; }
+  double delta_t() const { return delta_t_; }
+  double floor_y() const { return floor_y_; }
+
+ private:
+  // false when the frame's dynamics or solution are not finite (the caller passes it through).
+  bool solve_frame(PhysicsState& state, const PhysicsInput& input, PhysicsFrameInfo& info) const;
+
+  CharacterModel model_;
+  OptimizerOptions options_;
+  double delta_t_, floor_y_, kp_angular_, kd_angular_, kp_linear_, kd_linear_;
+};
+
+// Runs a whole sequence from a fresh state (D18(c)); one output per input.
+std::vector<PhysicsOutput> optimize_sequence(const PhysicsOptimizer& optimizer,
+                                             const std::vector<PhysicsInput>& frames,
+                                             PhysicsStats* stats = nullptr);
+
+// q̂ of physics.md §4.2: [0, 0, 0, Euler-XYZ angles of the 24 rotations in q layout], 75.
+Eigen::VectorXd pose_to_q(const CharacterModel& model, const Pose& pose);
+// The pose of q (root global, others local) and nothing of q[0:3].
+Pose q_to_pose(const CharacterModel& model, const Eigen::VectorXd& q);
+
+// MobilePoser's velocity output v̂ (24×3, world axes, per-frame units divided by vel_scale; non-root
+// joints relative to the root) to the global m/s velocities PIP expects (D18(a)): jvel_0 = s·v̂_0,
+// jvel_j = s·(v̂_j + v̂_0) with s = vel_scale; with global_joint_velocity = false (compat) s·v̂ as is.
+JointVelocities physics_joint_velocity(const JointVelocities& v_hat,
+                                       const OptimizerOptions& options);
+
+// The foot velocity bound th = −ln(min(p, clamp)/pin) of physics.md §4.10, m/s.
+double foot_velocity_bound(double contact_probability, const OptimizerOptions& options);
+
+// SMPL joints tested for floor contact (physics.md §4.6) and those tracked by the linear PD (§4.8).
+extern const std::array<int, 16> kContactTestJoints;
+extern const std::array<int, 20> kLinearTrackedJoints;
+
+}  // namespace mp::physics

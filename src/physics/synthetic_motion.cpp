@@ -1,0 +1,150 @@
+// Generated motions for the effect check and the benchmark (see synthetic_motion.h).
+#include "physics/synthetic_motion.h"
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <sstream>
+
+#include "core/error.h"
+#include "physics/dynamics.h"
+
+namespace mp::physics {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+Eigen::Matrix3d rot(const Eigen::Vector3d& rotation_vector) {
+  const double angle = rotation_vector.norm();
+  if (angle == 0) return Eigen::Matrix3d::Identity();
+  return Eigen::AngleAxisd(angle, rotation_vector / angle).toRotationMatrix();
+}
+
+Pose clean_pose_at(double t, SyntheticMotionKind kind) {
+  Pose pose;
+  pose.fill(Eigen::Matrix3d::Identity());
+  const double w = 2 * kPi;
+  // Upper body: slow torso twist and sway, arms lowered from the T-pose and swinging, elbows, head.
+  for (const size_t spine : {3, 6, 9}) {
+    pose[spine] = rot({0, 0.05 * std::sin(w * 0.3 * t), 0.02 * std::sin(w * 0.2 * t)});
+  }
+  const double swing = 0.4 * std::sin(w * 0.5 * t);
+  pose[16] = rot({0, 0, -1.2}) * rot({swing, 0, 0});
+  pose[17] = rot({0, 0, 1.2}) * rot({-swing, 0, 0});
+  pose[18] = rot({0, -0.3 - 0.2 * std::sin(w * 0.5 * t), 0});
+  pose[19] = rot({0, 0.3 - 0.2 * std::sin(w * 0.5 * t), 0});
+  pose[15] = rot({0.15 * std::sin(w * 0.4 * t), 0, 0});
+  if (kind == SyntheticMotionKind::kStepping) {
+    // Left leg lifts in the first half of each 1.2-s cycle, right in the second. Hip flexion is a
+    // negative rotation about x (the thigh swings to +z), the knee bends back, the ankle keeps
+    // the foot level.
+    const double phase = std::sin(w * t / 1.2);
+    const std::array<double, 2> lift{0.5 * std::max(0.0, phase), 0.5 * std::max(0.0, -phase)};
+    for (int side = 0; side < 2; ++side) {
+      const double a = lift[static_cast<size_t>(side)];
+      pose[static_cast<size_t>(1 + side)] = rot({-a, 0, 0});
+      pose[static_cast<size_t>(4 + side)] = rot({2 * a, 0, 0});
+      pose[static_cast<size_t>(7 + side)] = rot({-a, 0, 0});
+    }
+  }
+  return pose;
+}
+
+}  // namespace
+
+RestJoints synthetic_rest_joints() {
+  RestJoints j;
+  // clang-format off
+  j << 0, 0, 0,              // 0 pelvis
+      0.06, -0.09, 0,        // 1 left hip
+      -0.06, -0.09, 0,       // 2 right hip
+      0, 0.11, -0.02,        // 3 spine1
+      0.10, -0.47, 0.01,     // 4 left knee
+      -0.10, -0.47, 0.01,    // 5 right knee
+      0, 0.25, 0,            // 6 spine2
+      0.09, -0.87, -0.03,    // 7 left ankle
+      -0.09, -0.87, -0.03,   // 8 right ankle
+      0, 0.31, 0.01,         // 9 spine3
+      0.11, -0.93, 0.09,     // 10 left foot
+      -0.11, -0.93, 0.09,    // 11 right foot
+      0, 0.52, -0.02,        // 12 neck
+      0.08, 0.42, -0.01,     // 13 left collar
+      -0.08, 0.42, -0.01,    // 14 right collar
+      0, 0.60, 0.04,         // 15 head
+      0.18, 0.45, -0.02,     // 16 left shoulder
+      -0.18, 0.45, -0.02,    // 17 right shoulder
+      0.44, 0.43, -0.04,     // 18 left elbow
+      -0.44, 0.43, -0.04,    // 19 right elbow
+      0.69, 0.44, -0.04,     // 20 left wrist
+      -0.69, 0.44, -0.04,    // 21 right wrist
+      0.77, 0.43, -0.05,     // 22 left hand
+      -0.77, 0.43, -0.05;    // 23 right hand
+  // clang-format on
+  return j;
+}
+
+void SyntheticMotionOptions::validate() const {
+  auto fail = [](const char* field, double value, const char* rule) {
+    std::ostringstream out;
+    out << "physics.synthetic: " << field << " = " << value << ": " << rule;
+    throw Error::bad_input(out.str());
+  };
+  if (frames < 4) fail("frames", frames, "must be >= 4");
+  if (!(fps > 0) || !std::isfinite(fps)) fail("fps", fps, "must be finite and > 0");
+  if (!(pose_noise_rad >= 0) || !std::isfinite(pose_noise_rad)) {
+    fail("pose_noise_rad", pose_noise_rad, "must be >= 0");
+  }
+  if (!(velocity_noise_mps >= 0) || !std::isfinite(velocity_noise_mps)) {
+    fail("velocity_noise_mps", velocity_noise_mps, "must be >= 0");
+  }
+}
+
+SyntheticMotion synthetic_motion(const CharacterModel& model,
+                                 const SyntheticMotionOptions& options) {
+  options.validate();
+  MP_CHECK_INPUT(model.has_smpl_joints(), "physics: synthetic motion needs a character model");
+  const auto frames = static_cast<size_t>(options.frames);
+  SyntheticMotion motion;
+  motion.clean_pose.resize(frames);
+  motion.translation.assign(frames, Eigen::Vector3d::Zero());
+  motion.input.resize(frames);
+
+  // Clean joint positions by FK, for the velocities and the contact labels.
+  CharacterData data(model);
+  std::vector<Eigen::Matrix<double, kNumSmplJoints, 3>> positions(frames);
+  for (size_t f = 0; f < frames; ++f) {
+    motion.clean_pose[f] = clean_pose_at(static_cast<double>(f) / options.fps, options.kind);
+    forward_kinematics(model, data, pose_to_q(model, motion.clean_pose[f]));
+    for (int j = 0; j < kNumSmplJoints; ++j) {
+      positions[f].row(j) = data.position[static_cast<size_t>(model.joint_body(j))].transpose();
+    }
+  }
+  const double floor_y = std::min(model.rest_joints()(10, 1), model.rest_joints()(11, 1));
+
+  std::mt19937 rng(options.seed);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  for (size_t f = 0; f < frames; ++f) {
+    PhysicsInput& in = motion.input[f];
+    for (size_t j = 0; j < kNumSmplJoints; ++j) {
+      const Eigen::Vector3d noise(normal(rng), normal(rng), normal(rng));
+      in.pose[j] = motion.clean_pose[f][j] * rot(options.pose_noise_rad * noise);
+    }
+    const size_t prev = f == 0 ? 0 : f - 1;
+    const size_t next = f + 1 == frames ? f : f + 1;
+    in.joint_velocity =
+        (positions[next] - positions[prev]) * (options.fps / static_cast<double>(next - prev));
+    for (int j = 0; j < kNumSmplJoints; ++j) {
+      for (int a = 0; a < 3; ++a) {
+        in.joint_velocity(j, a) += options.velocity_noise_mps * normal(rng);
+      }
+    }
+    for (int side = 0; side < 2; ++side) {
+      const double height = positions[f](10 + side, 1) - floor_y;
+      in.contact_logits[side] = height < 0.02 ? 4.0 : -4.0;
+    }
+  }
+  return motion;
+}
+
+}  // namespace mp::physics

@@ -1,0 +1,447 @@
+// Per-frame optimizer (physics.md §4, §9 items 9, 10, 12–15; method.md D18): first frame, options
+// and their derived gains, contacts, the KKT conditions of every frame's QP, agreement with the
+// unreduced formulation, standing support, non-finite input and the iteration bound.
+#include "physics/optimizer.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include "core/config.h"
+#include "core/error.h"
+#include "physics/synthetic_motion.h"
+#include "physics/test_character.h"
+
+namespace mp::physics {
+namespace {
+
+using testing::test_character;
+
+PhysicsInput rest_input(double logit) {
+  PhysicsInput in;
+  in.pose.fill(Eigen::Matrix3d::Identity());
+  in.joint_velocity.setZero();
+  in.contact_logits.setConstant(logit);
+  return in;
+}
+
+SyntheticMotion stepping_motion(int frames = 60) {
+  SyntheticMotionOptions options;
+  options.kind = SyntheticMotionKind::kStepping;
+  options.frames = frames;
+  return synthetic_motion(test_character(), options);
+}
+
+TEST(PhysicsOptimizer, FirstFramePassesPoseThroughWithZeroTranslation) {
+  // physics.md §4.4 / §9 item 13.
+  const PhysicsOptimizer optimizer(test_character(), OptimizerOptions());
+  PhysicsState state(optimizer);
+  const SyntheticMotion motion = stepping_motion(4);
+  const PhysicsOutput out = optimizer.step(state, motion.input[0]);
+  EXPECT_TRUE(out.info.first_frame);
+  EXPECT_EQ(out.translation, Eigen::Vector3d::Zero());
+  for (size_t j = 0; j < kNumSmplJoints; ++j) EXPECT_EQ(out.pose[j], motion.input[0].pose[j]);
+  EXPECT_EQ(state.stats().qp_solves, 0);
+  ASSERT_TRUE(state.has_state());
+  EXPECT_EQ(state.q().head<3>(), Eigen::Vector3d::Zero());
+  EXPECT_EQ(state.qd(), Eigen::VectorXd::Zero(75));
+  const PhysicsOutput second = optimizer.step(state, motion.input[1]);
+  EXPECT_FALSE(second.info.first_frame);
+  EXPECT_EQ(state.stats().qp_solves, 1);
+}
+
+TEST(OptimizerOptions, DefaultGainsAt30FpsKeepUnitLinearServoGain) {
+  // physics.md §9 item 15: kp_linear·Δt = kd_linear; gains per-frame-equivalent to PIP at 60 fps:
+  // kp = 2400·(30/60)² = 600, kd = 60·(30/60) = 30, kp_linear = 30·30 = 900.
+  const OptimizerOptions o;
+  EXPECT_DOUBLE_EQ(o.effective_delta_t(), 1.0 / 30);
+  EXPECT_NEAR(o.effective_kp_linear() * o.effective_delta_t(), o.effective_kd_linear(), 1e-12);
+  EXPECT_NEAR(o.effective_kp_angular(), 600, 1e-9);
+  EXPECT_NEAR(o.effective_kd_angular(), 30, 1e-12);
+  EXPECT_NEAR(o.effective_kd_linear(), 30, 1e-12);
+  EXPECT_NEAR(o.effective_kp_linear(), 900, 1e-9);
+  OptimizerOptions at60;
+  at60.fps = 60;  // PIP's own rate: PIP's gains exactly
+  EXPECT_NEAR(at60.effective_kp_angular(), 2400, 1e-9);
+  EXPECT_NEAR(at60.effective_kd_angular(), 60, 1e-12);
+  EXPECT_NEAR(at60.effective_kp_linear(), 3600, 1e-9);
+  // floor_y defaults to the lowest rest foot joint: −0.93 on the test skeleton.
+  EXPECT_DOUBLE_EQ(o.effective_floor_y(test_character()), -0.93);
+}
+
+TEST(OptimizerOptions, CompatReproducesPipParameters) {
+  const OptimizerOptions o = OptimizerOptions::pip_compat();
+  EXPECT_DOUBLE_EQ(o.effective_delta_t(), 0.0166667);
+  EXPECT_DOUBLE_EQ(o.effective_kp_angular(), 2400);
+  EXPECT_DOUBLE_EQ(o.effective_kd_angular(), 60);
+  EXPECT_DOUBLE_EQ(o.effective_kp_linear(), 3600);
+  EXPECT_DOUBLE_EQ(o.effective_kd_linear(), 60);
+  EXPECT_DOUBLE_EQ(o.effective_floor_y(test_character()), -0.87);
+  EXPECT_FALSE(o.reset_per_sequence);
+  EXPECT_FALSE(o.global_joint_velocity);
+  EXPECT_EQ(o.physics_translation, TranslationSource::kFused);
+  EXPECT_DOUBLE_EQ(o.coeff_jvel, 1);
+  EXPECT_DOUBLE_EQ(o.coeff_lambda, 10);
+  EXPECT_DOUBLE_EQ(o.coeff_virtual, 0.1);
+  EXPECT_DOUBLE_EQ(o.coeff_tau, 0.01);
+  EXPECT_DOUBLE_EQ(o.friction_mu, 0.6);
+}
+
+TEST(OptimizerOptions, FootBoundMatchesPublishedValues) {
+  // physics.md §9 item 12: th = −ln(min(p, 0.84999)/0.85).
+  const OptimizerOptions o;
+  EXPECT_NEAR(foot_velocity_bound(0.9, o), 1.1765e-5, 1e-8);
+  EXPECT_NEAR(foot_velocity_bound(0.85, o), 1.1765e-5, 1e-8);
+  EXPECT_NEAR(foot_velocity_bound(0.5, o), 0.5306, 1e-4);
+  EXPECT_NEAR(foot_velocity_bound(0.1, o), 2.1401, 1e-4);
+}
+
+TEST(OptimizerOptions, RejectsNonPositiveWeights) {
+  OptimizerOptions o;
+  o.coeff_tau = 0;
+  try {
+    o.validate();
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.kind(), Error::Kind::kBadInput);
+    EXPECT_EQ(std::string(e.what()), "physics.coeff_tau = 0: must be finite and > 0");
+  }
+  o = OptimizerOptions();
+  o.delta_t = 0.5;
+  EXPECT_THROW(o.validate(), Error);
+  o = OptimizerOptions();
+  o.foot_prob_clamp = 0.9;
+  EXPECT_THROW(o.validate(), Error);
+  o = OptimizerOptions();
+  o.max_qp_iterations = 0;
+  EXPECT_THROW(PhysicsOptimizer(test_character(), o), Error);
+}
+
+TEST(OptimizerOptions, ReadsPhysicsSectionOfConfig) {
+  const auto config = core::Config::parse(
+      "[physics]\nfps = 60\nkp_angular = 1000\nkd_linear = \"auto\"\nfloor_y = -0.9\ncoeff_tau = "
+      "0.02\n"
+      "physics_translation = \"physics\"\nreset_per_sequence = false\nmax_qp_iterations = 50\n",
+      "p.toml");
+  const OptimizerOptions o = OptimizerOptions::from_config(config);
+  EXPECT_DOUBLE_EQ(o.fps, 60);
+  EXPECT_DOUBLE_EQ(*o.kp_angular, 1000);
+  EXPECT_FALSE(o.kd_linear.has_value());
+  EXPECT_DOUBLE_EQ(*o.floor_y, -0.9);
+  EXPECT_DOUBLE_EQ(o.coeff_tau, 0.02);
+  EXPECT_EQ(o.physics_translation, TranslationSource::kPhysics);
+  EXPECT_FALSE(o.reset_per_sequence);
+  EXPECT_EQ(o.max_qp_iterations, 50);
+  // compat = true starts from PIP's values; keys still override.
+  const auto compat = core::Config::parse("[physics]\ncompat = true\ncoeff_jvel = 2\n", "c.toml");
+  const OptimizerOptions oc = OptimizerOptions::from_config(compat);
+  EXPECT_DOUBLE_EQ(oc.effective_delta_t(), 0.0166667);
+  EXPECT_DOUBLE_EQ(oc.coeff_jvel, 2);
+  EXPECT_DOUBLE_EQ(
+      OptimizerOptions::from_config(core::Config::parse("", "e.toml"), true).effective_kp_linear(),
+      3600);
+}
+
+TEST(OptimizerOptions, ConfigErrorsNameFileAndLine) {
+  const auto unknown = core::Config::parse("[physics]\nkp_angualr = 3\n", "p.toml");
+  EXPECT_THROW(OptimizerOptions::from_config(unknown), Error);
+  const auto bad = core::Config::parse("[physics]\nfps = 30\ncoeff_lambda = -1\n", "p.toml");
+  try {
+    OptimizerOptions::from_config(bad);
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()), "p.toml:3: physics.coeff_lambda = -1: must be finite and > 0");
+  }
+  const auto source = core::Config::parse("[physics]\nphysics_translation = \"gps\"\n", "p.toml");
+  try {
+    OptimizerOptions::from_config(source);
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("p.toml:2: physics.physics_translation"),
+              std::string::npos)
+        << e.what();
+    EXPECT_NE(std::string(e.what()).find("found 'gps'"), std::string::npos) << e.what();
+  }
+}
+
+TEST(PhysicsJointVelocity, AddsRootVelocityUnlessCompat) {
+  // D18(a): jvel_0 = 2·v̂_0, jvel_j = 2·(v̂_j + v̂_0); compat: 2·v̂.
+  JointVelocities v = JointVelocities::Zero();
+  v.row(0) << 0.5, 0, -0.25;
+  v.row(7) << 0.1, 0.2, 0.3;
+  const JointVelocities fixed = physics_joint_velocity(v, OptimizerOptions());
+  EXPECT_EQ(fixed.row(0), Eigen::RowVector3d(1, 0, -0.5));
+  EXPECT_LT((fixed.row(7) - Eigen::RowVector3d(1.2, 0.4, 0.1)).norm(), 1e-15);
+  EXPECT_EQ(fixed.row(3), Eigen::RowVector3d(1, 0, -0.5));
+  const JointVelocities compat = physics_joint_velocity(v, OptimizerOptions::pip_compat());
+  EXPECT_LT((compat.row(7) - Eigen::RowVector3d(0.2, 0.4, 0.6)).norm(), 1e-15);
+  EXPECT_EQ(compat.row(3), Eigen::RowVector3d::Zero());
+}
+
+TEST(PoseToQ, RoundTripsThroughEulerAngles) {
+  const SyntheticMotion motion = stepping_motion(4);
+  const Pose& pose = motion.input[2].pose;
+  const Pose back = q_to_pose(test_character(), pose_to_q(test_character(), pose));
+  for (size_t j = 0; j < kNumSmplJoints; ++j) {
+    EXPECT_LT((back[j] - pose[j]).norm(), 1e-12) << "joint " << j;
+  }
+  EXPECT_EQ(pose_to_q(test_character(), pose).head<3>(), Eigen::Vector3d::Zero());
+}
+
+// Stationarity of the τ-free QP (H·z + c + Gᵀμ = 0), primal feasibility, μ ≥ 0 and complementarity.
+void expect_frame_kkt(const PhysicsState& state, int frame) {
+  const auto& p = state.problem();
+  const Eigen::MatrixXd h = p.hessian.topLeftCorner(p.n, p.n);
+  const Eigen::VectorXd z = p.solution.head(p.n);
+  const Eigen::MatrixXd g = p.constraint_matrix.topLeftCorner(p.m, p.n);
+  const Eigen::VectorXd b = p.constraint_bound.head(p.m);
+  const Eigen::VectorXd mu = state.solver().multipliers_in();
+  ASSERT_EQ(mu.size(), p.m);
+  const Eigen::VectorXd stationarity = h * z + p.gradient.head(p.n) + g.transpose() * mu;
+  const double scale =
+      1 + (h * z).cwiseAbs().maxCoeff() + p.gradient.head(p.n).cwiseAbs().maxCoeff();
+  EXPECT_LT(stationarity.cwiseAbs().maxCoeff(), 1e-9 * scale) << "frame " << frame;
+  for (int i = 0; i < p.m; ++i) {
+    const double slack = g.row(i).dot(z) - b[i];
+    EXPECT_LT(slack, 1e-8 * (1 + z.cwiseAbs().maxCoeff())) << "frame " << frame << " row " << i;
+    EXPECT_GE(mu[i], 0) << "frame " << frame << " row " << i;
+    EXPECT_LT(std::abs(mu[i] * slack), 1e-8 * scale) << "frame " << frame << " row " << i;
+  }
+}
+
+TEST(PhysicsOptimizer, EveryFrameQpSatisfiesKkt) {
+  // physics.md §9 item 9, over a stepping motion with changing contacts.
+  const PhysicsOptimizer optimizer(test_character(), OptimizerOptions());
+  PhysicsState state(optimizer);
+  const SyntheticMotion motion = stepping_motion(45);
+  std::array<int, 3> feet_in_contact{0, 0, 0};
+  for (size_t f = 0; f < motion.input.size(); ++f) {
+    const PhysicsOutput out = optimizer.step(state, motion.input[f]);
+    if (f == 0) continue;
+    ASSERT_EQ(out.info.qp_status, QpStatus::kOptimal) << "frame " << f;
+    ASSERT_FALSE(out.info.qp_fallback) << "frame " << f;
+    ++feet_in_contact[static_cast<size_t>(out.info.foot_contact[0] + out.info.foot_contact[1])];
+    expect_frame_kkt(state, static_cast<int>(f));
+  }
+  EXPECT_GT(feet_in_contact[1], 0);  // single support happened
+  EXPECT_GT(feet_in_contact[2], 0);  // and double support
+}
+
+TEST(PhysicsOptimizer, ReducedAndUnreducedFormulationsAgree) {
+  // physics.md §9 item 10: the QP in x = [q̈, λ, τ] with the equation of motion as 75 equalities
+  // (§4.7–4.10) has the same q̈ and λ; the recovered τ satisfies M·q̈ + h = τ + Jcᵀ·λ.
+  const PhysicsOptimizer optimizer(test_character(), OptimizerOptions());
+  PhysicsState state(optimizer);
+  const SyntheticMotion motion = stepping_motion(12);
+  for (size_t f = 0; f < motion.input.size(); ++f) optimizer.step(state, motion.input[f]);
+  const auto& p = state.problem();
+  const int nc3 = 3 * p.num_contact_points;
+  ASSERT_GT(nc3, 0);
+  const int nv = 75, n = nv + nc3 + nv;
+  const OptimizerOptions& o = optimizer.options();
+  const Eigen::MatrixXd& mass = state.data().mass_matrix;
+  const Eigen::VectorXd& h = state.data().nonlinear_effects;
+  const Eigen::MatrixXd jc = p.contact_jacobian.topRows(nc3);
+  // ½‖A·x − b‖² from its blocks: angle rows (DoFs 3–74), linear rows (weight w), D·λ, W·τ.
+  Eigen::MatrixXd hess = Eigen::MatrixXd::Zero(n, n);
+  Eigen::VectorXd grad = Eigen::VectorXd::Zero(n);
+  const double w2 = o.coeff_jvel * o.coeff_jvel;
+  hess.topLeftCorner(nv, nv) = w2 * p.track_jacobian.transpose() * p.track_jacobian;
+  hess.diagonal().segment(3, nv - 3).array() += 1;
+  grad.head(nv) = -w2 * p.track_jacobian.transpose() * p.track_target;
+  grad.segment(3, nv - 3) -= p.angle_target.tail(nv - 3);
+  hess.diagonal().segment(nv, nc3) = p.lambda_weight.head(nc3).cwiseAbs2();
+  for (int i = 0; i < nv; ++i) {
+    const double wt = i < 6 ? o.coeff_virtual : o.coeff_tau;
+    hess(nv + nc3 + i, nv + nc3 + i) = wt * wt;
+  }
+  Eigen::MatrixXd a_eq(nv, n);
+  a_eq << mass, -jc.transpose(), -Eigen::MatrixXd::Identity(nv, nv);
+  const Eigen::VectorXd b_eq = -h;
+  Eigen::MatrixXd a_in = Eigen::MatrixXd::Zero(p.m, n);
+  a_in.leftCols(nv + nc3) = p.constraint_matrix.topLeftCorner(p.m, nv + nc3);
+  QpSolver solver;
+  ASSERT_EQ(solver.solve(hess, grad, a_eq, b_eq, a_in, p.constraint_bound.head(p.m)),
+            QpStatus::kOptimal);
+  const Eigen::VectorXd reduced = p.solution.head(nv + nc3);
+  const Eigen::VectorXd full = solver.x().head(nv + nc3);
+  EXPECT_LT((reduced - full).cwiseAbs().maxCoeff(), 1e-6 * (1 + reduced.cwiseAbs().maxCoeff()));
+  const Eigen::VectorXd eom =
+      mass * reduced.head(nv) + h - p.tau - jc.transpose() * reduced.tail(nc3);
+  EXPECT_LT(eom.cwiseAbs().maxCoeff(), 1e-12 * (1 + h.cwiseAbs().maxCoeff()));
+  EXPECT_LT((solver.x().tail(nv) - p.tau).cwiseAbs().maxCoeff(),
+            1e-6 * (1 + p.tau.cwiseAbs().maxCoeff()));
+}
+
+TEST(PhysicsOptimizer, StaticStandingIsCarriedByFootContacts) {
+  // physics.md §9 item 14: rest pose at the floor, zero velocities, contact probabilities ≈ 1. The
+  // residual root force shares the weight by cost: 8 points at the floor cost (10·0.005)²/8 per N²
+  // of their total, the root 0.1², so 32/33 ≈ 0.97 of m·g goes to the contacts (measured: 0.965
+  // after 1 s). The soft formulation has no exact equilibrium: with the made-up skeleton's COM near
+  // the back edge of the support squares the body leans back slowly (after 1 s: 0.36° root tilt,
+  // 8 mm of root travel, 16 N of friction); the tolerances below are what "close" means here.
+  const PhysicsOptimizer optimizer(test_character(), OptimizerOptions());
+  PhysicsState state(optimizer);
+  const PhysicsInput in = rest_input(8);
+  PhysicsOutput out;
+  for (int f = 0; f < 30; ++f) out = optimizer.step(state, in);
+  const double weight = 9.81 * test_character().total_mass();
+  EXPECT_TRUE(out.info.foot_contact[0] && out.info.foot_contact[1]);
+  EXPECT_EQ(out.info.contact_bodies, 2);
+  EXPECT_GT(out.info.contact_force.y(), 0.94 * weight);
+  EXPECT_LT(out.info.contact_force.y(), 0.99 * weight);
+  EXPECT_LT(std::hypot(out.info.contact_force.x(), out.info.contact_force.z()), 0.06 * weight);
+  for (size_t j = 0; j < kNumSmplJoints; ++j) {
+    EXPECT_LT(Eigen::AngleAxisd(out.pose[j]).angle(), 0.01) << "joint " << j;
+  }
+  EXPECT_LT(out.translation.norm(), 0.02);
+}
+
+TEST(PhysicsOptimizer, DetectsContactsOfBodiesBelowTheFloor) {
+  // With the floor raised to 0.05 below the root, the hips (−0.09) and everything below are in
+  // contact; knees, hips and the non-foot boxes join the problem (physics.md §4.6, §4.10).
+  OptimizerOptions o;
+  o.floor_y = -0.05;
+  const PhysicsOptimizer optimizer(test_character(), o);
+  PhysicsState state(optimizer);
+  optimizer.step(state, rest_input(-8));
+  const PhysicsOutput out = optimizer.step(state, rest_input(-8));
+  // Below y = −0.05: hips 1, 2, knees 4, 5, feet 10, 11 (ankles are not tested).
+  EXPECT_EQ(out.info.contact_bodies, 6);
+  EXPECT_EQ(state.problem().num_contact_points, 24);
+  EXPECT_EQ(state.problem().m, 4 * 24 + 6 * 6);
+  EXPECT_EQ(out.info.qp_status, QpStatus::kOptimal);
+  expect_frame_kkt(state, 1);
+}
+
+TEST(PhysicsOptimizer, FootWithinMarginNeedsContactProbability) {
+  // Feet 1 cm above the floor: in contact only with p > 0.5 (physics.md §4.6).
+  OptimizerOptions o;
+  o.floor_y = -0.94;
+  const PhysicsOptimizer optimizer(test_character(), o);
+  for (const double logit : {2.0, -2.0}) {
+    PhysicsState state(optimizer);
+    optimizer.step(state, rest_input(logit));
+    const PhysicsOutput out = optimizer.step(state, rest_input(logit));
+    EXPECT_EQ(out.info.contact_bodies, logit > 0 ? 2 : 0) << "logit " << logit;
+  }
+}
+
+TEST(PhysicsOptimizer, StaysStrictlyConvexAtRootGimbalLock) {
+  // Root pitched by π/2 about y (root Euler b = π/2, where M is singular, see dynamics_test): the
+  // angle rows keep the QP strictly convex (physics.md §6.1), so frames stay optimal and finite.
+  const PhysicsOptimizer optimizer(test_character(), OptimizerOptions());
+  PhysicsState state(optimizer);
+  PhysicsInput in = rest_input(-8);
+  in.pose[0] = Eigen::AngleAxisd(1.5707963267948966, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  for (int f = 0; f < 5; ++f) {
+    const PhysicsOutput out = optimizer.step(state, in);
+    EXPECT_FALSE(out.info.passed_through);
+    EXPECT_FALSE(out.info.qp_fallback);
+    EXPECT_LT((out.pose[0] - in.pose[0]).norm(), 1e-2) << "frame " << f;
+  }
+  expect_frame_kkt(state, 4);
+}
+
+TEST(PhysicsOptimizer, NonFiniteInputPassesThroughAndResets) {
+  const PhysicsOptimizer optimizer(test_character(), OptimizerOptions());
+  PhysicsState state(optimizer);
+  const SyntheticMotion motion = stepping_motion(8);
+  for (int f = 0; f < 4; ++f) optimizer.step(state, motion.input[static_cast<size_t>(f)]);
+  PhysicsInput bad = motion.input[4];
+  bad.pose[5](1, 2) = std::numeric_limits<double>::quiet_NaN();
+  const PhysicsOutput out = optimizer.step(state, bad);
+  EXPECT_TRUE(out.info.passed_through);
+  EXPECT_EQ(out.pose[3], bad.pose[3]);
+  EXPECT_TRUE(std::isnan(out.pose[5](1, 2)));
+  EXPECT_TRUE(out.translation.allFinite());
+  EXPECT_FALSE(state.has_state());
+  EXPECT_EQ(state.stats().passed_through, 1);
+  // The next good frame starts over; then NaN velocities do the same.
+  EXPECT_TRUE(optimizer.step(state, motion.input[5]).info.first_frame);
+  bad = motion.input[6];
+  bad.joint_velocity(3, 0) = std::numeric_limits<double>::infinity();
+  EXPECT_TRUE(optimizer.step(state, bad).info.passed_through);
+  EXPECT_EQ(state.stats().passed_through, 2);
+  EXPECT_EQ(state.stats().frames, 7);
+}
+
+TEST(PhysicsOptimizer, IterationLimitFallsBackAndStaysFinite) {
+  // One active-set change per frame cannot finish a contact frame: the solver stops, the frame uses
+  // the inequality-free solution (physics.md §8.5) and the count goes up.
+  OptimizerOptions o;
+  o.max_qp_iterations = 1;
+  const PhysicsOptimizer optimizer(test_character(), o);
+  PhysicsState state(optimizer);
+  const SyntheticMotion motion = stepping_motion(10);
+  for (const auto& in : motion.input) {
+    const PhysicsOutput out = optimizer.step(state, in);
+    EXPECT_LE(out.info.qp_iterations, 1);
+    EXPECT_TRUE(out.translation.allFinite());
+  }
+  EXPECT_GT(state.stats().qp_fallbacks, 0);
+  EXPECT_EQ(state.stats().max_qp_iterations, 1);
+}
+
+TEST(PhysicsOptimizer, LiteralPipGainsAt30FpsDivergeWhereScaledOnesSettle) {
+  // Why the defaults scale PIP's gains with Δt (optimizer.h): the hand DoFs are driven by the angle
+  // PD alone. A 0.2-rad step of the left-hand target settles with the scaled gains (per-frame
+  // eigenvalues 0 and 1/3) but grows with kp 2400, kd 60 at Δt = 1/30 (eigenvalue −3).
+  auto final_error = [](const OptimizerOptions& o) {
+    const PhysicsOptimizer optimizer(test_character(), o);
+    PhysicsState state(optimizer);
+    PhysicsInput in = rest_input(8);
+    optimizer.step(state, in);
+    in.pose[22] = Eigen::AngleAxisd(0.2, Eigen::Vector3d::UnitX()).toRotationMatrix();
+    double error = 0;
+    for (int f = 0; f < 8; ++f) {
+      const PhysicsOutput out = optimizer.step(state, in);
+      error = out.info.passed_through
+                  ? std::numeric_limits<double>::infinity()
+                  : Eigen::AngleAxisd(out.pose[22].transpose() * in.pose[22]).angle();
+    }
+    return error;
+  };
+  EXPECT_LT(final_error(OptimizerOptions()), 1e-3);
+  OptimizerOptions literal;
+  literal.kp_angular = 2400;
+  literal.kd_angular = 60;
+  literal.kd_linear = 60;  // kp_linear follows: 1800 (D18(b) as written)
+  EXPECT_GT(final_error(literal), 0.2);
+}
+
+TEST(PhysicsState, ResetForgetsStateButKeepsCounters) {
+  const PhysicsOptimizer optimizer(test_character(), OptimizerOptions());
+  PhysicsState state(optimizer);
+  const SyntheticMotion motion = stepping_motion(5);
+  for (const auto& in : motion.input) optimizer.step(state, in);
+  EXPECT_NE(state.qd().norm(), 0);
+  state.reset();
+  EXPECT_FALSE(state.has_state());
+  EXPECT_EQ(state.qd().norm(), 0);
+  EXPECT_EQ(state.stats().frames, 5);
+  EXPECT_TRUE(optimizer.step(state, motion.input[0]).info.first_frame);
+}
+
+TEST(OptimizeSequence, StartsFromFreshStateAndTracksTranslation) {
+  // A pure root translation at 1 m/s along +z with feet off the floor (raised floor far below):
+  // the physics translation follows the root velocity servo (physics.md §4.13 output is q[0:3]).
+  OptimizerOptions o;
+  o.floor_y = -5;
+  const PhysicsOptimizer optimizer(test_character(), o);
+  std::vector<PhysicsInput> frames(40, rest_input(-8));
+  for (auto& f : frames) f.joint_velocity.rowwise() = Eigen::RowVector3d(0, 0, 1);
+  PhysicsStats stats;
+  const auto out = optimize_sequence(optimizer, frames, &stats);
+  ASSERT_EQ(out.size(), frames.size());
+  EXPECT_EQ(stats.frames, 40);
+  EXPECT_EQ(out.front().translation, Eigen::Vector3d::Zero());
+  // After the servo settles the root advances ≈ Δt·1 m/s per frame.
+  EXPECT_NEAR(out[39].translation.z() - out[38].translation.z(), 1.0 / 30, 2e-3);
+}
+
+}  // namespace
+}  // namespace mp::physics
