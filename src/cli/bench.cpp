@@ -29,6 +29,7 @@ int run_bench(int argc, char** argv) {
     data::SynthBenchmarkOptions opts;
     opts.repetitions = result["repetitions"].as<int>();
     opts.duration_scale = result["duration-scale"].as<double>();
+    opts.reference_script = source_file("bench/reference/original_synth.py");
     report = data::benchmark_synth(opts);
   } else {
     throw Error::bad_input("bench: unknown benchmark '" + what + "' (known: synth)");

@@ -2,6 +2,8 @@
 #include "cli/common.h"
 
 #include <cstdio>
+#include <cstdlib>
+#include <filesystem>
 #include <iostream>
 #include <utility>
 
@@ -90,6 +92,20 @@ CommonFlags apply_common(const cxxopts::ParseResult& result) {
     }
   }
   return flags;
+}
+
+std::string source_file(const std::string& relative) {
+  std::vector<std::string> roots;
+  if (const char* env = std::getenv("MP_SOURCE_DIR")) roots.emplace_back(env);
+  std::error_code ec;
+  const auto exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (!ec) roots.push_back((exe.parent_path() / "..").string());
+  roots.emplace_back(MP_SOURCE_DIR);
+  for (const auto& root : roots) {
+    const auto path = std::filesystem::path(root) / relative;
+    if (std::filesystem::exists(path, ec)) return std::filesystem::weakly_canonical(path, ec).string();
+  }
+  return "";
 }
 
 void print_wrote(const std::string& path, const std::string& details) {

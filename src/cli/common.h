@@ -32,6 +32,11 @@ bool parse(cxxopts::Options& options, int argc, char** argv, const std::string& 
 // Applies --threads/--seed/--progress and loads --config/--set.
 CommonFlags apply_common(const cxxopts::ParseResult& result);
 
+// A file of the source tree (scripts, reference benchmarks): $MP_SOURCE_DIR/<relative>, else next
+// to the build folder (<binary dir>/../<relative>), else the source folder this binary was built
+// from. Returns "" if none exists.
+std::string source_file(const std::string& relative);
+
 // Writes "wrote <path> (<details>)" on stdout.
 void print_wrote(const std::string& path, const std::string& details);
 

@@ -72,14 +72,20 @@ AmassMotion read_amass_npz(const std::string& path) {
   try {
     const io::NpzReader npz(path);
     AmassMotion motion;
-    const auto aa = smpl_axis_angle(npz);  // [T,24,3]
-    motion.poses = at::zeros({aa.size(0), 156}, at::kDouble);
-    // Stored back in SMPL+H layout (joint 37 = right hand) so write/read round-trips.
-    motion.poses.narrow(1, 0, 69).copy_(aa.narrow(1, 0, 23).reshape({-1, 69}));
-    motion.poses.narrow(1, 37 * 3, 3).copy_(aa.select(1, 23));
+    const auto raw = npz.has("poses") ? npz.tensor("poses").to(at::kDouble) : at::Tensor();
+    if (raw.defined() && raw.dim() == 2 && raw.size(1) == 156) {
+      motion.poses = raw;  // SMPL+H as stored: no conversion needed
+    } else {
+      // Other layouts are stored in the SMPL+H layout (joint 37 = right hand) so write/read round-trips.
+      const auto aa = smpl_axis_angle(npz);  // [T,24,3]
+      motion.poses = at::zeros({aa.size(0), 156}, at::kDouble);
+      motion.poses.narrow(1, 0, 69).copy_(aa.narrow(1, 0, 23).reshape({-1, 69}));
+      motion.poses.narrow(1, 37 * 3, 3).copy_(aa.select(1, 23));
+    }
+    const auto frames = motion.poses.size(0);
     MP_CHECK_INPUT(npz.has("trans"), "trans: missing");
     motion.trans = npz.tensor("trans").to(at::kDouble);
-    MP_CHECK_SHAPE(motion.trans, {aa.size(0), 3}, "trans");
+    MP_CHECK_SHAPE(motion.trans, {frames, 3}, "trans");
     if (npz.has("betas")) {
       motion.betas = npz.tensor("betas").to(at::kDouble).reshape({-1});
       MP_CHECK_INPUT(motion.betas.numel() >= 10, "betas: expected at least 10 values, found " +
@@ -95,8 +101,8 @@ AmassMotion read_amass_npz(const std::string& path) {
     MP_CHECK_INPUT(std::isfinite(motion.mocap_framerate) && motion.mocap_framerate > 0,
                    std::string(rate_key) + ": must be a positive number, found " +
                        std::to_string(motion.mocap_framerate));
-    MP_CHECK_INPUT(!at::isnan(motion.poses).any().item<bool>() && !at::isnan(motion.trans).any().item<bool>(),
-                   "poses/trans: contain NaN");
+    MP_CHECK_INPUT(std::isfinite(motion.poses.sum().item<double>()) && std::isfinite(motion.trans.sum().item<double>()),
+                   "poses/trans: contain NaN or infinite values");
     motion.gender = read_gender(npz);
     return motion;
   } catch (const Error& e) {

@@ -7,7 +7,10 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 
 #include "body/body_model.h"
 #include "core/error.h"
@@ -90,12 +93,36 @@ core::BenchmarkReport benchmark_synth(const SynthBenchmarkOptions& options) {
     report.figures.push_back(figure);
   }
   core::set_progress_mode(core::ProgressMode::kAuto);
+
+  // The original algorithm (PyTorch, full-mesh skinning) on the same files, one thread.
+  std::string reference_note = "reference not run (needs " + options.python + " with torch and --reference-script)";
+  if (!options.reference_script.empty() && fs::exists(options.reference_script) &&
+      std::system((options.python + " -c 'import torch' >/dev/null 2>&1").c_str()) == 0) {
+    const std::string out = dir + "/reference.json";
+    const std::string command = options.python + " " + options.reference_script + " " + dir + "/amass --threads 1 >" +
+                                out + " 2>/dev/null";
+    if (std::system(command.c_str()) == 0) {
+      std::ifstream in(out);
+      std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+      const auto key = text.find("\"frames_per_s\": ");
+      if (key != std::string::npos) {
+        const double fps = std::stod(text.substr(key + 16));
+        report.figures.push_back({"original algorithm in PyTorch (reference), 1 thread",
+                                  "reference_1_thread_frames_per_s", "frames/s", {fps}, ""});
+        const double ours = report.figures[1].mean();
+        report.figures.push_back({"speed-up: ours end to end (1 job) / reference", "speedup_1_job", "x",
+                                  {ours / fps}, ">= 20 (issue 2 target)"});
+        reference_note = "reference: bench/reference/original_synth.py, run once";
+      }
+    }
+  }
   report.machine = core::machine_description();
   report.notes = "input: the generated motion library (" + std::to_string(library.clips) + " clips, " +
                  std::to_string(static_cast<int>(library.duration_s)) + " s of motion at 60/100/120 Hz, " +
                  std::to_string(frames) + " output frames at 30 fps), built-in body (" +
                  std::to_string(body::BodyModel::builtin()->num_vertices()) +
-                 " vertices; synthesis skins only the 5 sensor vertices, so the SMPL mesh size does not matter)";
+                 " vertices; synthesis skins only the 5 sensor vertices, so the SMPL mesh size does not matter); " +
+                 reference_note;
   std::error_code ec;
   if (options.work_dir.empty()) fs::remove_all(dir, ec);
   return report;

@@ -14,6 +14,10 @@ struct SynthBenchmarkOptions {
   std::vector<int> jobs = {1, 2};  // worker counts to measure
   double duration_scale = 1;     // scales the motion library (about 4 min of motion at 1)
   std::string work_dir;          // scratch folder; empty = a fresh folder under /tmp
+  // bench/reference/original_synth.py: the original algorithm in PyTorch, timed on the same
+  // input for the "≥ 20× the original" comparison; empty or no python3-torch = skipped.
+  std::string reference_script;
+  std::string python = "/usr/bin/python3";
   void validate() const;
 };
 
