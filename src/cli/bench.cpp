@@ -6,6 +6,8 @@
 #include "core/error.h"
 #include "core/runtime.h"
 #include "data/synth_benchmark.h"
+#include "train/train_benchmark.h"
+#include "physics/benchmark.h"
 
 namespace mp::cli {
 
@@ -16,6 +18,9 @@ int run_bench(int argc, char** argv) {
       ("what", "what to measure: synth", cxxopts::value<std::string>())
       ("json", "print one JSON object whose keys carry their units")
       ("repetitions", "timed repetitions per figure", cxxopts::value<int>()->default_value("5"))
+      ("batch-size", "train: windows per step", cxxopts::value<int64_t>()->default_value("256"))
+      ("frames", "train: frames per window", cxxopts::value<int64_t>()->default_value("125"))
+      ("device", "train: cpu, cuda or cuda:N (default: cuda when available)", cxxopts::value<std::string>()->default_value("auto"))
       ("duration-scale", "synth: scale of the generated motion library", cxxopts::value<double>()->default_value("1"));
   options.parse_positional({"what"});
   options.positional_help("WHAT");
@@ -31,6 +36,17 @@ int run_bench(int argc, char** argv) {
     opts.duration_scale = result["duration-scale"].as<double>();
     opts.reference_script = source_file("bench/reference/original_synth.py");
     report = data::benchmark_synth(opts);
+  } else if (what == "physics") {
+    physics::PhysicsBenchmarkOptions opts;
+    opts.repetitions = result["repetitions"].as<int>();
+    report = physics::benchmark_physics(opts);
+  } else if (what == "train") {
+    train::TrainBenchmarkOptions opts;
+    opts.repetitions = result["repetitions"].as<int>();
+    opts.batch_size = result["batch-size"].as<int64_t>();
+    opts.frames = result["frames"].as<int64_t>();
+    opts.device = result["device"].as<std::string>();
+    report = train::benchmark_train(opts);
   } else {
     throw Error::bad_input("bench: unknown benchmark '" + what + "' (known: synth)");
   }

@@ -1,0 +1,17 @@
+// `mobileposer bench physics`: per-frame optimizer time (median, p99) on a generated stepping
+// motion with noisy inputs, one thread. Target: ≤ 0.5 ms median (issue 5).
+#pragma once
+
+#include "core/benchmark.h"
+
+namespace mp::physics {
+
+struct PhysicsBenchmarkOptions {
+  int repetitions = 5;  // passes over the motion after one warm-up pass; >= 1
+  int frames = 300;     // frames of the generated motion; >= 4
+  void validate() const;
+};
+
+core::BenchmarkReport benchmark_physics(const PhysicsBenchmarkOptions& options);
+
+}  // namespace mp::physics
