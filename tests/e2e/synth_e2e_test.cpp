@@ -132,3 +132,24 @@ TEST_F(SynthE2E, InspectPrintsTheDatasetTable) {
 
 }  // namespace
 }  // namespace mp::e2e
+
+namespace mp::e2e {
+namespace {
+
+TEST_F(SynthE2E, ReadsItsConfigAndRejectsUnknownKeys) {
+  const std::string config = std::string(MP_SOURCE_DIR_FALLBACK) + "/configs/synth.toml";
+  auto r = run_cli("synth --config " + config + " --amass " + dir_ + "/amass --out " + dir_ + "/cfg.h5 --no-progress",
+                   dir_);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::ofstream(dir_ + "/bad.toml") << "[synth]\nfps = 30\nfsp = 60\n";
+  r = run_cli("synth --config " + dir_ + "/bad.toml --amass " + dir_ + "/amass --out " + dir_ + "/bad.h5", dir_);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_EQ(r.err.rfind("error: " + dir_ + "/bad.toml:3: unknown key 'synth.fsp'", 0), 0u) << r.err;
+  EXPECT_FALSE(fs::exists(dir_ + "/bad.h5"));
+  r = run_cli("synth --amass " + dir_ + "/amass --out " + dir_ + "/s.h5 --set synth.fps=-3", dir_);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("synth.fps = -3"), std::string::npos) << r.err;
+}
+
+}  // namespace
+}  // namespace mp::e2e
