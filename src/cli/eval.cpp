@@ -1,0 +1,75 @@
+// `mobileposer eval`: weights + dataset file -> metrics per device combo and their mean, as
+// markdown on stdout and markdown / CSV / JSON / SVG files in --out.
+#include <cstdint>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "cli/commands.h"
+#include "cli/common.h"
+#include "core/error.h"
+#include "core/progress.h"
+#include "eval/evaluate.h"
+#include "eval/report.h"
+#include "infer/model.h"
+
+namespace mp::cli {
+
+int run_eval(int argc, char** argv) {
+  auto options = make_options(
+      "eval",
+      "Evaluate weights on a dataset file: every sequence under every device combo, metrics\n"
+      "per combo and their mean (MPJRE, MPJPE, MPJVE, jitter, translation errors).");
+  add_config_options(options);
+  options.add_options()("weights", "weight file (.pth state dict, ours or the original's, or .npz)",
+                        cxxopts::value<std::string>())(
+      "data", "dataset file (.h5) written by synth or import", cxxopts::value<std::string>())(
+      "out", "output folder for metrics.md/.csv/.json, items.csv and the SVG plots (created)",
+      cxxopts::value<std::string>())(
+      "combos", "device combos, comma separated (default: the method's 12; 'up_to_3' = 25)",
+      cxxopts::value<std::vector<std::string>>())(
+      "online", "evaluate the streaming pipeline instead of the offline forward")(
+      "physics", "evaluate the physics-refined output ([physics] section of --config)")(
+      "body-model",
+      "SMPL-layout body model .npz for FK and the mesh error (default: the built-in body)",
+      cxxopts::value<std::string>())(
+      "fps", "frame rate of the metrics, Hz (default: the dataset's; compat: 30)",
+      cxxopts::value<double>())("no-mesh", "skip the mesh (vertex) error");
+  cxxopts::ParseResult result;
+  if (!parse(options, argc, argv,
+             "mobileposer eval --weights model.pth --data dip_test.h5 --out reports/dip --combos "
+             "lw_rp,rp",
+             result)) {
+    return 0;
+  }
+  const auto common = apply_common(result);
+  auto opts = eval::EvalOptions::from_config(common.config);
+  if (result.count("combos")) opts.combos = result["combos"].as<std::vector<std::string>>();
+  if (result.count("online")) opts.online = true;
+  if (result.count("physics")) opts.physics = true;
+  if (result.count("body-model")) opts.body_model = result["body-model"].as<std::string>();
+  if (result.count("fps")) opts.fps = result["fps"].as<double>();
+  if (result.count("no-mesh")) opts.vertices = false;
+  if (common.compat) opts.compat = true;
+  opts.config = &common.config;
+  if (!result.count("weights")) throw Error::bad_input("eval: --weights is required");
+  if (!result.count("data")) throw Error::bad_input("eval: --data is required");
+  if (!result.count("out")) throw Error::bad_input("eval: --out is required");
+  opts.validate();
+  const std::string data = result["data"].as<std::string>();
+  const int64_t items =
+      eval::count_items(data, opts);  // a bad --data fails before the weights load
+  const auto model = infer::load_model(result["weights"].as<std::string>());
+  eval::EvalReport report;
+  {
+    core::Progress progress("eval", items, "items");
+    report = eval::evaluate(model, data, opts, &progress);
+    progress.finish();
+  }
+  std::cout << eval::report_markdown(report) << "\n";
+  for (const auto& path : eval::write_report(report, result["out"].as<std::string>()))
+    print_wrote(path, "");
+  return 0;
+}
+
+}  // namespace mp::cli

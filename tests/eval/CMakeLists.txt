@@ -1,0 +1,5 @@
+set(MP_EVAL_TESTS metrics_test.cpp)
+if(TARGET mp_infer)
+  list(APPEND MP_EVAL_TESTS evaluate_test.cpp report_test.cpp)
+endif()
+mp_test(eval SOURCES ${MP_EVAL_TESTS} DEPS mp::eval)
