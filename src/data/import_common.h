@@ -1,0 +1,144 @@
+// Steps shared by the real-dataset importers (method.md §3, D10, D11): running the pickle
+// converter over a source tree, NaN gap filling, rotation-consistency checks, building dataset
+// records from real IMU data, and the import summary. The per-dataset rules live in
+// import_dip.h, import_totalcapture.h and import_imuposer.h.
+#pragma once
+
+#include <ATen/core/Tensor.h>
+
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <memory>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "body/body_model.h"
+#include "io/dataset_file.h"
+
+namespace mp::io {
+class NpzReader;
+}
+
+namespace mp::data {
+
+// ---- The pickle converter (scripts/convert_pickle.py, formats.md §8.3) ----
+
+struct ConverterCommand {
+  std::string python;  // interpreter: $MP_PYTHON, else /usr/bin/python3 (Debian's, with numpy)
+  std::string script;  // $MP_CONVERTER, else <exe dir>/../scripts/convert_pickle.py, else the source tree's
+};
+
+// Resolves the interpreter and the script. `what` ("import dip") starts the kBadInput message
+// when either is missing: "import dip: needs /usr/bin/python3 with numpy (apt-get install
+// python3-numpy)".
+ConverterCommand find_converter(const std::string& what);
+
+// One converted pickle, reported as soon as the converter finished it.
+struct ConvertedFile {
+  std::string relative;  // path of the pickle relative to the source root
+  std::string npz;       // converted arrays (empty when error is set); the callee may delete it
+  std::string error;     // why the pickle could not be read ("" = ok)
+};
+
+// Converts `files` (relative to `root`, in this order) with one converter process writing into
+// `work_dir`, calling `on_file` for each file in order while the converter works on the next.
+// An exception from `on_file` stops the converter and propagates. kBadInput with the
+// find_converter() message when python3 or numpy is missing.
+void convert_pickles(const std::string& what, const std::string& root, const std::vector<std::string>& files,
+                     const std::string& work_dir, const std::function<void(const ConvertedFile&)>& on_file);
+
+// A private temporary folder, removed with everything in it on destruction.
+class TempFolder {
+ public:
+  explicit TempFolder(const std::string& label);  // under std::filesystem::temp_directory_path()
+  ~TempFolder();
+  TempFolder(const TempFolder&) = delete;
+  TempFolder& operator=(const TempFolder&) = delete;
+  const std::string& path() const { return path_; }
+
+ private:
+  std::string path_;
+};
+
+// The array `key` of a converted pickle as float64, with its shape checked against `dims` (-1 =
+// any size; empty = not checked). kBadInput "<source>: <key>: missing; expected keys <expected>, found [...]" or
+// "<source>: <key>: expected shape [..], found [..]": errors name the original pickle `source`,
+// not the temporary npz.
+at::Tensor read_source_array(const io::NpzReader& npz, const std::string& source, const std::string& key,
+                             const std::vector<int64_t>& dims, const std::string& expected_keys);
+
+// ---- Pure steps ----
+
+// NaN filling of method.md §3.1 along dim 0 (frames), element by element: `passes` times a
+// forward step (a NaN element whose previous frame is finite takes that value) then a backward
+// step (likewise from the next frame), each step reading the values as they were at its start.
+// 4 passes close gaps of up to 8 frames; longer gaps keep NaN in their middle. Any shape [N,...].
+at::Tensor fill_nan_gaps(const at::Tensor& values, int passes = 4);
+
+// Rotation consistency (D10, D11): with M(t) = bone(t)ᵀ·sensor(t), the mean angle (rad) between
+// M(t) and their mean rotation (sign-aligned quaternion average). Near 0 when the sensor is
+// rigidly attached to the bone in the same world frame. bone, sensor [T,3,3].
+double rotation_dispersion(const at::Tensor& bone, const at::Tensor& sensor);
+
+// Finite values only and every matrix a rotation (|RᵀR - I| < 1e-2, det > 0)? "" if so, else
+// the reason ("NaN in acc", "ori frame 12 slot 3 is not a rotation").
+std::string check_real_imu(const at::Tensor& acc, const at::Tensor& ori);
+
+// A dataset record from real data: acc [N,5,3], ori [N,5,3,3], pose [N,24,3,3] local, tran
+// [N,3] (undefined = zeros). joints = mean-shape root-at-origin FK (method.md §4.2); contact
+// from mean-shape FK joints plus tran (method.md §2.8) at `fps`; present = 1; shape = zeros.
+io::SequenceRecord make_real_record(const body::BodyModel& model, const std::string& name, const at::Tensor& acc,
+                                    const at::Tensor& ori, const at::Tensor& pose, const at::Tensor& tran, double fps);
+
+// ---- Summary ----
+
+struct ImportOutput {
+  std::string path;
+  std::string split;  // "train", "test" or "all"
+  int64_t files = 0, sequences = 0, frames = 0;
+  double fps = 30;
+};
+
+struct ImportSummary {
+  std::string source;  // "dip", "totalcapture", "imuposer"
+  int64_t files = 0;   // source pickles found
+  int64_t sequences = 0, frames = 0;
+  std::vector<ImportOutput> outputs;                         // files written, in order
+  std::map<std::string, int64_t> skip_counts;                // short reason -> sequences
+  std::vector<std::pair<std::string, std::string>> skipped;  // file, full reason
+  std::vector<std::string> notes;                            // decisions the user should see
+  double seconds = 0;
+
+  void skip(const std::string& file, const std::string& category, const std::string& detail);
+};
+
+// Writes the split outputs that received sequences (DatasetWriter: atomic), fills `summary`
+// outputs; splits without sequences are not written and get a note. kBadInput if no split
+// received a sequence ("<root>: no usable sequences ...; nothing written").
+class SplitWriters {
+ public:
+  SplitWriters(const std::string& root, const io::DatasetAttributes& attributes);
+  void add_split(const std::string& split, const std::string& path);
+  void append(const std::string& split, const io::SequenceRecord& record);
+  void count_file(const std::string& split);
+  // Closes (renames) every non-empty output; call once, after all appends.
+  void close(ImportSummary& summary);
+
+ private:
+  struct Split {
+    std::string name, path;
+    std::unique_ptr<io::DatasetWriter> writer;
+    int64_t files = 0;
+  };
+  Split& find(const std::string& split);
+  std::string root_;
+  io::DatasetAttributes attributes_;
+  std::vector<Split> splits_;
+};
+
+// "<prefix>_<split>.h5"; a trailing ".h5" on the prefix is dropped first.
+std::string split_path(const std::string& prefix, const std::string& split);
+
+}  // namespace mp::data
