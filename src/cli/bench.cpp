@@ -8,6 +8,7 @@
 #include "data/synth_benchmark.h"
 #include "train/train_benchmark.h"
 #include "physics/benchmark.h"
+#include "infer/benchmark.h"
 
 namespace mp::cli {
 
@@ -20,6 +21,7 @@ int run_bench(int argc, char** argv) {
       ("repetitions", "timed repetitions per figure", cxxopts::value<int>()->default_value("5"))
       ("batch-size", "train: windows per step", cxxopts::value<int64_t>()->default_value("256"))
       ("frames", "train: frames per window", cxxopts::value<int64_t>()->default_value("125"))
+      ("module", "train: modules to time (all, poser, joints, foot_contact, velocity)", cxxopts::value<std::vector<std::string>>()->default_value("all"))
       ("device", "train: cpu, cuda or cuda:N (default: cuda when available)", cxxopts::value<std::string>()->default_value("auto"))
       ("duration-scale", "synth: scale of the generated motion library", cxxopts::value<double>()->default_value("1"));
   options.parse_positional({"what"});
@@ -46,7 +48,12 @@ int run_bench(int argc, char** argv) {
     opts.batch_size = result["batch-size"].as<int64_t>();
     opts.frames = result["frames"].as<int64_t>();
     opts.device = result["device"].as<std::string>();
+    opts.modules = result["module"].as<std::vector<std::string>>();
     report = train::benchmark_train(opts);
+  } else if (what == "infer") {
+    infer::InferBenchmarkOptions opts;
+    opts.repetitions = result["repetitions"].as<int>();
+    report = infer::benchmark_infer(opts);
   } else {
     throw Error::bad_input("bench: unknown benchmark '" + what + "' (known: synth)");
   }

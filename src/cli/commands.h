@@ -9,5 +9,10 @@ int run_inspect(int argc, char** argv);
 int run_body(int argc, char** argv);
 int run_bench(int argc, char** argv);
 int run_demo(int argc, char** argv);
+int run_import(int argc, char** argv);
+int run_train(int argc, char** argv);
+int run_eval(int argc, char** argv);
+int run_infer(int argc, char** argv);
+int run_stream(int argc, char** argv);
 
 }  // namespace mp::cli

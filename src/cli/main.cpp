@@ -22,6 +22,11 @@ struct Command {
 const Command kCommands[] = {
     {"motions", mp::cli::run_motions, "write generated AMASS-format motion clips (no download needed)"},
     {"synth", mp::cli::run_synth, "synthesize IMU training data from AMASS files into an HDF5 dataset"},
+    {"import", mp::cli::run_import, "convert DIP-IMU, TotalCapture or IMUPoser downloads into HDF5 datasets"},
+    {"train", mp::cli::run_train, "train the four modules (or fine-tune them) on dataset files"},
+    {"eval", mp::cli::run_eval, "evaluate weights on a dataset: metrics per device combo, tables and plots"},
+    {"infer", mp::cli::run_infer, "run weights on a dataset or IMU recording; write npz, BVH or AMASS npz"},
+    {"stream", mp::cli::run_stream, "replay a recording through the streaming pipeline with per-frame latency"},
     {"inspect", mp::cli::run_inspect, "print a summary of a dataset file"},
     {"body", mp::cli::run_body, "describe a body model (or the built-in body) and optionally export it"},
     {"bench", mp::cli::run_bench, "print performance figures (synth, ...)"},

@@ -1,5 +1,5 @@
 set(MP_E2E_TESTS synth_e2e_test.cpp)
-foreach(source motions_e2e_test.cpp body_e2e_test.cpp convert_pickle_test.cpp import_e2e_test.cpp train_e2e_test.cpp eval_e2e_test.cpp)
+foreach(source motions_e2e_test.cpp body_e2e_test.cpp convert_pickle_test.cpp import_e2e_test.cpp train_e2e_test.cpp eval_e2e_test.cpp infer_e2e_test.cpp)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${source})
     list(APPEND MP_E2E_TESTS ${source})
   endif()

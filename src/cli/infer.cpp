@@ -1,0 +1,72 @@
+// `mobileposer infer`: weights + dataset or IMU recording -> predictions (npz, BVH or AMASS npz).
+#include <cstdio>
+#include <iostream>
+
+#include "cli/commands.h"
+#include "cli/common.h"
+#include "core/error.h"
+#include "infer/infer_job.h"
+
+namespace mp::cli {
+
+int run_infer(int argc, char** argv) {
+  auto options = make_options(
+      "infer",
+      "Run the trained networks on every sequence of a dataset (or one with --sequence), or on a\n"
+      "raw IMU recording (--imu, CSV layout in src/infer/imu_csv.h), and write the predictions.");
+  add_config_options(options);
+  options.add_options()
+      ("weights", "model weights: our model.pth or the original's weights.pth (or an .npz)", cxxopts::value<std::string>())
+      ("data", "dataset file (.h5)", cxxopts::value<std::string>())
+      ("imu", "raw recording (.csv: t, then per slot lw rw lp rp h: acc xyz m/s², quaternion wxyz)", cxxopts::value<std::string>())
+      ("combo", "device combo, one of the 12 trained (e.g. lw_rp; default for --imu: the slots with data)", cxxopts::value<std::string>())
+      ("sequence", "dataset sequence index (default: all)", cxxopts::value<int64_t>())
+      ("out", "output file", cxxopts::value<std::string>())
+      ("format", "npz (pose_local, joints, tran, contact_prob), bvh (Blender) or amass (AMASS-style npz)",
+       cxxopts::value<std::string>()->default_value("npz"))
+      ("body-model", "SMPL-layout body model .npz (default: the built-in body)", cxxopts::value<std::string>())
+      ("online", "use the streaming pipeline (46-frame window, 5 frames latency) instead of offline")
+      ("low-latency", "with --online: stateful mode without window (latency 0, lower accuracy)")
+      ("physics", "refine each frame with the physics optimizer (config section [physics])")
+      ("physics-translation", "with --physics: keep the fused or the physics translation",
+       cxxopts::value<std::string>()->default_value("fused"));
+  cxxopts::ParseResult result;
+  if (!parse(options, argc, argv,
+             "mobileposer infer --weights model.pth --data test.h5 --combo lw_rp --out pred.npz", result)) {
+    return 0;
+  }
+  const auto common = apply_common(result);
+  infer::InferOptions opts;
+  if (result.count("weights")) opts.weights = result["weights"].as<std::string>();
+  if (result.count("data")) opts.input.data = result["data"].as<std::string>();
+  if (result.count("imu")) opts.input.imu_csv = result["imu"].as<std::string>();
+  if (result.count("combo")) opts.input.combo = result["combo"].as<std::string>();
+  if (result.count("sequence")) opts.input.sequence = result["sequence"].as<int64_t>();
+  if (result.count("out")) opts.out = result["out"].as<std::string>();
+  opts.format = result["format"].as<std::string>();
+  if (result.count("body-model")) opts.body_model = result["body-model"].as<std::string>();
+  opts.online = result.count("online") > 0;
+  opts.low_latency = result.count("low-latency") > 0;
+  opts.physics = result.count("physics") > 0;
+  opts.compat = common.compat;
+  opts.physics_options = physics::OptimizerOptions::from_config(common.config, common.compat);
+  const auto translation = result["physics-translation"].as<std::string>();
+  if (translation != "fused" && translation != "physics") {
+    throw Error::bad_input("--physics-translation " + translation + ": expected fused or physics");
+  }
+  if (result.count("physics-translation")) {
+    opts.physics_options.physics_translation =
+        translation == "physics" ? physics::TranslationSource::kPhysics : physics::TranslationSource::kFused;
+  }
+  const auto summary = infer::run_infer(opts);
+  char details[256];
+  std::snprintf(details, sizeof details, "%s, %lld sequence%s, %lld frames, combo %s, %s, %.0f frames/s",
+                summary.format.c_str(), static_cast<long long>(summary.sequences),
+                summary.sequences == 1 ? "" : "s", static_cast<long long>(summary.frames),
+                summary.combo.c_str(), summary.mode.c_str(),
+                summary.seconds > 0 ? summary.frames / summary.seconds : 0.0);
+  print_wrote(summary.out, details);
+  return 0;
+}
+
+}  // namespace mp::cli

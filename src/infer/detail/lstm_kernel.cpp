@@ -1,0 +1,368 @@
+// LSTM building blocks (method.md §5.1). The project builds without -march flags, so the AVX2/FMA
+// and AVX-512 variants are compiled with target attributes and picked once by a CPU check; all
+// variants give the same results up to float rounding.
+#include "infer/detail/lstm_kernel.h"
+
+// GCC 12's AVX-512 headers use _mm256_undefined_pd() and similar inside intrinsics such as
+// _mm512_reduce_add_ps, which -Wuninitialized reports once the intrinsic is inlined here (GCC bug
+// 105593, fixed in GCC 13). The values are never read; the warning is a false positive.
+#pragma GCC diagnostic ignored "-Wuninitialized"
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+
+#include <immintrin.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+namespace mp::infer::detail {
+
+namespace {
+
+// ---- portable ----
+
+void gemm_portable(const float* x, int64_t n, int64_t k, int64_t ldx, const float* w, int64_t m,
+                   int64_t ldw, const float* b, const float* addend, int64_t ld_addend, float* y,
+                   int64_t ldy, bool relu) {
+  for (int64_t i = 0; i < n; ++i) {
+    for (int64_t j = 0; j < m; ++j) {
+      const float* xr = x + i * ldx;
+      const float* wr = w + j * ldw;
+      float acc = 0;
+      for (int64_t q = 0; q < k; ++q) acc += xr[q] * wr[q];
+      float v = acc + (b ? b[j] : 0.f) + (addend ? addend[i * ld_addend + j] : 0.f);
+      y[i * ldy + j] = relu ? std::max(v, 0.f) : v;
+    }
+  }
+}
+
+float sigmoid_scalar(float x) { return 1.f / (1.f + std::exp(-x)); }
+
+void cell_portable(float* gates, float* c, float* h, int64_t hidden, bool zero_state) {
+  for (int64_t q = 0; q < hidden; ++q) {
+    const float ig = sigmoid_scalar(gates[q]) * std::tanh(gates[2 * hidden + q]);
+    const float cn = zero_state ? ig : sigmoid_scalar(gates[hidden + q]) * c[q] + ig;
+    c[q] = cn;
+    h[q] = sigmoid_scalar(gates[3 * hidden + q]) * std::tanh(cn);
+  }
+}
+
+// ---- AVX2 / FMA ----
+
+#define MP_AVX2 __attribute__((target("avx2,fma")))
+
+MP_AVX2 inline float hsum(__m256 v) {
+  const __m128 lo = _mm256_castps256_ps128(v);
+  const __m128 hi = _mm256_extractf128_ps(v, 1);
+  __m128 s = _mm_add_ps(lo, hi);
+  s = _mm_add_ps(s, _mm_movehl_ps(s, s));
+  s = _mm_add_ss(s, _mm_shuffle_ps(s, s, 1));
+  return _mm_cvtss_f32(s);
+}
+
+// Lanes [0, count) set, for the k tail (count in 1..7).
+MP_AVX2 inline __m256i tail_mask(int64_t count) {
+  alignas(32) static const int kTable[16] = {-1, -1, -1, -1, -1, -1, -1, -1, 0, 0, 0, 0, 0, 0, 0, 0};
+  return _mm256_loadu_si256(reinterpret_cast<const __m256i*>(kTable + 8 - count));
+}
+
+// R rows of x times C rows of w: R·C dot products of length k.
+template <int R, int C>
+MP_AVX2 inline void micro_kernel(const float* x, int64_t ldx, const float* w, int64_t ldw,
+                                 int64_t k, float* out /*[R][C]*/) {
+  __m256 acc[R][C];
+  for (int r = 0; r < R; ++r) {
+    for (int c = 0; c < C; ++c) acc[r][c] = _mm256_setzero_ps();
+  }
+  const int64_t vec_k = k & ~int64_t{7};
+  for (int64_t q = 0; q < vec_k; q += 8) {
+    __m256 wv[C];
+    for (int c = 0; c < C; ++c) wv[c] = _mm256_loadu_ps(w + c * ldw + q);
+    for (int r = 0; r < R; ++r) {
+      const __m256 xv = _mm256_loadu_ps(x + r * ldx + q);
+      for (int c = 0; c < C; ++c) acc[r][c] = _mm256_fmadd_ps(xv, wv[c], acc[r][c]);
+    }
+  }
+  if (vec_k < k) {
+    const __m256i mask = tail_mask(k - vec_k);
+    __m256 wv[C];
+    for (int c = 0; c < C; ++c) wv[c] = _mm256_maskload_ps(w + c * ldw + vec_k, mask);
+    for (int r = 0; r < R; ++r) {
+      const __m256 xv = _mm256_maskload_ps(x + r * ldx + vec_k, mask);
+      for (int c = 0; c < C; ++c) acc[r][c] = _mm256_fmadd_ps(xv, wv[c], acc[r][c]);
+    }
+  }
+  for (int r = 0; r < R; ++r) {
+    for (int c = 0; c < C; ++c) out[r * C + c] = hsum(acc[r][c]);
+  }
+}
+
+template <int R, int C>
+MP_AVX2 inline void block(const float* x, int64_t i, int64_t k, int64_t ldx, const float* w,
+                          int64_t j, int64_t ldw, const float* b, const float* addend,
+                          int64_t ld_addend, float* y, int64_t ldy, bool relu) {
+  float dots[R * C];
+  micro_kernel<R, C>(x + i * ldx, ldx, w + j * ldw, ldw, k, dots);
+  for (int r = 0; r < R; ++r) {
+    for (int c = 0; c < C; ++c) {
+      float v = dots[r * C + c];
+      if (b) v += b[j + c];
+      if (addend) v += addend[(i + r) * ld_addend + j + c];
+      y[(i + r) * ldy + j + c] = relu ? std::max(v, 0.f) : v;
+    }
+  }
+}
+
+template <int R>
+MP_AVX2 void row_block(const float* x, int64_t i, int64_t k, int64_t ldx, const float* w,
+                       int64_t j_begin, int64_t j_end, int64_t ldw, const float* b,
+                       const float* addend, int64_t ld_addend, float* y, int64_t ldy, bool relu) {
+  int64_t j = j_begin;
+  for (; j + 4 <= j_end; j += 4) block<R, 4>(x, i, k, ldx, w, j, ldw, b, addend, ld_addend, y, ldy, relu);
+  for (; j < j_end; ++j) block<R, 1>(x, i, k, ldx, w, j, ldw, b, addend, ld_addend, y, ldy, relu);
+}
+
+MP_AVX2 void gemm_avx2(const float* x, int64_t n, int64_t k, int64_t ldx, const float* w,
+                       int64_t m, int64_t ldw, const float* b, const float* addend,
+                       int64_t ld_addend, float* y, int64_t ldy, bool relu) {
+  // Blocks of w rows that stay in L2 while all rows of x stream past them.
+  const int64_t block_rows = std::max<int64_t>(4, (int64_t{64} * 1024 / (4 * std::max<int64_t>(k, 1))) & ~int64_t{3});
+  for (int64_t j0 = 0; j0 < m; j0 += block_rows) {
+    const int64_t j1 = std::min(m, j0 + block_rows);
+    int64_t i = 0;
+    for (; i + 3 <= n; i += 3) row_block<3>(x, i, k, ldx, w, j0, j1, ldw, b, addend, ld_addend, y, ldy, relu);
+    for (; i < n; ++i) row_block<1>(x, i, k, ldx, w, j0, j1, ldw, b, addend, ld_addend, y, ldy, relu);
+  }
+}
+
+// Eight rows at a time: eight independent FMA chains hide the FMA latency (four rows left the
+// product latency-bound at half the throughput).
+MP_AVX2 void gemv_avx2(const float* w, int64_t rows, int64_t cols, int64_t ldw, const float* x,
+                       const float* b, float* y) {
+  int64_t r = 0;
+  for (; r + 8 <= rows; r += 8) block<1, 8>(x, 0, cols, 0, w, r, ldw, b, nullptr, 0, y, 0, false);
+  for (; r + 4 <= rows; r += 4) block<1, 4>(x, 0, cols, 0, w, r, ldw, b, nullptr, 0, y, 0, false);
+  for (; r < rows; ++r) block<1, 1>(x, 0, cols, 0, w, r, ldw, b, nullptr, 0, y, 0, false);
+}
+
+// ---- AVX-512 (products only; the cells stay AVX2) ----
+
+#define MP_AVX512 __attribute__((target("avx512f,avx2,fma")))
+
+MP_AVX512 inline __mmask16 tail_mask512(int64_t count) {
+  return static_cast<__mmask16>((1u << count) - 1u);
+}
+
+template <int R, int C>
+MP_AVX512 inline void micro_kernel512(const float* x, int64_t ldx, const float* w, int64_t ldw,
+                                      int64_t k, float* out /*[R][C]*/) {
+  __m512 acc[R][C];
+  for (int r = 0; r < R; ++r) {
+    for (int c = 0; c < C; ++c) acc[r][c] = _mm512_setzero_ps();
+  }
+  const int64_t vec_k = k & ~int64_t{15};
+  for (int64_t q = 0; q < vec_k; q += 16) {
+    __m512 wv[C];
+    for (int c = 0; c < C; ++c) wv[c] = _mm512_loadu_ps(w + c * ldw + q);
+    for (int r = 0; r < R; ++r) {
+      const __m512 xv = _mm512_loadu_ps(x + r * ldx + q);
+      for (int c = 0; c < C; ++c) acc[r][c] = _mm512_fmadd_ps(xv, wv[c], acc[r][c]);
+    }
+  }
+  if (vec_k < k) {
+    const __mmask16 mask = tail_mask512(k - vec_k);
+    __m512 wv[C];
+    for (int c = 0; c < C; ++c) wv[c] = _mm512_maskz_loadu_ps(mask, w + c * ldw + vec_k);
+    for (int r = 0; r < R; ++r) {
+      const __m512 xv = _mm512_maskz_loadu_ps(mask, x + r * ldx + vec_k);
+      for (int c = 0; c < C; ++c) acc[r][c] = _mm512_fmadd_ps(xv, wv[c], acc[r][c]);
+    }
+  }
+  for (int r = 0; r < R; ++r) {
+    for (int c = 0; c < C; ++c) out[r * C + c] = _mm512_reduce_add_ps(acc[r][c]);
+  }
+}
+
+template <int R, int C>
+MP_AVX512 inline void block512(const float* x, int64_t i, int64_t k, int64_t ldx, const float* w,
+                               int64_t j, int64_t ldw, const float* b, const float* addend,
+                               int64_t ld_addend, float* y, int64_t ldy, bool relu) {
+  float dots[R * C];
+  micro_kernel512<R, C>(x + i * ldx, ldx, w + j * ldw, ldw, k, dots);
+  for (int r = 0; r < R; ++r) {
+    for (int c = 0; c < C; ++c) {
+      float v = dots[r * C + c];
+      if (b) v += b[j + c];
+      if (addend) v += addend[(i + r) * ld_addend + j + c];
+      y[(i + r) * ldy + j + c] = relu ? std::max(v, 0.f) : v;
+    }
+  }
+}
+
+template <int R>
+MP_AVX512 void row_block512(const float* x, int64_t i, int64_t k, int64_t ldx, const float* w,
+                            int64_t j_begin, int64_t j_end, int64_t ldw, const float* b,
+                            const float* addend, int64_t ld_addend, float* y, int64_t ldy,
+                            bool relu) {
+  int64_t j = j_begin;
+  for (; j + 4 <= j_end; j += 4) block512<R, 4>(x, i, k, ldx, w, j, ldw, b, addend, ld_addend, y, ldy, relu);
+  for (; j < j_end; ++j) block512<R, 1>(x, i, k, ldx, w, j, ldw, b, addend, ld_addend, y, ldy, relu);
+}
+
+MP_AVX512 void gemm_avx512(const float* x, int64_t n, int64_t k, int64_t ldx, const float* w,
+                           int64_t m, int64_t ldw, const float* b, const float* addend,
+                           int64_t ld_addend, float* y, int64_t ldy, bool relu) {
+  const int64_t block_rows = std::max<int64_t>(4, (int64_t{64} * 1024 / (4 * std::max<int64_t>(k, 1))) & ~int64_t{3});
+  for (int64_t j0 = 0; j0 < m; j0 += block_rows) {
+    const int64_t j1 = std::min(m, j0 + block_rows);
+    int64_t i = 0;
+    for (; i + 3 <= n; i += 3) row_block512<3>(x, i, k, ldx, w, j0, j1, ldw, b, addend, ld_addend, y, ldy, relu);
+    for (; i < n; ++i) row_block512<1>(x, i, k, ldx, w, j0, j1, ldw, b, addend, ld_addend, y, ldy, relu);
+  }
+}
+
+MP_AVX512 void gemv_avx512(const float* w, int64_t rows, int64_t cols, int64_t ldw,
+                           const float* x, const float* b, float* y) {
+  int64_t r = 0;
+  for (; r + 8 <= rows; r += 8) block512<1, 8>(x, 0, cols, 0, w, r, ldw, b, nullptr, 0, y, 0, false);
+  for (; r + 4 <= rows; r += 4) block512<1, 4>(x, 0, cols, 0, w, r, ldw, b, nullptr, 0, y, 0, false);
+  for (; r < rows; ++r) block512<1, 1>(x, 0, cols, 0, w, r, ldw, b, nullptr, 0, y, 0, false);
+}
+
+// exp(x): Cephes' expf (range reduction by ln 2, degree-5 polynomial), about 1 ulp, the scheme of
+// the vectorised exp LibTorch's sigmoid and tanh use.
+MP_AVX2 inline __m256 exp_avx2(__m256 x) {
+  x = _mm256_min_ps(_mm256_max_ps(x, _mm256_set1_ps(-88.3762626647949f)),
+                    _mm256_set1_ps(88.3762626647949f));
+  const __m256 fx = _mm256_round_ps(_mm256_mul_ps(x, _mm256_set1_ps(1.44269504088896341f)),
+                                    _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC);
+  x = _mm256_fnmadd_ps(fx, _mm256_set1_ps(0.693359375f), x);
+  x = _mm256_fnmadd_ps(fx, _mm256_set1_ps(-2.12194440e-4f), x);
+  __m256 y = _mm256_set1_ps(1.9875691500E-4f);
+  y = _mm256_fmadd_ps(y, x, _mm256_set1_ps(1.3981999507E-3f));
+  y = _mm256_fmadd_ps(y, x, _mm256_set1_ps(8.3334519073E-3f));
+  y = _mm256_fmadd_ps(y, x, _mm256_set1_ps(4.1665795894E-2f));
+  y = _mm256_fmadd_ps(y, x, _mm256_set1_ps(1.6666665459E-1f));
+  y = _mm256_fmadd_ps(y, x, _mm256_set1_ps(5.0000001201E-1f));
+  y = _mm256_fmadd_ps(y, _mm256_mul_ps(x, x), _mm256_add_ps(x, _mm256_set1_ps(1.f)));
+  const __m256i n = _mm256_slli_epi32(
+      _mm256_add_epi32(_mm256_cvtps_epi32(fx), _mm256_set1_epi32(127)), 23);
+  return _mm256_mul_ps(y, _mm256_castsi256_ps(n));
+}
+
+MP_AVX2 inline __m256 sigmoid_avx2(__m256 x) {
+  const __m256 one = _mm256_set1_ps(1.f);
+  return _mm256_div_ps(one, _mm256_add_ps(one, exp_avx2(_mm256_sub_ps(_mm256_setzero_ps(), x))));
+}
+
+// tanh(x) = 1 − 2 / (1 + e^{2x}): absolute error ~1e-7; relative accuracy near 0 is not needed
+// because the values are only multiplied and summed afterwards.
+MP_AVX2 inline __m256 tanh_avx2(__m256 x) {
+  const __m256 one = _mm256_set1_ps(1.f);
+  const __m256 two = _mm256_set1_ps(2.f);
+  return _mm256_sub_ps(
+      one, _mm256_div_ps(two, _mm256_add_ps(one, exp_avx2(_mm256_mul_ps(two, x)))));
+}
+
+MP_AVX2 void cell_avx2(float* gates, float* c, float* h, int64_t hidden, bool zero_state) {
+  int64_t q = 0;
+  for (; q + 8 <= hidden; q += 8) {
+    const __m256 i = sigmoid_avx2(_mm256_loadu_ps(gates + q));
+    const __m256 g = tanh_avx2(_mm256_loadu_ps(gates + 2 * hidden + q));
+    const __m256 o = sigmoid_avx2(_mm256_loadu_ps(gates + 3 * hidden + q));
+    __m256 cn = _mm256_mul_ps(i, g);
+    if (!zero_state) {
+      const __m256 f = sigmoid_avx2(_mm256_loadu_ps(gates + hidden + q));
+      cn = _mm256_fmadd_ps(f, _mm256_loadu_ps(c + q), cn);
+    }
+    _mm256_storeu_ps(c + q, cn);
+    _mm256_storeu_ps(h + q, _mm256_mul_ps(o, tanh_avx2(cn)));
+  }
+  for (; q < hidden; ++q) {  // hidden sizes here are multiples of 8; a correct tail anyway
+    const float ig = sigmoid_scalar(gates[q]) * std::tanh(gates[2 * hidden + q]);
+    const float cn = zero_state ? ig : sigmoid_scalar(gates[hidden + q]) * c[q] + ig;
+    c[q] = cn;
+    h[q] = sigmoid_scalar(gates[3 * hidden + q]) * std::tanh(cn);
+  }
+}
+
+bool detect_avx2() {
+  __builtin_cpu_init();
+  return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+}
+
+bool detect_avx512() {
+  __builtin_cpu_init();
+  return detect_avx2() && __builtin_cpu_supports("avx512f");
+}
+
+const bool kAvx2 = detect_avx2();
+const bool kAvx512 = detect_avx512();
+
+}  // namespace
+
+bool uses_avx2() { return kAvx2; }
+bool uses_avx512() { return kAvx512; }
+
+void gemm_nt(const float* x, int64_t n, int64_t k, int64_t ldx, const float* w, int64_t m,
+             int64_t ldw, const float* b, const float* addend, int64_t ld_addend, float* y,
+             int64_t ldy, bool relu) {
+  if (n <= 0 || m <= 0) return;
+  if (kAvx512) {
+    gemm_avx512(x, n, k, ldx, w, m, ldw, b, addend, ld_addend, y, ldy, relu);
+  } else if (kAvx2) {
+    gemm_avx2(x, n, k, ldx, w, m, ldw, b, addend, ld_addend, y, ldy, relu);
+  } else {
+    gemm_portable(x, n, k, ldx, w, m, ldw, b, addend, ld_addend, y, ldy, relu);
+  }
+}
+
+void gemv(const float* w, int64_t rows, int64_t cols, int64_t ldw, const float* x, const float* b,
+          float* y) {
+  if (kAvx512) {
+    gemv_avx512(w, rows, cols, ldw, x, b, y);
+  } else if (kAvx2) {
+    gemv_avx2(w, rows, cols, ldw, x, b, y);
+  } else {
+    gemm_portable(x, 1, cols, cols, w, rows, ldw, b, nullptr, 0, y, rows, false);
+  }
+}
+
+void lstm_cell(float* gates, float* c, float* h, int64_t hidden) {
+  if (kAvx2) {
+    cell_avx2(gates, c, h, hidden, false);
+  } else {
+    cell_portable(gates, c, h, hidden, false);
+  }
+}
+
+void lstm_cell_from_zero(float* gates, float* c, float* h, int64_t hidden) {
+  if (kAvx2) {
+    cell_avx2(gates, c, h, hidden, true);
+  } else {
+    cell_portable(gates, c, h, hidden, true);
+  }
+}
+
+void lstm_direction(const float* w_hh, int64_t hidden, const float* input_gates,
+                    int64_t gate_stride, int64_t first, int64_t last, bool zero_state, float* h,
+                    float* c, float* out, int64_t out_stride, float* scratch) {
+  const int64_t step = last >= first ? 1 : -1;
+  const int64_t gates = 4 * hidden;
+  for (int64_t t = first;; t += step) {
+    const float* x = input_gates + t * gate_stride;
+    if (zero_state) {
+      // W_hh·0 = 0: skipping the product changes nothing, not even the rounding.
+      std::memcpy(scratch, x, sizeof(float) * gates);
+      lstm_cell_from_zero(scratch, c, h, hidden);
+      zero_state = false;
+    } else {
+      gemv(w_hh, gates, hidden, hidden, h, x, scratch);
+      lstm_cell(scratch, c, h, hidden);
+    }
+    std::memcpy(out + t * out_stride, h, sizeof(float) * hidden);
+    if (t == last) break;
+  }
+}
+
+}  // namespace mp::infer::detail

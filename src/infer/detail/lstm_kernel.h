@@ -1,0 +1,42 @@
+// LSTM building blocks on raw float32 buffers for the inference kernels (method.md §5.1; PyTorch
+// gate order i, f, g, o): matrix products and cell updates with an AVX2/FMA path chosen at run
+// time. Own kernels rather than ATen/BLAS calls because these are small products issued from the
+// inference thread pool, where per-op dispatch and BLAS's own threads would dominate.
+#pragma once
+
+#include <cstdint>
+
+namespace mp::infer::detail {
+
+// y[rows] = b[rows] + W·x, W [rows×cols] row-major float32 with row stride ldw; b may be null
+// (then y = W·x). y must not alias x.
+void gemv(const float* w, int64_t rows, int64_t cols, int64_t ldw, const float* x, const float* b,
+          float* y);
+
+// y[i·ldy + j] = b[j] + addend[i·ld_addend + j] + x_i·w_j for i < n rows of x [n×k] (row stride
+// ldx) and j < m rows of w [m×k] (row stride ldw): X·Wᵀ, as a Linear layer or an LSTM input
+// projection computes it. b and addend may be null; relu clamps the result at 0 afterwards.
+void gemm_nt(const float* x, int64_t n, int64_t k, int64_t ldx, const float* w, int64_t m,
+             int64_t ldw, const float* b, const float* addend, int64_t ld_addend, float* y,
+             int64_t ldy, bool relu = false);
+
+// One LSTM cell step from the pre-activation gates [4H] (W_ih·x + b_ih + b_hh + W_hh·h):
+// c ← σ(f)·c + σ(i)·tanh(g); h ← σ(o)·tanh(c). Overwrites `gates`.
+void lstm_cell(float* gates, float* c, float* h, int64_t hidden);
+// The same from the zero state (c = σ(i)·tanh(g)): the first step of every window direction.
+void lstm_cell_from_zero(float* gates, float* c, float* h, int64_t hidden);
+
+// One direction of one LSTM layer over frames `first`, first ± 1, …, `last` (reverse when
+// last < first). input_gates: row t = W_ih·x_t + b_ih + b_hh (4H floats, stride gate_stride);
+// w_hh [4H×H]. State (h, c) [H] is used and updated in place; zero_state = start from zero
+// (h, c are then only written). Writes h_t to out + t·out_stride. scratch: 4H floats.
+void lstm_direction(const float* w_hh, int64_t hidden, const float* input_gates,
+                    int64_t gate_stride, int64_t first, int64_t last, bool zero_state, float* h,
+                    float* c, float* out, int64_t out_stride, float* scratch);
+
+// Which vector paths are in use (for benchmark notes): AVX2/FMA cells and products, AVX-512
+// products.
+bool uses_avx2();
+bool uses_avx512();
+
+}  // namespace mp::infer::detail

@@ -1,0 +1,59 @@
+// Offline inference over a whole sequence (method.md §5.6, §7, D1, §9/D18): the four networks on
+// all frames at once, pose post-processing, translation fusion and the optional physics
+// refinement. Streaming: streaming.h; the networks: models.
+#pragma once
+
+#include <ATen/core/Tensor.h>
+
+#include "infer/translation.h"
+#include "models/mobileposer_net.h"
+#include "models/rnn.h"
+
+namespace mp::physics {
+class PhysicsOptimizer;
+class PhysicsState;
+}  // namespace mp::physics
+
+namespace mp::infer {
+
+// The optional physics refinement (method.md §9, D18). The optimizer is constant and may be shared;
+// its options carry reset_per_sequence, physics_translation and the velocity conversion (D18).
+struct PhysicsHook {
+  const physics::PhysicsOptimizer* optimizer = nullptr;  // null = no refinement
+};
+
+struct OfflineOptions {
+  TranslationOptions translation;
+  // D1: carry the Velocity LSTM state across calls (through `carried_velocity_state`) instead of
+  // starting every sequence from zero.
+  bool compat = false;
+  PhysicsHook physics;
+};
+
+struct Prediction {
+  at::Tensor pose_local;      // [T,24,3,3] local rotations (joint 0 = global root), §5.5; refined
+                              // by physics when enabled
+  at::Tensor joints;          // [T,24,3] Joints output, m, root at origin, world axes
+  at::Tensor tran;            // [T,3] m: fused (§7), or the physics translation when
+                              // physics_translation = physics (D18(d))
+  at::Tensor contact_logits;  // [T,2] left, right
+  at::Tensor velocity;        // [T,24,3] Velocity output (×15; ÷15 = m/frame)
+};
+
+// imu [T,60] float32 (masked, acc / 30, method.md §4.3), T >= 1. floor_y: floor_height(body).
+// The network must be in eval() mode (load_model does that). Velocity state: zero per call by
+// default; with options.compat and a non-null `carried_velocity_state` it starts from *that state
+// and leaves the final state there (D1). Physics: a fresh state per call unless the optimizer's
+// options say reset_per_sequence = false and `carried_physics_state` is given (D18(c)).
+Prediction predict_offline(const models::MobilePoserNet& net, const at::Tensor& imu,
+                           double floor_y, const OfflineOptions& options,
+                           models::LstmState* carried_velocity_state = nullptr,
+                           physics::PhysicsState* carried_physics_state = nullptr);
+
+// Physics refinement of a prediction in place (method.md §9): per frame local pose, joint
+// velocities converted by physics::physics_joint_velocity (D18(a)), the contact logits. Replaces
+// pose_local, and tran when physics_translation = physics. `state` is used as is (caller resets).
+void refine_with_physics(const physics::PhysicsOptimizer& optimizer, physics::PhysicsState& state,
+                         Prediction& prediction);
+
+}  // namespace mp::infer

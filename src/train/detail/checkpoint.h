@@ -1,0 +1,54 @@
+// The resumable state of one module's training (<out>/<module>/last.pt: weights, optimizer,
+// completed epochs, best-k list, history) and its logs (log.jsonl, log.csv), all written via
+// <path>.tmp and renamed. The loop that fills them is trainer.cpp's.
+#pragma once
+
+#include <c10/core/Device.h>
+
+#include <cstdint>
+#include <limits>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "train/trainer.h"
+
+namespace torch::nn {
+class Module;
+}  // namespace torch::nn
+namespace torch::optim {
+class Optimizer;
+}  // namespace torch::optim
+
+namespace mp::train::detail {
+
+struct TrainState {
+  std::string module;       // module_name()
+  std::string optimizer;    // "adam" / "adamw"
+  std::string fingerprint;  // TrainOptions::module_fingerprint() of the run
+  int64_t epochs_done = 0;
+  double initial_val_loss = std::numeric_limits<double>::quiet_NaN();
+  std::vector<std::pair<int64_t, double>> best;  // (epoch, validation loss), best first
+  std::vector<std::string> term_names;
+  std::vector<EpochRecord> history;
+};
+
+// Writes last.pt atomically: module weights (Module::save), optimizer state, and `state`.
+void save_train_state(const std::string& path, const torch::nn::Module& module,
+                      const torch::optim::Optimizer& optimizer, const TrainState& state);
+// Reads only `state` (kBadInput "<path>: ..." if it is not a training state file).
+TrainState read_train_state(const std::string& path);
+// Reads `state` and copies the weights into `module` and the moments into `optimizer` (tensors
+// placed on `device`); kBadInput if the module's parameters do not match the file's.
+TrainState load_train_state(const std::string& path, torch::nn::Module& module,
+                            torch::optim::Optimizer& optimizer, const c10::Device& device);
+
+// <dir>/log.jsonl and <dir>/log.csv from the whole history (rewritten each epoch, so a resumed
+// run's logs equal an uninterrupted run's). Epoch 0 holds the initial validation loss.
+void write_logs(const std::string& dir, const TrainState& state);
+
+// "null" for non-finite values, else the shortest round-trip decimal.
+std::string json_number(double value);
+std::string json_string(const std::string& text);
+
+}  // namespace mp::train::detail

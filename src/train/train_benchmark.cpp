@@ -1,0 +1,230 @@
+// Training-step benchmark and its synthetic dataset.
+#include "train/train_benchmark.h"
+
+#include <torch/torch.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <memory>
+
+#include "body/body_model.h"
+#include "body/forward_kinematics.h"
+#include "core/error.h"
+#include "core/rotations.h"
+#include "core/runtime.h"
+#include "data/training_data.h"
+#include "io/dataset_file.h"
+#include "models/mobileposer_net.h"
+#include "models/weights.h"
+#include "train/detail/memory.h"
+#include "train/detail/module_step.h"
+#include "train/train_options.h"
+
+namespace mp::train {
+namespace {
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+void synchronize(const c10::Device& device) {
+  if (device.is_cuda()) torch::cuda::synchronize(device.index() < 0 ? -1 : device.index());
+}
+
+double elapsed_ms(Clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+c10::Device bench_device(const std::string& name) {
+  if (name == "auto")
+    return torch::cuda::is_available() ? c10::Device(torch::kCUDA) : c10::Device(torch::kCPU);
+  if (name != "cpu" && !torch::cuda::is_available()) {
+    throw Error::bad_input("bench: device " + name +
+                           ": CUDA is not available in this LibTorch build; use cpu");
+  }
+  return c10::Device(name);
+}
+
+}  // namespace
+
+void TrainBenchmarkOptions::validate() const {
+  MP_CHECK_INPUT(batch_size >= 1,
+                 "bench: --batch-size " + std::to_string(batch_size) + ": must be >= 1");
+  MP_CHECK_INPUT(frames >= 4, "bench: --frames " + std::to_string(frames) + ": must be >= 4");
+  MP_CHECK_INPUT(repetitions >= 1,
+                 "bench: --repetitions " + std::to_string(repetitions) + ": must be >= 1");
+  parse_modules(modules);
+}
+
+void write_synthetic_training_dataset(const std::string& path, int64_t sequences, int64_t frames,
+                                      uint64_t seed, bool has_translation) {
+  MP_CHECK(sequences >= 1 && frames >= 1, "synthetic dataset size");
+  const auto body = body::BodyModel::builtin();
+  const auto rest = body::rest_shape(*body, at::Tensor()).joints;
+  io::DatasetAttributes attributes;
+  attributes.source = "synthetic";
+  attributes.body_model_sha256 = body->sha256();
+  attributes.has_translation = has_translation;
+  io::DatasetWriter writer(path, attributes);
+  auto generator = at::make_generator<at::CPUGeneratorImpl>(seed);
+  const auto uniform = [&](std::vector<int64_t> sizes, double low, double high) {
+    return at::empty(sizes, at::kFloat).uniform_(low, high, generator);
+  };
+  const auto t = torch::arange(frames, torch::kFloat).reshape({frames, 1, 1});
+  for (int64_t s = 0; s < sequences; ++s) {
+    // Smooth rotations: per joint and axis a sinusoid of 0.2-1 Hz (at 30 fps), up to 0.5 rad.
+    const auto amplitude = uniform({1, 24, 3}, -0.5, 0.5);
+    const auto omega = uniform({1, 24, 3}, 2 * M_PI * 0.2 / 30, 2 * M_PI * 1.0 / 30);
+    const auto phase = uniform({1, 24, 3}, 0, 2 * M_PI);
+    io::SequenceRecord r;
+    r.name = "synthetic_" + std::to_string(s);
+    r.pose = core::axis_angle_to_matrix(amplitude * torch::sin(omega * t + phase));
+    r.joints = body::forward_kinematics(r.pose, rest).joints;
+    r.tran = torch::cumsum(uniform({frames, 3}, -0.02, 0.03), 0);
+    if (!has_translation) r.tran.zero_();
+    r.acc = uniform({frames, 5, 3}, -5, 5);
+    r.ori = core::axis_angle_to_matrix(uniform({1, 5, 3}, -1, 1) *
+                                       torch::sin(0.1 * t + uniform({1, 5, 3}, 0, 3)));
+    const auto left = r.joints.select(1, 10).select(1, 1),
+               right = r.joints.select(1, 11).select(1, 1);
+    r.contact = torch::stack({left <= right, right <= left}, 1).to(torch::kUInt8);
+    r.present = torch::ones({frames, 5}, torch::kUInt8);
+    r.shape = torch::zeros({10});
+    writer.append(r);
+  }
+  writer.close();
+}
+
+core::BenchmarkReport benchmark_train(const TrainBenchmarkOptions& options) {
+  options.validate();
+  const auto device = bench_device(options.device);
+  detail::keep_freed_memory();  // as train() does
+  const auto modules = parse_modules(options.modules);
+  const std::string dir =
+      (fs::temp_directory_path() / ("mobileposer-bench-train-" + std::to_string(::getpid())))
+          .string();
+  fs::create_directories(dir);
+  struct Cleanup {
+    std::string dir;
+    ~Cleanup() {
+      std::error_code ec;
+      fs::remove_all(dir, ec);
+    }
+  } cleanup{dir};
+
+  // Two sequences × 12 combos × m windows of exactly `frames` frames: every batch is full and
+  // has equal lengths (the Rnn fast path, as real 125-frame windows are except the last).
+  const int64_t combos = 12;
+  const int64_t windows = (options.batch_size + 2 * combos - 1) / (2 * combos);
+  write_synthetic_training_dataset(dir + "/bench.h5", 2, windows * options.frames, options.seed);
+  data::TrainingDataOptions data_options;
+  data_options.window = options.frames;
+  data_options.val_fraction = 0;
+  const data::TrainingData data({dir + "/bench.h5"}, data_options);
+  std::vector<data::WindowItem> items;
+  while (static_cast<int64_t>(items.size()) < options.batch_size * (options.repetitions + 1)) {
+    items.insert(items.end(), data.train_items().begin(), data.train_items().end());
+  }
+
+  torch::manual_seed(options.seed);
+  models::MobilePoserNet net;
+  net->to(device);
+  const auto rest = body::rest_shape(*body::BodyModel::builtin(), at::Tensor()).joints.to(device);
+  const std::string shape =
+      std::to_string(options.batch_size) + "×" + std::to_string(options.frames);
+
+  core::BenchmarkReport report;
+  report.title = "bench train";
+  std::vector<double> poser_ms;
+  for (const auto m : modules) {
+    const auto defaults = default_module_options(m);
+    detail::StepSettings settings;
+    settings.module = m;
+    settings.rest_joints = rest;
+    settings.noise_std = defaults.noise_std;
+    auto& module = detail::module_of(*net, m);
+    module.train();
+    std::unique_ptr<torch::optim::Optimizer> optimizer;
+    if (defaults.optimizer == OptimizerKind::kAdamW) {
+      optimizer = std::make_unique<torch::optim::AdamW>(
+          module.parameters(),
+          torch::optim::AdamWOptions(defaults.lr).weight_decay(defaults.weight_decay));
+    } else {
+      optimizer = std::make_unique<torch::optim::Adam>(module.parameters(),
+                                                       torch::optim::AdamOptions(defaults.lr));
+    }
+    // The trainer's step: prefetched batch, copy to the device, forward, loss, backward,
+    // clipping, optimizer step.
+    data::BatchLoader loader(data, items, options.batch_size, /*shuffle=*/true, /*drop_last=*/true,
+                             options.seed);
+    core::BenchmarkFigure figure{std::string(module_name(m)) + " training step, " + shape,
+                                 std::string(module_name(m)) + "_samples_per_s",
+                                 "samples/s",
+                                 {},
+                                 ""};
+    for (int rep = 0; rep <= options.repetitions; ++rep) {
+      synchronize(device);
+      const auto start = Clock::now();
+      const auto batch = detail::batch_to_device(*loader.next(), device);
+      optimizer->zero_grad();
+      const auto loss = detail::module_loss(*net, settings, batch, /*add_noise=*/true);
+      loss.total.backward();
+      torch::nn::utils::clip_grad_norm_(module.parameters(), defaults.grad_clip_norm);
+      optimizer->step();
+      synchronize(device);
+      const double ms = elapsed_ms(start);
+      if (rep == 0) continue;  // warm-up
+      figure.samples.push_back(static_cast<double>(options.batch_size) / (ms / 1000));
+      if (m == ModuleKind::kPoser) poser_ms.push_back(ms);
+    }
+    report.figures.push_back(figure);
+  }
+
+  // The Poser's LSTM alone (the largest module, 2,712,928 parameters, §5.3) on the same batch:
+  // input [B,T,256] with gradient, as Linear1 produces it in the step.
+  {
+    auto& lstm = net->pose->pose->rnn;
+    lstm->train();
+    core::BenchmarkFigure bare{
+        "poser bare LSTM forward + backward, " + shape, "poser_bare_lstm_ms", "ms", {}, ""};
+    for (int rep = 0; rep <= options.repetitions; ++rep) {
+      const auto x = torch::randn({options.batch_size, options.frames, lstm->options.input_size()},
+                                  torch::TensorOptions().device(device).requires_grad(true));
+      lstm->zero_grad();
+      synchronize(device);
+      const auto start = Clock::now();
+      const auto out = std::get<0>(lstm->forward(x));
+      out.sum().backward();
+      synchronize(device);
+      const double ms = elapsed_ms(start);
+      if (rep > 0) bare.samples.push_back(ms);
+    }
+    if (!poser_ms.empty()) {
+      core::BenchmarkFigure step{"poser full training step, " + shape, "poser_step_ms", "ms",
+                                 poser_ms, ""};
+      core::BenchmarkFigure overhead{
+          "poser step overhead over bare LSTM (data, losses, FK loss, optimizer)",
+          "poser_overhead_percent",
+          "%",
+          {},
+          "<= 30"};
+      for (size_t i = 0; i < poser_ms.size() && i < bare.samples.size(); ++i) {
+        overhead.samples.push_back(100.0 * (poser_ms[i] / bare.samples[i] - 1));
+      }
+      report.figures.push_back(step);
+      report.figures.push_back(bare);
+      report.figures.push_back(overhead);
+    } else {
+      report.figures.push_back(bare);
+    }
+  }
+  report.machine = core::machine_description() + ", device " + device.str();
+  report.notes =
+      "batch of " + shape +
+      " equal-length windows (synthetic data, built-in body), one warm-up step, " +
+      std::to_string(options.repetitions) +
+      " timed steps per module; each step = prefetched batch, forward, loss, backward, gradient "
+      "clipping (norm 1), Adam/AdamW step";
+  return report;
+}
+
+}  // namespace mp::train

@@ -1,0 +1,34 @@
+// `mobileposer bench train`: training-step throughput (samples/s) of each module on a batch of
+// equal-length windows, and the bare LSTM forward + backward of the largest module (Poser) on
+// the same batch, so the overhead of data, losses, FK loss and optimizer is visible.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/benchmark.h"
+
+namespace mp::train {
+
+struct TrainBenchmarkOptions {
+  int64_t batch_size = 256;  // windows per step (method.md §6.5); >= 1
+  int64_t frames = 125;      // frames per window (§4.4); >= 4
+  int repetitions = 5;       // timed steps per module, after one warm-up step; >= 1
+  std::vector<std::string> modules = {"all"};  // as --module
+  std::string device = "auto";                 // as train.device
+  uint64_t seed = 42;
+  void validate() const;
+};
+
+core::BenchmarkReport benchmark_train(const TrainBenchmarkOptions& options);
+
+// A consistent synthetic dataset file for benchmarks and tests: `sequences` sequences of
+// `frames` frames of smooth sinusoidal joint rotations, joints = FK of them on the built-in
+// body, a drifting translation, noisy IMU signals, every slot present, and contact labels that
+// follow from the joints (the lower foot is in contact), so FootContact can learn them.
+// has_translation = false writes zero translation, as DIP-IMU files have.
+void write_synthetic_training_dataset(const std::string& path, int64_t sequences, int64_t frames,
+                                      uint64_t seed, bool has_translation = true);
+
+}  // namespace mp::train

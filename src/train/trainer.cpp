@@ -1,0 +1,617 @@
+// The training stage: preflight checks, the per-module loop, best-k checkpoints, resume and
+// the assembly of model.pth + model.json (method.md §6.5–6.7, D13–D16).
+#include "train/trainer.h"
+
+#include <torch/torch.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <set>
+#include <sstream>
+
+#include "body/body_model.h"
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/interrupt.h"
+#include "core/log.h"
+#include "core/progress.h"
+#include "io/dataset_file.h"
+#include "io/state_dict.h"
+#include "models/mobileposer_net.h"
+#include "models/weights.h"
+#include "train/detail/checkpoint.h"
+#include "train/detail/memory.h"
+#include "train/detail/module_step.h"
+
+namespace mp::train {
+namespace {
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+// splitmix64 (Steele et al. 2014): decorrelates the seeds derived below.
+uint64_t mix(uint64_t x) {
+  x += 0x9E3779B97F4A7C15ull;
+  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
+  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
+  return x ^ (x >> 31);
+}
+
+// Everything random in epoch `epoch` of `module` (dropout, noise, shuffling) follows from this
+// seed alone, so a run resumed at an epoch boundary repeats the uninterrupted one bit for bit.
+// Epoch 0 = the initial validation; kInitEpoch = weight initialisation.
+constexpr int64_t kInitEpoch = -1;
+uint64_t epoch_seed(uint64_t seed, int module, int64_t epoch) {
+  return mix(mix(mix(seed) ^ static_cast<uint64_t>(module + 1)) ^
+             static_cast<uint64_t>(epoch + 2)) >>
+         1;
+}
+
+c10::Device resolve_device(const std::string& name) {
+  if (name == "auto")
+    return torch::cuda::is_available() ? c10::Device(torch::kCUDA) : c10::Device(torch::kCPU);
+  if (name == "cpu") return c10::Device(torch::kCPU);
+  if (!torch::cuda::is_available()) {
+    throw Error::bad_input(
+        "train.device = \"" + name +
+        "\": CUDA is not available (this LibTorch build has no CUDA support or no GPU is "
+        "visible); use cpu");
+  }
+  const c10::Device device(name);
+  const auto count = static_cast<int64_t>(torch::cuda::device_count());
+  MP_CHECK_INPUT(
+      !device.has_index() || device.index() < count,
+      "train.device = \"" + name + "\": only " + std::to_string(count) + " CUDA device(s) visible");
+  return device;
+}
+
+std::unique_ptr<torch::optim::Optimizer> make_optimizer(torch::nn::Module& module,
+                                                        const ModuleTrainOptions& o) {
+  if (o.optimizer == OptimizerKind::kAdamW) {
+    return std::make_unique<torch::optim::AdamW>(
+        module.parameters(), torch::optim::AdamWOptions(o.lr).weight_decay(o.weight_decay));
+  }
+  return std::make_unique<torch::optim::Adam>(
+      module.parameters(), torch::optim::AdamOptions(o.lr).weight_decay(o.weight_decay));
+}
+
+const char* optimizer_name(OptimizerKind kind) {
+  return kind == OptimizerKind::kAdamW ? "adamw" : "adam";
+}
+
+std::string format_loss(double value) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%.5g", value);
+  return buffer;
+}
+
+std::string samples_rate(double per_s) {
+  char buffer[48];
+  std::snprintf(buffer, sizeof buffer, "%.1f samples/s", per_s);
+  return buffer;
+}
+
+struct EpochLoss {
+  double total = 0;
+  std::vector<double> terms;
+  std::vector<std::string> names;
+  int64_t samples = 0;
+  void add(const LossTerms& loss, double total_value, int64_t batch) {
+    if (names.empty()) {
+      for (const auto& [name, t] : loss.terms) names.push_back(name);
+      terms.assign(names.size(), 0.0);
+    }
+    total += total_value * static_cast<double>(batch);
+    for (size_t k = 0; k < loss.terms.size(); ++k) {
+      terms[k] += loss.terms[k].second.item<double>() * static_cast<double>(batch);
+    }
+    samples += batch;
+  }
+  double mean() const { return samples > 0 ? total / static_cast<double>(samples) : std::nan(""); }
+  std::vector<double> term_means() const {
+    std::vector<double> out;
+    for (double t : terms)
+      out.push_back(samples > 0 ? t / static_cast<double>(samples) : std::nan(""));
+    return out;
+  }
+};
+
+// What train() prepares once and every module uses.
+struct Context {
+  const TrainOptions* options = nullptr;
+  c10::Device device{torch::kCPU};
+  const data::TrainingData* data = nullptr;
+  models::MobilePoserNet net{nullptr};
+  at::Tensor rest_joints;                                    // [24,3] on the device
+  const std::vector<data::WindowItem>* val_items = nullptr;  // the training items if no validation
+};
+
+// Validation (or initial) loss in eval mode: no dropout, no gradient. Noise, shuffling and
+// drop-last only under compat (D16).
+EpochLoss evaluate(Context& ctx, const detail::StepSettings& settings, int64_t batch_size,
+                   uint64_t seed) {
+  const bool compat = ctx.options->compat;
+  const auto& items = *ctx.val_items;
+  const bool drop_last = compat && static_cast<int64_t>(items.size()) >= batch_size;
+  auto& module = detail::module_of(*ctx.net, settings.module);
+  module.eval();
+  torch::NoGradGuard no_grad;
+  data::BatchLoader loader(*ctx.data, items, batch_size, /*shuffle=*/compat, drop_last, seed);
+  EpochLoss loss;
+  while (auto batch = loader.next()) {
+    core::throw_if_interrupted();
+    const auto b = detail::batch_to_device(*batch, ctx.device);
+    const auto terms = detail::module_loss(*ctx.net, settings, b, /*add_noise=*/compat);
+    loss.add(terms, terms.total.item<double>(), batch->size());
+  }
+  return loss;
+}
+
+std::string best_path(const std::string& dir, int64_t epoch) {
+  return dir + "/best-" + std::to_string(epoch) + ".pth";
+}
+
+// best-<epoch>.pth files not in the state's list (left by an epoch interrupted after writing
+// its checkpoint but before last.pt) are removed, so the folder matches the state.
+void remove_stray_best_files(const std::string& dir, const detail::TrainState& state) {
+  std::set<std::string> keep;
+  for (const auto& [epoch, loss] : state.best)
+    keep.insert(fs::path(best_path(dir, epoch)).filename().string());
+  std::error_code ec;
+  for (const auto& entry : fs::directory_iterator(dir, ec)) {
+    const std::string name = entry.path().filename().string();
+    if (name.rfind("best-", 0) == 0 && name.size() > 9 &&
+        name.compare(name.size() - 4, 4, ".pth") == 0 && !keep.count(name)) {
+      fs::remove(entry.path(), ec);
+    }
+  }
+}
+
+// Lines of `a` missing from `b`, for the resume warning.
+std::string changed_lines(const std::string& before, const std::string& now) {
+  std::set<std::string> old_lines;
+  std::stringstream a(before), b(now);
+  for (std::string line; std::getline(a, line);) old_lines.insert(line);
+  std::string out;
+  for (std::string line; std::getline(b, line);) {
+    if (!old_lines.count(line)) out += (out.empty() ? "" : ", ") + line;
+  }
+  return out;
+}
+
+detail::StepSettings step_settings(const Context& ctx, ModuleKind m) {
+  detail::StepSettings s;
+  s.module = m;
+  s.rest_joints = ctx.rest_joints;
+  s.noise_std = ctx.options->module(m).noise_std;
+  s.compat = ctx.options->compat;
+  s.velocity_loss = ctx.options->velocity_loss;
+  return s;
+}
+
+ModuleSummary summary_from_state(ModuleKind m, const detail::TrainState& state,
+                                 const std::string& dir) {
+  ModuleSummary s;
+  s.module = m;
+  s.epochs = state.epochs_done;
+  s.initial_val_loss = state.initial_val_loss;
+  s.term_names = state.term_names;
+  s.history = state.history;
+  if (!state.best.empty()) {
+    s.best_epoch = state.best.front().first;
+    s.best_val_loss = state.best.front().second;
+    s.best_checkpoint = best_path(dir, s.best_epoch);
+  }
+  return s;
+}
+
+ModuleSummary train_module(Context& ctx, ModuleKind m) {
+  const auto& options = *ctx.options;
+  const auto& mo = options.module(m);
+  const std::string name = module_name(m);
+  const std::string dir = options.out + "/" + name;
+  const std::string last = dir + "/last.pt";
+  const auto start = Clock::now();
+  const auto settings = step_settings(ctx, m);
+  auto& module = detail::module_of(*ctx.net, m);
+  auto optimizer = make_optimizer(module, mo);
+  const bool compat = options.compat;
+  const bool drop_last = compat || options.drop_last;
+  // Differs from the original (§6.5): gradient clipping on by default; compat turns it off.
+  const double clip = compat ? 0.0 : mo.grad_clip_norm;
+  const auto& train_items = ctx.data->train_items();
+
+  detail::TrainState state;
+  state.module = name;
+  state.optimizer = optimizer_name(mo.optimizer);
+  state.fingerprint = options.module_fingerprint(m);
+  if (options.resume && fs::exists(last)) {
+    const std::string fingerprint = state.fingerprint;
+    state = detail::load_train_state(last, module, *optimizer, ctx.device);
+    const std::string changed = changed_lines(state.fingerprint, fingerprint);
+    if (!changed.empty()) {
+      core::log_warning(name +
+                        ": resuming with options that differ from the interrupted run: " + changed);
+    }
+    state.fingerprint = fingerprint;
+    remove_stray_best_files(dir, state);
+    core::log_info(name + ": resuming after epoch " + std::to_string(state.epochs_done) + " from " +
+                   last);
+  } else {
+    core::create_directories(dir);
+    torch::manual_seed(epoch_seed(options.seed, static_cast<int>(m), 0));
+    const auto initial =
+        evaluate(ctx, settings, mo.batch_size, epoch_seed(options.seed, static_cast<int>(m), 0));
+    state.initial_val_loss = initial.mean();
+    state.term_names = initial.names;
+    core::log_info(name + ": initial validation loss " + format_loss(state.initial_val_loss));
+  }
+
+  ModuleSummary summary = summary_from_state(m, state, dir);
+  summary.train_windows = static_cast<int64_t>(train_items.size());
+  summary.val_windows = static_cast<int64_t>(ctx.val_items->size());
+  if (state.epochs_done >= mo.epochs) {
+    core::log_info(name + ": already trained for " + std::to_string(state.epochs_done) + " epochs");
+    summary.seconds = seconds_since(start);
+    return summary;
+  }
+
+  double train_seconds_total = 0;
+  int64_t samples_total = 0;
+  for (int64_t epoch = state.epochs_done + 1; epoch <= mo.epochs; ++epoch) {
+    const auto epoch_start = Clock::now();
+    const uint64_t seed = epoch_seed(options.seed, static_cast<int>(m), epoch);
+    torch::manual_seed(seed);
+    module.train();
+    data::BatchLoader loader(*ctx.data, train_items, mo.batch_size, /*shuffle=*/true, drop_last,
+                             seed);
+    const std::string epoch_label = std::to_string(epoch) + "/" + std::to_string(mo.epochs);
+    EpochLoss train_loss;
+    {
+      core::Progress progress(name + " epoch " + epoch_label, loader.num_batches(), "steps");
+      int64_t step = 0;
+      while (auto batch = loader.next()) {
+        ++step;
+        const auto b = detail::batch_to_device(*batch, ctx.device);
+        optimizer->zero_grad();
+        const auto loss = detail::module_loss(*ctx.net, settings, b, /*add_noise=*/true);
+        const double value = loss.total.item<double>();
+        double grad_norm = 0;
+        if (std::isfinite(value)) {
+          loss.total.backward();
+          if (clip > 0) grad_norm = torch::nn::utils::clip_grad_norm_(module.parameters(), clip);
+        }
+        if (!std::isfinite(value) || !std::isfinite(grad_norm)) {
+          const std::string what = std::isfinite(value)
+                                       ? "gradient norm is " + format_loss(grad_norm)
+                                       : "loss is " + format_loss(value);
+          const std::string kept =
+              state.epochs_done > 0
+                  ? "the last good checkpoint " + last + " (epoch " +
+                        std::to_string(state.epochs_done) + ") is kept; lower train." + name +
+                        ".lr and continue with --resume"
+                  : "no epoch was completed, so there is no checkpoint; lower train." + name +
+                        ".lr";
+          throw Error::bad_input("train: " + name + ": " + what + " at epoch " +
+                                 std::to_string(epoch) + ", step " + std::to_string(step) + " of " +
+                                 std::to_string(loader.num_batches()) +
+                                 "; training stopped: " + kept);
+        }
+        optimizer->step();
+        train_loss.add(loss, value, batch->size());
+        const double elapsed = progress.elapsed_s();
+        char note[96];
+        std::snprintf(note, sizeof note, "%.1f samples/s, loss %.5g",
+                      elapsed > 0 ? static_cast<double>(train_loss.samples) / elapsed : 0.0,
+                      train_loss.mean());
+        progress.set_note(note);
+        progress.advance();
+      }
+      progress.finish();
+    }
+    const double train_seconds = seconds_since(epoch_start);
+    train_seconds_total += train_seconds;
+    samples_total += train_loss.samples;
+    const auto val = evaluate(ctx, settings, mo.batch_size, seed ^ 1);
+
+    EpochRecord record;
+    record.epoch = epoch;
+    record.train_loss = train_loss.mean();
+    record.train_terms = train_loss.term_means();
+    record.val_loss = val.mean();
+    record.val_terms = val.term_means();
+    record.seconds = seconds_since(epoch_start);
+    record.samples_per_s =
+        train_seconds > 0 ? static_cast<double>(train_loss.samples) / train_seconds : 0;
+    state.history.push_back(record);
+
+    // Best-k by validation loss (§6.7): the new checkpoint is written before last.pt lists it,
+    // and an evicted one removed only after, so a crash never leaves last.pt naming a missing file.
+    std::vector<std::string> evicted;
+    bool is_best = false;
+    if (std::isfinite(record.val_loss) && (static_cast<int64_t>(state.best.size()) < mo.keep_best ||
+                                           record.val_loss < state.best.back().second)) {
+      models::save_weights(module, best_path(dir, epoch), module_prefix(m));
+      is_best = state.best.empty() || record.val_loss < state.best.front().second;
+      state.best.emplace_back(epoch, record.val_loss);
+      std::stable_sort(state.best.begin(), state.best.end(),
+                       [](const auto& a, const auto& b) { return a.second < b.second; });
+      while (static_cast<int64_t>(state.best.size()) > mo.keep_best) {
+        evicted.push_back(best_path(dir, state.best.back().first));
+        state.best.pop_back();
+      }
+    }
+    state.epochs_done = epoch;
+    detail::write_logs(dir, state);
+    detail::save_train_state(last, module, *optimizer, state);
+    for (const auto& path : evicted) {
+      std::error_code ec;
+      fs::remove(path, ec);
+    }
+    core::log_info(name + " epoch " + epoch_label + ": train " + format_loss(record.train_loss) +
+                   ", val " + format_loss(record.val_loss) + (is_best ? " (best)" : "") + ", " +
+                   core::format_duration(record.seconds) + ", " +
+                   samples_rate(record.samples_per_s));
+  }
+
+  ModuleSummary out = summary_from_state(m, state, dir);
+  out.train_windows = summary.train_windows;
+  out.val_windows = summary.val_windows;
+  out.epochs_run = mo.epochs - summary.epochs;
+  out.seconds = seconds_since(start);
+  out.samples_per_s =
+      train_seconds_total > 0 ? static_cast<double>(samples_total) / train_seconds_total : 0;
+  return out;
+}
+
+bool has_prefix(const models::NamedTensors& tensors, const std::string& prefix) {
+  return std::any_of(tensors.begin(), tensors.end(),
+                     [&](const auto& item) { return item.first.rfind(prefix, 0) == 0; });
+}
+
+std::string json_string_list(const std::vector<std::string>& items) {
+  std::string out = "[";
+  for (size_t i = 0; i < items.size(); ++i) out += (i ? ", " : "") + detail::json_string(items[i]);
+  return out + "]";
+}
+
+struct ModelSource {
+  std::string path;  // checkpoint or init file; empty = missing
+  bool trained = false;
+  int64_t epochs = 0, best_epoch = 0;
+  double best_val_loss = std::nan("");
+};
+
+void write_model_json(const std::string& path, const TrainOptions& options,
+                      const data::TrainingData& data,
+                      const std::vector<io::DatasetAttributes>& attributes,
+                      const body::BodyModel& body,
+                      const std::array<ModelSource, kNumModules>& sources) {
+  std::ostringstream out;
+  std::vector<std::string> trained, sets, kinds;
+  for (const auto m : options.modules) trained.emplace_back(module_name(m));
+  for (const auto& a : attributes) {
+    if (std::find(sets.begin(), sets.end(), a.sensor_set) == sets.end())
+      sets.push_back(a.sensor_set);
+    if (std::find(kinds.begin(), kinds.end(), a.source) == kinds.end()) kinds.push_back(a.source);
+  }
+  out << "{\n  \"format\": \"mobileposer-model\",\n  \"version\": 1,\n"
+      << "  \"weights\": "
+      << detail::json_string(fs::path(path).replace_extension(".pth").filename().string())
+      << ",\n  \"fps\": " << detail::json_number(data.fps()) << ",\n"
+      << "  \"sensor_set\": " << detail::json_string(sets.empty() ? "mobileposer" : sets.front())
+      << ",\n"
+      << "  \"combos\": [";
+  for (size_t c = 0; c < data.combos().size(); ++c) {
+    const auto& combo = data.combos()[c];
+    out << (c ? ", " : "") << "{\"name\": " << detail::json_string(combo.name) << ", \"slots\": [";
+    for (size_t s = 0; s < combo.slots.size(); ++s) out << (s ? ", " : "") << combo.slots[s];
+    out << "]}";
+  }
+  out << "],\n  \"window\": " << options.data_options.window << ",\n"
+      << "  \"acc_scale\": " << detail::json_number(options.data_options.acc_scale) << ",\n"
+      << "  \"vel_scale\": " << detail::json_number(options.data_options.vel_scale) << ",\n"
+      << "  \"modules_trained\": " << json_string_list(trained) << ",\n"
+      << "  \"modules\": {";
+  for (const auto m : training_order()) {
+    const auto& s = sources[static_cast<int>(m)];
+    out << (m == ModuleKind::kPoser ? "\n" : ",\n") << "    " << detail::json_string(module_name(m))
+        << ": {\"source\": " << detail::json_string(s.path)
+        << ", \"trained\": " << (s.trained ? "true" : "false") << ", \"epochs\": " << s.epochs
+        << ", \"best_epoch\": " << s.best_epoch
+        << ", \"best_val_loss\": " << detail::json_number(s.best_val_loss) << "}";
+  }
+  out << "\n  },\n"
+      << "  \"data\": " << json_string_list(options.data) << ",\n"
+      << "  \"data_sources\": " << json_string_list(kinds) << ",\n"
+      << "  \"init\": " << detail::json_string(options.init) << ",\n"
+      << "  \"body_model\": " << detail::json_string(body.name()) << ",\n"
+      << "  \"body_model_sha256\": " << detail::json_string(body.sha256()) << ",\n"
+      << "  \"compat\": " << (options.compat ? "true" : "false") << ",\n"
+      << "  \"seed\": " << options.seed << ",\n"
+      << "  \"config\": " << detail::json_string(options.to_toml()) << "\n}\n";
+  core::AtomicFile file(path);
+  {
+    std::ofstream stream(file.temp_path(), std::ios::binary);
+    stream << out.str();
+    stream.close();
+    if (!stream) throw Error::bad_input(path + ": cannot write");
+  }
+  file.commit();
+}
+
+}  // namespace
+
+TrainSummary train(const TrainOptions& options_in) {
+  const auto start = Clock::now();
+  TrainOptions options = options_in;
+  options.validate();
+  detail::keep_freed_memory();
+  // Only the Velocity module needs translation targets (§4.5); compat splits by window (D15).
+  options.data_options.with_velocity = options.trains(ModuleKind::kVelocity);
+  if (options.compat) options.data_options.by_sequence = false;
+
+  // Preflight: every input is read and checked before anything is written.
+  Context ctx;
+  ctx.options = &options;
+  ctx.device = resolve_device(options.device);
+  if (ctx.device.is_cuda()) {
+    // The original trained with TF32 matmuls allowed (§6.5).
+    at::globalContext().setAllowTF32CuBLAS(true);
+    at::globalContext().setAllowTF32CuDNN(true);
+  }
+  const auto body_model = body::BodyModel::load(options.body_model);
+  ctx.rest_joints =
+      body::rest_shape(*body_model, at::Tensor()).joints.to(ctx.device, torch::kFloat);
+
+  std::vector<io::DatasetAttributes> attributes;
+  for (const auto& path : options.data) {
+    const io::DatasetReader reader(path);
+    attributes.push_back(reader.attributes());
+    const auto& sha = reader.attributes().body_model_sha256;
+    if (!sha.empty() && sha != body_model->sha256()) {
+      core::log_warning(path + ": synthesized with body model " + reader.attributes().body_model +
+                        " (sha256 " + sha.substr(0, 12) + "…) but the FK loss uses " +
+                        body_model->name() + " (sha256 " + body_model->sha256().substr(0, 12) +
+                        "…); pass the same --body-model");
+    }
+  }
+  const data::TrainingData data(options.data, options.data_options);
+  ctx.data = &data;
+  MP_CHECK_INPUT(!data.train_items().empty(), options.data.front() + ": no training windows");
+  ctx.val_items = &data.val_items();
+  if (data.val_items().empty()) {
+    core::log_warning("train: no validation windows (data.val_fraction = " +
+                      std::to_string(options.data_options.val_fraction) +
+                      "); checkpoints are selected on the training windows");
+    ctx.val_items = &data.train_items();
+  }
+  for (const auto m : options.modules) {
+    const auto& mo = options.module(m);
+    MP_CHECK_INPUT(!(options.compat || options.drop_last) ||
+                       static_cast<int64_t>(data.train_items().size()) >= mo.batch_size,
+                   std::string("train.") + module_name(m) +
+                       ".batch_size = " + std::to_string(mo.batch_size) + ": more than the " +
+                       std::to_string(data.train_items().size()) +
+                       " training windows, so drop-last leaves no step per epoch");
+  }
+
+  torch::manual_seed(epoch_seed(options.seed, 0, kInitEpoch));
+  ctx.net = models::MobilePoserNet();
+  std::array<ModelSource, kNumModules> sources;
+  if (!options.init.empty()) {
+    const auto tensors = io::load_state_dict(options.init);
+    bool any = false;
+    for (const auto m : training_order()) {
+      if (!has_prefix(tensors, module_prefix(m))) continue;
+      models::load_state_dict(detail::module_of(*ctx.net, m), tensors, options.init,
+                              module_prefix(m));
+      sources[static_cast<int>(m)].path = options.init;
+      any = true;
+    }
+    MP_CHECK_INPUT(any, options.init +
+                            ": no MobilePoser weights (no key starts with pose., joints., "
+                            "foot_contact. or velocity.)");
+    for (const auto m : options.modules) {
+      if (sources[static_cast<int>(m)].path.empty()) {
+        core::log_warning(options.init + ": has no " + module_name(m) + " weights; " +
+                          module_name(m) + " starts from random weights");
+      }
+    }
+  }
+  ctx.net->to(ctx.device);
+
+  for (const auto m : options.modules) {
+    const std::string last = options.out + "/" + module_name(m) + "/last.pt";
+    if (!fs::exists(last)) continue;
+    if (!options.resume && !options.overwrite) {
+      throw Error::bad_input(last +
+                             ": a training run is already there; pass --resume to continue it or "
+                             "--overwrite to replace it");
+    }
+    if (options.resume) {
+      const auto state = detail::read_train_state(last);
+      MP_CHECK_INPUT(state.module == module_name(m), last + ": holds the state of module " +
+                                                         state.module + ", not " + module_name(m));
+      const std::string wanted = optimizer_name(options.module(m).optimizer);
+      MP_CHECK_INPUT(state.optimizer == wanted, last + ": optimizer: the run used " +
+                                                    state.optimizer + ", the options say " +
+                                                    wanted + "; they must match to resume");
+    }
+  }
+  if (options.overwrite) {
+    for (const auto m : options.modules) {
+      std::error_code ec;
+      fs::remove_all(options.out + "/" + module_name(m), ec);
+    }
+  }
+
+  core::create_directories(options.out);
+  TrainSummary summary;
+  summary.out = options.out;
+  summary.device = ctx.device.str();
+  summary.sequences = data.num_sequences();
+  summary.frames = data.num_frames();
+  summary.train_windows = static_cast<int64_t>(data.train_items().size());
+  summary.val_windows = static_cast<int64_t>(data.val_items().size());
+  core::log_info("train: " + std::to_string(summary.sequences) + " sequences, " +
+                 std::to_string(summary.frames) + " frames, " +
+                 std::to_string(summary.train_windows) + " training / " +
+                 std::to_string(summary.val_windows) + " validation windows, " +
+                 std::to_string(data.combos().size()) + " combos, device " + summary.device);
+
+  for (const auto m : options.modules) {
+    summary.modules.push_back(train_module(ctx, m));
+    const auto& s = summary.modules.back();
+    auto& source = sources[static_cast<int>(m)];
+    source = {s.best_checkpoint, true, s.epochs, s.best_epoch, s.best_val_loss};
+  }
+
+  // Assembly (§6.7): the best checkpoint of each module trained now; otherwise one from an
+  // earlier run in the same folder; otherwise the --init weights.
+  for (const auto m : training_order()) {
+    auto& source = sources[static_cast<int>(m)];
+    if (options.trains(m)) continue;
+    const std::string last = options.out + "/" + module_name(m) + "/last.pt";
+    if (!fs::exists(last)) continue;
+    const auto state = detail::read_train_state(last);
+    if (state.best.empty()) continue;
+    const std::string path =
+        best_path(options.out + "/" + module_name(m), state.best.front().first);
+    if (!fs::exists(path)) continue;
+    source = {path, false, state.epochs_done, state.best.front().first, state.best.front().second};
+  }
+  for (const auto m : training_order()) {
+    const auto& source = sources[static_cast<int>(m)];
+    if (source.path.empty()) {
+      summary.missing_modules.emplace_back(module_name(m));
+    } else if (source.path != options.init) {
+      models::load_weights(detail::module_of(*ctx.net, m), source.path, module_prefix(m));
+    }
+  }
+  if (summary.missing_modules.empty()) {
+    summary.model_path = options.out + "/model.pth";
+    summary.model_json = options.out + "/model.json";
+    models::save_weights(*ctx.net, summary.model_path);
+    write_model_json(summary.model_json, options, data, attributes, *body_model, sources);
+    for (const auto m : training_order()) {
+      summary.model_sources.emplace_back(module_name(m), sources[static_cast<int>(m)].path);
+    }
+  } else {
+    std::string list;
+    for (const auto& name : summary.missing_modules) list += (list.empty() ? "" : ", ") + name;
+    core::log_warning("train: " + options.out + "/model.pth not written: no weights for " + list +
+                      " (train them into the same --out or pass --init)");
+  }
+  summary.seconds = seconds_since(start);
+  return summary;
+}
+
+}  // namespace mp::train

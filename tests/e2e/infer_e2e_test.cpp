@@ -1,0 +1,173 @@
+// End to end through the real CLI: random weights + a tiny dataset / IMU recording -> infer
+// (npz offline, BVH online) and stream (IMU CSV); bad input gives exit 2 and no output. The
+// AMASS format, physics and the CSV reader's errors are tested in tests/infer (no process start).
+#include <ATen/ATen.h>
+#include <gtest/gtest.h>
+
+#include <cctype>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "core/rotations.h"
+#include "e2e/cli_runner.h"
+#include "io/dataset_file.h"
+#include "io/npz.h"
+#include "io/state_dict.h"
+#include "models/mobileposer_net.h"
+#include "models/weights.h"
+
+namespace mp::e2e {
+namespace {
+namespace fs = std::filesystem;
+
+io::SequenceRecord make_record(const std::string& name, int64_t frames, uint64_t seed) {
+  at::manual_seed(seed);
+  io::SequenceRecord r;
+  r.name = name;
+  r.acc = at::randn({frames, 5, 3}) * 2;
+  r.ori = core::axis_angle_to_matrix(at::randn({frames, 5, 3}) * 0.3).to(at::kFloat);
+  r.pose = at::eye(3).expand({frames, 24, 3, 3}).contiguous();
+  r.tran = at::zeros({frames, 3});
+  r.joints = at::zeros({frames, 24, 3});
+  r.contact = at::zeros({frames, 2}, at::kByte);
+  r.present = at::ones({frames, 5}, at::kByte);
+  r.shape = at::zeros({10});
+  return r;
+}
+
+class InferE2E : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = testing::TempDir() + "/infer_e2e";
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    at::manual_seed(1);
+    models::MobilePoserNet net;
+    models::save_weights(*net, dir_ + "/model.pth");
+    // The same weights with one tensor of the wrong shape.
+    auto tensors = models::state_dict(*net);
+    for (auto& [key, t] : tensors) {
+      if (key == "pose.pose.linear2.bias") t = at::zeros({95});
+    }
+    io::save_state_dict(dir_ + "/bad_shape.pth", tensors);
+    io::DatasetAttributes attributes;
+    attributes.source = "synthetic";
+    io::DatasetWriter writer(dir_ + "/test.h5", attributes);
+    writer.append(make_record("a.npz", 24, 2));
+    writer.append(make_record("b.npz", 30, 3));
+    writer.close();
+  }
+
+  static bool exists(const std::string& name) { return fs::exists(dir_ + "/" + name); }
+  static std::string dir_;
+};
+std::string InferE2E::dir_;
+
+TEST_F(InferE2E, WritesNpzOfAllSequencesWithOffsets) {
+  const auto r = run_cli("infer --weights " + dir_ + "/model.pth --data " + dir_ +
+                             "/test.h5 --combo lw_rp --out " + dir_ + "/pred.npz --no-progress",
+                         dir_);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("wrote " + dir_ + "/pred.npz (npz, 2 sequences, 54 frames, combo lw_rp, offline"),
+            std::string::npos)
+      << r.out;
+  const io::NpzReader npz(dir_ + "/pred.npz");
+  EXPECT_EQ(npz.float_tensor("pose_local").sizes(), (at::IntArrayRef{54, 24, 3, 3}));
+  EXPECT_EQ(npz.float_tensor("joints").sizes(), (at::IntArrayRef{54, 24, 3}));
+  EXPECT_EQ(npz.float_tensor("tran").sizes(), (at::IntArrayRef{54, 3}));
+  const auto contact = npz.float_tensor("contact_prob");
+  EXPECT_EQ(contact.sizes(), (at::IntArrayRef{54, 2}));
+  EXPECT_TRUE((contact >= 0).all().item<bool>() && (contact <= 1).all().item<bool>());
+  const auto offsets = npz.tensor("offsets").to(at::kLong);
+  EXPECT_EQ(offsets[1].item<int64_t>(), 24);
+  EXPECT_EQ(offsets[2].item<int64_t>(), 54);
+  EXPECT_FALSE(exists("pred.npz.tmp"));
+}
+
+TEST_F(InferE2E, WritesABvhOfOneSequenceOnline) {
+  const auto r = run_cli("infer --weights " + dir_ + "/model.pth --data " + dir_ +
+                       "/test.h5 --combo rw_lp_h --sequence 1 --online --format bvh --out " + dir_ +
+                       "/b.bvh --no-progress",
+                   dir_);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::ifstream in(dir_ + "/b.bvh");
+  std::string line;
+  std::getline(in, line);
+  EXPECT_EQ(line, "HIERARCHY");
+  int joints = 0, motion_lines = 0, values = -1;
+  bool in_motion = false;
+  while (std::getline(in, line)) {
+    if (line.find("ROOT ") != std::string::npos || line.find("JOINT ") != std::string::npos) ++joints;
+    if (line == "MOTION") in_motion = true;
+    if (in_motion && line.rfind("Frames: ", 0) == 0) {
+      EXPECT_EQ(line, "Frames: 30");
+    }
+    if (in_motion && !line.empty() && (std::isdigit(line[0]) || line[0] == '-')) {
+      ++motion_lines;
+      std::istringstream s(line);
+      double v;
+      int n = 0;
+      while (s >> v) ++n;
+      values = n;
+    }
+  }
+  EXPECT_EQ(joints, 24);
+  EXPECT_EQ(motion_lines, 30);
+  EXPECT_EQ(values, 6 + 23 * 3);
+}
+
+TEST_F(InferE2E, ReadsAnImuRecordingAndStreamsIt) {
+  // Slots lw and rp carry data; the others are empty -> combo lw_rp.
+  std::ofstream csv(dir_ + "/rec.csv");
+  csv << "t";
+  for (const char* slot : {"lw", "rw", "lp", "rp", "h"}) {
+    for (const char* f : {"ax", "ay", "az", "qw", "qx", "qy", "qz"}) csv << "," << slot << "_" << f;
+  }
+  csv << "\n";
+  for (int t = 0; t < 20; ++t) {
+    csv << t / 30.0;
+    for (int s = 0; s < 5; ++s) {
+      if (s == 0 || s == 3) {
+        csv << "," << 0.1 * t << ",0.5,-1," << "0.9,0.1,0.3,0.2";
+      } else {
+        csv << ",,,,,,,";
+      }
+    }
+    csv << "\n";
+  }
+  csv.close();
+  const auto r = run_cli("stream --weights " + dir_ + "/model.pth --imu " + dir_ + "/rec.csv --every 5 --out " +
+                  dir_ + "/stream.npz --no-progress",
+              dir_);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("call 0: warm-up"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("(lw_rp, window)"), std::string::npos) << r.out;  // combo from the filled slots
+  EXPECT_NE(r.out.find("25 calls, 20 frames out, latency 5 frames; per call median"), std::string::npos)
+      << r.out;
+  EXPECT_EQ(io::NpzReader(dir_ + "/stream.npz").float_tensor("pose_local").size(0), 20);
+}
+
+TEST_F(InferE2E, BadInputExitsTwoWithoutOutput) {
+  struct Case {
+    std::string args, message;
+  };
+  const std::string data = " --data " + dir_ + "/test.h5";
+  const std::vector<Case> cases = {
+      {"--weights " + dir_ + "/missing.pth" + data + " --combo lw_rp", dir_ + "/missing.pth"},
+      {"--weights " + dir_ + "/bad_shape.pth" + data + " --combo lw_rp",
+       "pose.pose.linear2.bias: expected shape [96], found [95]"},
+      {"--weights " + dir_ + "/model.pth" + data + " --combo lw_xx", "lw_xx"},
+  };
+  for (const auto& c : cases) {
+    fs::remove(dir_ + "/bad.npz");
+    const auto r = run_cli("infer " + c.args + " --out " + dir_ + "/bad.npz --no-progress", dir_);
+    EXPECT_EQ(r.exit_code, 2) << c.args << "\n" << r.err;
+    EXPECT_NE(r.err.find(c.message), std::string::npos) << r.err;
+    EXPECT_FALSE(exists("bad.npz")) << c.args;
+    EXPECT_FALSE(exists("bad.npz.tmp")) << c.args;
+  }
+}
+
+}  // namespace
+}  // namespace mp::e2e

@@ -1,0 +1,129 @@
+// End to end through the real CLI: a tiny dataset -> `mobileposer train --config
+// configs/quick.toml` -> checkpoints, logs and a model.pth with the combined net's keys; a bad
+// config or data file gives one error line, exit 2 and no output folder (the other bad-input
+// cases are tests/train's).
+#include <ATen/ATen.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+
+#include "body/body_model.h"
+#include "body/forward_kinematics.h"
+#include "core/rotations.h"
+#include "e2e/cli_runner.h"
+#include "io/dataset_file.h"
+#include "io/state_dict.h"
+
+namespace mp::e2e {
+namespace {
+namespace fs = std::filesystem;
+
+std::string source_dir() {
+  if (const char* dir = std::getenv("MP_SOURCE_DIR")) return dir;
+  return fs::path(__FILE__).parent_path().parent_path().parent_path().string();  // tests/e2e/x.cpp
+}
+
+class TrainE2E : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = testing::TempDir() + "/train_e2e_" +
+           ::testing::UnitTest::GetInstance()->current_test_info()->name();
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    write_dataset(dir_ + "/tiny.h5", 3, 40);
+  }
+
+  // Sequences of a waving, turning body on the built-in model; the lower foot is in contact.
+  static void write_dataset(const std::string& path, int sequences, int64_t frames) {
+    const auto body = body::BodyModel::builtin();
+    io::DatasetAttributes attributes;
+    attributes.source = "synthetic";
+    attributes.body_model_sha256 = body->sha256();
+    io::DatasetWriter writer(path, attributes);
+    const auto t = at::arange(frames, at::kFloat) / 30.0;
+    for (int s = 0; s < sequences; ++s) {
+      auto axis_angle = at::zeros({frames, 24, 3});
+      axis_angle.select(1, 0).select(1, 1).copy_(0.5 * t * (s + 1));          // root turns about y
+      axis_angle.select(1, 1).select(1, 0).copy_(0.4 * at::sin(3 * t + s));   // left hip swings
+      axis_angle.select(1, 2).select(1, 0).copy_(-0.4 * at::sin(3 * t + s));  // right hip
+      axis_angle.select(1, 16).select(1, 2).copy_(0.6 * at::sin(2 * t));      // left shoulder
+      io::SequenceRecord r;
+      r.name = "seq" + std::to_string(s);
+      r.pose = core::axis_angle_to_matrix(axis_angle);
+      r.joints =
+          body::forward_kinematics(r.pose, body::rest_shape(*body, at::Tensor()).joints).joints;
+      r.tran = at::zeros({frames, 3});
+      r.tran.select(1, 0).copy_(t);
+      r.acc = at::sin(t).reshape({frames, 1, 1}).expand({frames, 5, 3}).contiguous();
+      r.ori =
+          core::axis_angle_to_matrix(axis_angle.index_select(1, at::tensor({18, 19, 1, 2, 15})));
+      const auto left = r.joints.select(1, 10).select(1, 1),
+                 right = r.joints.select(1, 11).select(1, 1);
+      r.contact = at::stack({left <= right, right <= left}, 1).to(at::kByte);
+      r.present = at::ones({frames, 5}, at::kByte);
+      r.shape = at::zeros({10});
+      writer.append(r);
+    }
+    writer.close();
+  }
+
+  std::string train_args(const std::string& config) const {
+    return "train --config " + config + " --data " + dir_ + "/tiny.h5 --out " + dir_ +
+           "/run --device cpu --threads 1 --no-progress";
+  }
+
+  std::string dir_;
+};
+
+TEST_F(TrainE2E, QuickConfigTrainsAllModulesAndAssemblesModel) {
+  const std::string quick = source_dir() + "/configs/quick.toml";
+  const auto r = run_cli(
+      train_args(quick) + " --set train.epochs=1 --set data.window=20 --set train.lr=5e-4", dir_);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  for (const char* m : {"poser", "joints", "foot_contact", "velocity"}) {
+    EXPECT_NE(r.out.find(std::string("| ") + m), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("wrote " + dir_ + "/run/" + m + "/best-1.pth"), std::string::npos)
+        << r.out;
+    EXPECT_TRUE(fs::exists(dir_ + "/run/" + m + "/log.csv")) << m;
+  }
+  EXPECT_NE(r.out.find("wrote " + dir_ + "/run/model.pth"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("wrote " + dir_ + "/run/model.json"), std::string::npos) << r.out;
+
+  // The combined state dict (method.md §5.4): 20 keys for each bidirectional module, 12 for
+  // Velocity, 6,674,994 parameters in all (§5.3).
+  const auto tensors = io::load_state_dict(dir_ + "/run/model.pth");
+  EXPECT_EQ(tensors.size(), 72u);
+  int64_t parameters = 0;
+  for (const auto& [key, tensor] : tensors) parameters += tensor.numel();
+  EXPECT_EQ(parameters, 6674994);
+  EXPECT_EQ(tensors.front().first, "pose.pose.linear1.weight");
+
+  // The effective config, --set included, is in the sidecar.
+  const auto json = read_text(dir_ + "/run/model.json");
+  EXPECT_NE(json.find("lr = 0.0005"), std::string::npos) << json;
+  EXPECT_NE(json.find("window = 20"), std::string::npos) << json;
+  for (const auto& entry : fs::recursive_directory_iterator(dir_ + "/run")) {
+    EXPECT_NE(entry.path().extension(), ".tmp") << entry.path();
+  }
+}
+
+TEST_F(TrainE2E, BadConfigOrDataFailsWithoutOutput) {
+  std::ofstream(dir_ + "/unknown.toml") << "[train]\nepochs = 1\nlrr = 2\n";
+  auto r = run_cli(train_args(dir_ + "/unknown.toml"), dir_);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("error: " + dir_ + "/unknown.toml:3: unknown key 'train.lrr'"),
+            std::string::npos)
+      << r.err;
+  EXPECT_FALSE(fs::exists(dir_ + "/run"));
+
+  r = run_cli("train --data " + dir_ + "/missing.h5 --out " + dir_ + "/run --no-progress", dir_);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find(dir_ + "/missing.h5"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir_ + "/run"));
+}
+
+}  // namespace
+}  // namespace mp::e2e

@@ -1,0 +1,89 @@
+// The inference kernels (src/infer/detail): products, cells, the task pool and the per-frame
+// post-processing against their ATen / models counterparts.
+#include <gtest/gtest.h>
+#include <ATen/ATen.h>
+#include <ATen/Parallel.h>
+
+#include <atomic>
+#include <functional>
+#include <vector>
+
+#include "infer/detail/frame_math.h"
+#include "infer/detail/lstm_kernel.h"
+#include "infer/detail/task_pool.h"
+#include "models/post_process.h"
+
+namespace mp::infer::detail {
+namespace {
+
+double max_diff(const at::Tensor& a, const at::Tensor& b) {
+  return (a.to(at::kDouble) - b.to(at::kDouble)).abs().max().item<double>();
+}
+
+TEST(GemmNt, MatchesMatmulWithBiasAddendReluAndOddSizes) {
+  at::manual_seed(3);
+  // k = 61 exercises the vector tail, n = 7 and m = 13 the row/column remainders.
+  const auto x = at::randn({7, 61}), w = at::randn({13, 61}), b = at::randn({13});
+  const auto addend = at::randn({7, 13});
+  auto y = at::empty({7, 13});
+  gemm_nt(x.data_ptr<float>(), 7, 61, 61, w.data_ptr<float>(), 13, 61, b.data_ptr<float>(),
+          addend.data_ptr<float>(), 13, y.data_ptr<float>(), 13, true);
+  EXPECT_LT(max_diff(y, at::relu(x.matmul(w.t()) + b + addend)), 1e-4);
+  // Strided operands: the IMU half of a [H,132] Linear1 weight.
+  const auto wide = at::randn({13, 132});
+  gemm_nt(x.data_ptr<float>(), 7, 60, 61, wide.data_ptr<float>() + 72, 13, 132, nullptr, nullptr,
+          0, y.data_ptr<float>(), 13);
+  EXPECT_LT(max_diff(y, x.narrow(1, 0, 60).matmul(wide.narrow(1, 72, 60).t())), 1e-4);
+}
+
+TEST(Gemv, MatchesMatrixVectorProduct) {
+  at::manual_seed(4);
+  const auto w = at::randn({1027, 256}), x = at::randn({256}), b = at::randn({1027});
+  auto y = at::empty({1027});
+  gemv(w.data_ptr<float>(), 1027, 256, 256, x.data_ptr<float>(), b.data_ptr<float>(),
+       y.data_ptr<float>());
+  EXPECT_LT(max_diff(y, w.mv(x) + b), 1e-4);
+}
+
+TEST(LstmCell, MatchesTheGateFormulas) {
+  at::manual_seed(5);
+  const int64_t H = 24;
+  const auto gates = at::randn({4 * H}) * 3, c0 = at::randn({H});
+  const auto g = gates.chunk(4);
+  const auto c_ref = at::sigmoid(g[1]) * c0 + at::sigmoid(g[0]) * at::tanh(g[2]);
+  const auto h_ref = at::sigmoid(g[3]) * at::tanh(c_ref);
+  auto work = gates.clone(), c = c0.clone(), h = at::empty({H});
+  lstm_cell(work.data_ptr<float>(), c.data_ptr<float>(), h.data_ptr<float>(), H);
+  EXPECT_LT(max_diff(c, c_ref), 1e-6);
+  EXPECT_LT(max_diff(h, h_ref), 1e-6);
+  work = gates.clone();
+  lstm_cell_from_zero(work.data_ptr<float>(), c.data_ptr<float>(), h.data_ptr<float>(), H);
+  const auto c_zero = at::sigmoid(g[0]) * at::tanh(g[2]);
+  EXPECT_LT(max_diff(c, c_zero), 1e-6);
+  EXPECT_LT(max_diff(h, at::sigmoid(g[3]) * at::tanh(c_zero)), 1e-6);
+}
+
+TEST(RunTasks, RunsEveryTaskExactlyOnceWithTwoThreads) {
+  const int restore = at::get_num_threads();
+  at::set_num_threads(2);
+  std::vector<std::atomic<int>> hits(50);
+  std::vector<std::function<void()>> tasks;
+  for (int i = 0; i < 50; ++i) tasks.emplace_back([&hits, i] { hits[i].fetch_add(1); });
+  for (int round = 0; round < 20; ++round) run_tasks(tasks);
+  for (int i = 0; i < 50; ++i) EXPECT_EQ(hits[i].load(), 20) << "task " << i;
+  std::vector<std::function<void()>> failing = {[] {}, [] { throw std::runtime_error("x"); }};
+  EXPECT_THROW(run_tasks(failing), std::runtime_error);
+  at::set_num_threads(restore);
+}
+
+TEST(PostProcessFrame, MatchesModelsPostProcessPose) {
+  at::manual_seed(6);
+  auto r6d = at::randn({96});
+  r6d.narrow(0, 6 * 3, 6).zero_();  // a degenerate joint: NaN columns become 0 in both
+  auto local = at::empty({24, 3, 3});
+  post_process_frame(r6d.data_ptr<float>(), local.data_ptr<float>());
+  EXPECT_LT(max_diff(local, models::post_process_pose(r6d)), 1e-5);
+}
+
+}  // namespace
+}  // namespace mp::infer::detail

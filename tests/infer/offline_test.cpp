@@ -1,0 +1,95 @@
+// Offline inference: our kernels against the modules' forward, shapes, post-processing, the
+// Velocity state rule (method.md §5.5, §5.6, D1).
+#include "infer/offline.h"
+
+#include <gtest/gtest.h>
+#include <ATen/ATen.h>
+#include <c10/core/GradMode.h>
+
+#include "body/joint_sets.h"
+#include "core/error.h"
+#include "infer/test_inputs.h"
+#include "models/post_process.h"
+
+namespace mp::infer {
+namespace {
+
+using testing_inputs::masked_imu;
+using testing_inputs::seeded_model;
+
+double max_diff(const at::Tensor& a, const at::Tensor& b) {
+  return (a.to(at::kDouble) - b.to(at::kDouble)).abs().max().item<double>();
+}
+
+TEST(PredictOffline, MatchesTheModuleForwardToFloatRounding) {
+  c10::NoGradGuard no_grad;
+  const auto model = seeded_model();
+  const auto imu = masked_imu(37);
+  const auto p = predict_offline(model.net, imu, -0.9, {});
+  const auto ref = model.net.ptr()->forward(imu.unsqueeze(0));
+  EXPECT_LT(max_diff(p.joints.reshape({37, 72}), ref.joints[0]), 1e-5);
+  // The r6d → matrix normalisation divides by the r6d column norms (~0.1 for a random network),
+  // which scales the 1e-6 rounding differences of the products up by about 10.
+  EXPECT_LT(max_diff(p.pose_local, ref.pose[0]), 5e-5);
+  EXPECT_LT(max_diff(p.contact_logits, ref.contact[0]), 1e-5);
+  EXPECT_LT(max_diff(p.velocity.reshape({37, 72}), ref.velocity[0]), 1e-5);
+  const auto tran = fuse_translation(ref.joints[0], ref.contact[0], ref.velocity[0], -0.9, {});
+  EXPECT_LT(max_diff(p.tran, tran), 1e-5);
+}
+
+TEST(PredictOffline, ReturnsDocumentedShapesAndPostProcessedPose) {
+  const auto model = seeded_model();
+  const auto p = predict_offline(model.net, masked_imu(20), -0.9, {});
+  EXPECT_EQ(p.pose_local.sizes(), (at::IntArrayRef{20, 24, 3, 3}));
+  EXPECT_EQ(p.joints.sizes(), (at::IntArrayRef{20, 24, 3}));
+  EXPECT_EQ(p.tran.sizes(), (at::IntArrayRef{20, 3}));
+  EXPECT_EQ(p.contact_logits.sizes(), (at::IntArrayRef{20, 2}));
+  EXPECT_EQ(p.velocity.sizes(), (at::IntArrayRef{20, 24, 3}));
+  // §5.5: identity local rotation at the ignored joints except the root, which is a rotation.
+  const auto eye = at::eye(3);
+  for (int64_t j : body::kIgnoredJoints) {
+    if (j == 0) continue;
+    EXPECT_LT(max_diff(p.pose_local.select(1, j), eye.expand({20, 3, 3})), 1e-6) << "joint " << j;
+  }
+  const auto root = p.pose_local.select(1, 0);
+  EXPECT_LT(max_diff(root.matmul(root.transpose(1, 2)), eye.expand({20, 3, 3})), 1e-5);
+  EXPECT_GT(max_diff(root, eye.expand({20, 3, 3})), 1e-3);
+}
+
+TEST(PredictOffline, StartsEverySequenceFromZeroVelocityStateByDefault) {
+  const auto model = seeded_model();
+  const auto imu = masked_imu(16);
+  models::LstmState carried;
+  const auto a = predict_offline(model.net, imu, -0.9, {}, &carried);
+  const auto b = predict_offline(model.net, imu, -0.9, {}, &carried);
+  EXPECT_TRUE(at::equal(a.velocity, b.velocity));
+  EXPECT_FALSE(carried.defined());  // untouched without compat
+}
+
+TEST(PredictOffline, CompatCarriesTheVelocityStateAcrossCalls) {
+  c10::NoGradGuard no_grad;
+  const auto model = seeded_model();
+  const auto first = masked_imu(12, 1), second = masked_imu(14, 2);
+  OfflineOptions compat;
+  compat.compat = true;
+  models::LstmState carried;
+  predict_offline(model.net, first, -0.9, compat, &carried);
+  ASSERT_TRUE(carried.defined());
+  const auto b = predict_offline(model.net, second, -0.9, compat, &carried);
+  // The original's order: the second item starts from the first one's final state (D1).
+  const auto r1 = model.net.ptr()->forward(first.unsqueeze(0));
+  const auto r2 = model.net.ptr()->forward(second.unsqueeze(0), {}, r1.velocity_state);
+  EXPECT_LT(max_diff(b.velocity.reshape({14, 72}), r2.velocity[0]), 1e-5);
+  EXPECT_LT(max_diff(carried.h, r2.velocity_state.h), 1e-5);
+  const auto fresh = predict_offline(model.net, second, -0.9, {});
+  EXPECT_GT(max_diff(fresh.velocity, b.velocity), 1e-4);
+}
+
+TEST(PredictOffline, RejectsABadImuShape) {
+  const auto model = seeded_model();
+  EXPECT_THROW(predict_offline(model.net, at::zeros({10, 59}), -0.9, {}), Error);
+  EXPECT_THROW(predict_offline(model.net, at::zeros({0, 60}), -0.9, {}), Error);
+}
+
+}  // namespace
+}  // namespace mp::infer

@@ -1,0 +1,29 @@
+// Shared fixtures of the infer tests: a seeded random network in eval mode and masked IMU input.
+#pragma once
+
+#include <ATen/ATen.h>
+
+#include <cstdint>
+
+#include "infer/model.h"
+
+namespace mp::infer::testing_inputs {
+
+inline LoadedModel seeded_model(uint64_t seed = 7) {
+  at::manual_seed(seed);
+  return random_model();
+}
+
+// imu [T,60] of unit scale with the slots outside lw_rp (0, 3) zeroed, as a masked combo is.
+inline at::Tensor masked_imu(int64_t frames, uint64_t seed = 11) {
+  at::manual_seed(seed);
+  auto acc = at::randn({frames, 5, 3}) * 0.3;
+  auto ori = at::randn({frames, 5, 9}) * 0.5;
+  for (int64_t slot : {1, 2, 4}) {
+    acc.select(1, slot).zero_();
+    ori.select(1, slot).zero_();
+  }
+  return at::cat({acc.reshape({frames, 15}), ori.reshape({frames, 45})}, 1).contiguous();
+}
+
+}  // namespace mp::infer::testing_inputs

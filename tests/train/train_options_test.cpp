@@ -1,0 +1,180 @@
+// Training options: the method's defaults (§6.1–6.5), TOML precedence and errors, the shipped
+// configs.
+#include "train/train_options.h"
+
+#include <gtest/gtest.h>
+
+#include <functional>
+#include <string>
+
+#include "core/config.h"
+#include "core/error.h"
+
+namespace mp::train {
+namespace {
+
+std::string error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    EXPECT_EQ(e.kind(), Error::Kind::kBadInput) << e.what();
+    return e.what();
+  }
+  ADD_FAILURE() << "no error";
+  return "";
+}
+
+TEST(TrainOptions, DefaultsAreTheMethods) {
+  const TrainOptions o;
+  EXPECT_EQ(o.modules, (std::vector<ModuleKind>{ModuleKind::kPoser, ModuleKind::kJoints,
+                                                ModuleKind::kFootContact, ModuleKind::kVelocity}));
+  for (const auto m : training_order()) {
+    EXPECT_EQ(o.module(m).epochs, 60);
+    EXPECT_EQ(o.module(m).batch_size, 256);
+    EXPECT_DOUBLE_EQ(o.module(m).lr, 1e-3);
+    EXPECT_DOUBLE_EQ(o.module(m).grad_clip_norm, 1.0);
+    EXPECT_EQ(o.module(m).keep_best, 3);
+  }
+  // §6.1: Joints on AdamW with decay 0.01; §6.2–6.4: Adam and noise 0.04 / 0.04 / 0.025.
+  EXPECT_EQ(o.module(ModuleKind::kJoints).optimizer, OptimizerKind::kAdamW);
+  EXPECT_DOUBLE_EQ(o.module(ModuleKind::kJoints).weight_decay, 0.01);
+  EXPECT_DOUBLE_EQ(o.module(ModuleKind::kJoints).noise_std, 0.0);
+  EXPECT_EQ(o.module(ModuleKind::kPoser).optimizer, OptimizerKind::kAdam);
+  EXPECT_DOUBLE_EQ(o.module(ModuleKind::kPoser).noise_std, 0.04);
+  EXPECT_DOUBLE_EQ(o.module(ModuleKind::kFootContact).noise_std, 0.04);
+  EXPECT_DOUBLE_EQ(o.module(ModuleKind::kVelocity).noise_std, 0.025);
+  EXPECT_EQ(o.seed, 42u);
+  EXPECT_FALSE(o.compat);
+  EXPECT_EQ(o.data_options.window, 125);
+}
+
+TEST(TrainOptions, ModuleSectionOverridesSharedValue) {
+  const auto config = core::Config::parse(
+      "[train]\nlr = 2e-3\nepochs = 5\nmodules = [\"velocity\", \"poser\"]\n"
+      "[train.joints]\nlr = 5e-4\noptimizer = \"adam\"\n[data]\nwindow = 30\ncombos = [\"lp\"]\n",
+      "c.toml");
+  const auto o = TrainOptions::from_config(config);
+  EXPECT_DOUBLE_EQ(o.module(ModuleKind::kPoser).lr, 2e-3);
+  EXPECT_DOUBLE_EQ(o.module(ModuleKind::kJoints).lr, 5e-4);
+  EXPECT_EQ(o.module(ModuleKind::kJoints).optimizer, OptimizerKind::kAdam);
+  EXPECT_DOUBLE_EQ(o.module(ModuleKind::kJoints).weight_decay, 0.01);  // kept from the default
+  EXPECT_EQ(o.module(ModuleKind::kVelocity).epochs, 5);
+  // Training order, whatever the order given (§6.6).
+  EXPECT_EQ(o.modules, (std::vector<ModuleKind>{ModuleKind::kPoser, ModuleKind::kVelocity}));
+  EXPECT_EQ(o.data_options.window, 30);
+  EXPECT_EQ(o.data_options.combos, (std::vector<std::string>{"lp"}));
+}
+
+TEST(TrainOptions, SetOverridesConfigFile) {
+  auto config = core::Config::parse("[train]\nlr = 1e-3\n", "c.toml");
+  config.set("train.lr=5e-4");
+  config.set("train.poser.noise_std=0");
+  const auto o = TrainOptions::from_config(config);
+  EXPECT_DOUBLE_EQ(o.module(ModuleKind::kFootContact).lr, 5e-4);
+  EXPECT_DOUBLE_EQ(o.module(ModuleKind::kPoser).noise_std, 0.0);
+}
+
+TEST(TrainOptions, RejectsUnknownKeysWithFileAndLine) {
+  EXPECT_NE(
+      error_of([] {
+        TrainOptions::from_config(core::Config::parse("[train]\nepochs = 1\nlrr = 2\n", "b.toml"));
+      }).find("b.toml:3: unknown key 'train.lrr'"),
+      std::string::npos);
+  EXPECT_NE(error_of([] {
+              TrainOptions::from_config(
+                  core::Config::parse("[train.joints]\nnoise_std = 0.1\n", "j.toml"));
+            }).find("j.toml:2: unknown key 'train.joints.noise_std'"),
+            std::string::npos);
+  EXPECT_NE(error_of([] {
+              TrainOptions::from_config(core::Config::parse("[trian]\nlr = 1\n", "s.toml"));
+            }).find("s.toml:2: unknown key 'trian.lr'"),
+            std::string::npos);
+  EXPECT_NE(error_of([] {
+              TrainOptions::from_config(core::Config::parse("[data]\nwindw = 1\n", "d.toml"));
+            }).find("d.toml:2: unknown key 'data.windw'"),
+            std::string::npos);
+}
+
+TEST(TrainOptions, RejectsWrongTypesAndValues) {
+  EXPECT_NE(
+      error_of([] {
+        TrainOptions::from_config(core::Config::parse("[train]\nepochs = \"two\"\n", "t.toml"));
+      }).find("t.toml:2: train.epochs = 'two': expected an integer"),
+      std::string::npos);
+  EXPECT_NE(error_of([] {
+              TrainOptions::from_config(
+                  core::Config::parse("[train.poser]\noptimizer = \"sgd\"\n", "o.toml"));
+            }).find("train.poser.optimizer = \"sgd\": expected \"adam\" or \"adamw\""),
+            std::string::npos);
+  EXPECT_NE(
+      error_of([] {
+        TrainOptions::from_config(core::Config::parse("[train]\nmodules = [\"pose\"]\n", "m.toml"));
+      }).find("unknown module 'pose'"),
+      std::string::npos);
+  TrainOptions o;
+  o.data = {"x.h5"};
+  o.out = "run";
+  o.module(ModuleKind::kVelocity).lr = -1e-3;
+  EXPECT_NE(error_of([&] { o.validate(); }).find("train.velocity.lr = -0.001: must be > 0"),
+            std::string::npos);
+  o.module(ModuleKind::kVelocity).lr = 1e-3;
+  o.device = "gpu";
+  EXPECT_NE(error_of([&] { o.validate(); }).find("train.device = \"gpu\""), std::string::npos);
+  o.device = "cuda:1";
+  EXPECT_NO_THROW(o.validate());
+  o.data.clear();
+  EXPECT_NE(error_of([&] { o.validate(); }).find("--data"), std::string::npos);
+}
+
+TEST(TrainOptions, RendersTomlThatReadsBack) {
+  TrainOptions o;
+  o.module(ModuleKind::kPoser).lr = 5e-5;
+  o.module(ModuleKind::kVelocity).noise_std = 0.03;
+  o.modules = {ModuleKind::kJoints};
+  o.velocity_loss.windows = {1, 3, 9, 27};
+  o.data_options.combos = {"lp", "rp"};
+  const auto back = TrainOptions::from_config(core::Config::parse(o.to_toml(), "rendered"));
+  EXPECT_EQ(back.to_toml(), o.to_toml());
+  EXPECT_DOUBLE_EQ(back.module(ModuleKind::kPoser).lr, 5e-5);
+  EXPECT_EQ(back.modules, o.modules);
+}
+
+TEST(TrainOptions, FingerprintIgnoresEpochsOnly) {
+  TrainOptions a, b;
+  b.module(ModuleKind::kPoser).epochs = 80;
+  EXPECT_EQ(a.module_fingerprint(ModuleKind::kPoser), b.module_fingerprint(ModuleKind::kPoser));
+  b.module(ModuleKind::kPoser).lr = 1e-4;
+  EXPECT_NE(a.module_fingerprint(ModuleKind::kPoser), b.module_fingerprint(ModuleKind::kPoser));
+}
+
+std::string config_path(const std::string& name) {
+  return std::string(MP_SOURCE_DIR) + "/configs/" + name;
+}
+
+TEST(ShippedConfigs, LoadAndValidate) {
+  for (const char* name :
+       {"base.toml", "finetune_dip.toml", "finetune_imuposer.toml", "quick.toml"}) {
+    SCOPED_TRACE(name);
+    auto o = TrainOptions::from_config(core::Config::load_file(config_path(name)));
+    o.data = {"x.h5"};
+    o.out = "run";
+    EXPECT_NO_THROW(o.validate());
+  }
+  // base.toml spells out the defaults.
+  auto base = TrainOptions::from_config(core::Config::load_file(config_path("base.toml")));
+  EXPECT_EQ(base.to_toml(), TrainOptions().to_toml());
+  // §6.5 fine-tuning: lr 5e-5, batch 32, 15 epochs; §6.6: Joints and Poser only.
+  for (const char* name : {"finetune_dip.toml", "finetune_imuposer.toml"}) {
+    const auto o = TrainOptions::from_config(core::Config::load_file(config_path(name)));
+    EXPECT_EQ(o.modules, (std::vector<ModuleKind>{ModuleKind::kPoser, ModuleKind::kJoints}));
+    for (const auto m : o.modules) {
+      EXPECT_DOUBLE_EQ(o.module(m).lr, 5e-5);
+      EXPECT_EQ(o.module(m).batch_size, 32);
+      EXPECT_EQ(o.module(m).epochs, 15);
+    }
+    EXPECT_EQ(o.module(ModuleKind::kJoints).optimizer, OptimizerKind::kAdamW);
+  }
+}
+
+}  // namespace
+}  // namespace mp::train
