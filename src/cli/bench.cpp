@@ -14,9 +14,9 @@ namespace mp::cli {
 
 int run_bench(int argc, char** argv) {
   auto options = make_options("bench", "Print performance figures: mean ± sd over repetitions after a warm-up,\n"
-                                       "with the machine and thread count. WHAT: synth.");
+                                       "with the machine and thread count. WHAT: synth, train, infer, physics.");
   options.add_options()
-      ("what", "what to measure: synth", cxxopts::value<std::string>())
+      ("what", "what to measure: synth, train, infer, physics", cxxopts::value<std::string>())
       ("json", "print one JSON object whose keys carry their units")
       ("repetitions", "timed repetitions per figure", cxxopts::value<int>()->default_value("5"))
       ("batch-size", "train: windows per step", cxxopts::value<int64_t>()->default_value("256"))
@@ -29,7 +29,7 @@ int run_bench(int argc, char** argv) {
   cxxopts::ParseResult result;
   if (!parse(options, argc, argv, "mobileposer bench synth --json", result)) return 0;
   apply_common(result);
-  if (!result.count("what")) throw Error::bad_input("bench: say what to measure (synth); see 'mobileposer bench --help'");
+  if (!result.count("what")) throw Error::bad_input("bench: say what to measure (synth, train, infer, physics); see 'mobileposer bench --help'");
   const std::string what = result["what"].as<std::string>();
   core::BenchmarkReport report;
   if (what == "synth") {
@@ -55,7 +55,7 @@ int run_bench(int argc, char** argv) {
     opts.repetitions = result["repetitions"].as<int>();
     report = infer::benchmark_infer(opts);
   } else {
-    throw Error::bad_input("bench: unknown benchmark '" + what + "' (known: synth)");
+    throw Error::bad_input("bench: unknown benchmark '" + what + "' (known: synth, train, infer, physics)");
   }
   std::cout << (result.count("json") ? report.json() : report.markdown());
   return 0;

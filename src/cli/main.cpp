@@ -29,7 +29,7 @@ const Command kCommands[] = {
     {"stream", mp::cli::run_stream, "replay a recording through the streaming pipeline with per-frame latency"},
     {"inspect", mp::cli::run_inspect, "print a summary of a dataset file"},
     {"body", mp::cli::run_body, "describe a body model (or the built-in body) and optionally export it"},
-    {"bench", mp::cli::run_bench, "print performance figures (synth, ...)"},
+    {"bench", mp::cli::run_bench, "print performance figures (synth, train, infer, physics)"},
     {"demo", mp::cli::run_demo, "run the main job end to end on generated data"},
 };
 
