@@ -158,8 +158,11 @@ core::BenchmarkReport benchmark_infer(const InferBenchmarkOptions& options) {
                  " frames offline, " + std::to_string(options.stream_frames) +
                  " streamed frames per repetition. Window mode: default §8.2 semantics (46-frame "
                  "window, bidirectional LSTMs re-run from zero state on every window, per-frame "
-                 "terms cached). Kernels: " +
-                 (detail::uses_avx2() ? "AVX2/FMA" : "portable") + ".";
+                 "terms cached). Low-latency mode: one carried step per frame, no window. Kernels: " +
+                 (detail::uses_avx512() ? "AVX-512 products, AVX2 cells"
+                                        : (detail::uses_avx2() ? "AVX2/FMA" : "portable")) +
+                 ". Wall-clock figures include time other processes held the cores; the CPU-time "
+                 "rows do not.";
   return report;
 }
 

@@ -41,7 +41,9 @@ struct Prediction {
 };
 
 // imu [T,60] float32 (masked, acc / 30, method.md §4.3), T >= 1. floor_y: floor_height(body).
-// The network must be in eval() mode (load_model does that). Velocity state: zero per call by
+// The network must be in eval() mode (load_model does that). A float32 CPU network runs on the
+// inference kernels (detail/network_kernel.h: same outputs as its forward to float rounding,
+// tested), any other on its own forward. Outputs are CPU float32. Velocity state: zero per call by
 // default; with options.compat and a non-null `carried_velocity_state` it starts from *that state
 // and leaves the final state there (D1). Physics: a fresh state per call unless the optimizer's
 // options say reset_per_sequence = false and `carried_physics_state` is given (D18(c)).

@@ -53,9 +53,11 @@ struct FrameOutput {
   // Input frame this output describes (0-based since the last reset). Default window mode:
   // call k emits frame k − future. compat: max(0, k − 4) (window position 40). Low latency: k.
   int64_t frame_index = 0;
-  at::Tensor pose_local;      // [24,3,3] local rotations, joint 0 = global root (§5.5)
+  at::Tensor pose_local;      // [24,3,3] local rotations, joint 0 = global root (§5.5); refined
+                              // by physics when enabled
   at::Tensor joints;          // [24,3] m, root at origin, world axes
-  at::Tensor tran;            // [3] m, root position (online fusion, §8)
+  at::Tensor tran;            // [3] m, root position: online fusion (§8), or the physics
+                              // translation with physics_translation = physics (D18(d))
   at::Tensor contact_logits;  // [2]
 };
 

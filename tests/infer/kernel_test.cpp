@@ -20,7 +20,23 @@ double max_diff(const at::Tensor& a, const at::Tensor& b) {
   return (a.to(at::kDouble) - b.to(at::kDouble)).abs().max().item<double>();
 }
 
-TEST(GemmNt, MatchesMatmulWithBiasAddendReluAndOddSizes) {
+// Each vector path (portable, AVX2, AVX-512) runs the same checks; paths the CPU lacks are
+// skipped, so a CPU with AVX-512 checks all three.
+class KernelPaths : public ::testing::TestWithParam<KernelLevel> {
+ protected:
+  void SetUp() override {
+    restore_ = kernel_level();
+    if (set_kernel_level(GetParam()) != GetParam()) GTEST_SKIP() << "CPU lacks this vector path";
+  }
+  void TearDown() override { set_kernel_level(restore_); }
+  KernelLevel restore_ = KernelLevel::portable;
+};
+
+INSTANTIATE_TEST_SUITE_P(Levels, KernelPaths,
+                         ::testing::Values(KernelLevel::portable, KernelLevel::avx2,
+                                           KernelLevel::avx512));
+
+TEST_P(KernelPaths, GemmNtMatchesMatmulWithBiasAddendReluAndOddSizes) {
   at::manual_seed(3);
   // k = 61 exercises the vector tail, n = 7 and m = 13 the row/column remainders.
   const auto x = at::randn({7, 61}), w = at::randn({13, 61}), b = at::randn({13});
@@ -36,7 +52,7 @@ TEST(GemmNt, MatchesMatmulWithBiasAddendReluAndOddSizes) {
   EXPECT_LT(max_diff(y, x.narrow(1, 0, 60).matmul(wide.narrow(1, 72, 60).t())), 1e-4);
 }
 
-TEST(Gemv, MatchesMatrixVectorProduct) {
+TEST_P(KernelPaths, GemvMatchesMatrixVectorProduct) {
   at::manual_seed(4);
   const auto w = at::randn({1027, 256}), x = at::randn({256}), b = at::randn({1027});
   auto y = at::empty({1027});
@@ -45,7 +61,30 @@ TEST(Gemv, MatchesMatrixVectorProduct) {
   EXPECT_LT(max_diff(y, w.mv(x) + b), 1e-4);
 }
 
-TEST(LstmCell, MatchesTheGateFormulas) {
+TEST_P(KernelPaths, PackedProductsMatchMatmulAcrossPartialPanels) {
+  at::manual_seed(7);
+  // m = 37: one full 32-row panel and a partial one; n = 8 exercises the 6- and 3-row tiles and
+  // the single-row remainder; the weight is a column block (stride 70) of a wider matrix.
+  const auto wide = at::randn({37, 70}), x = at::randn({8, 61}), b = at::randn({37});
+  const auto addend = at::randn({8, 37});
+  const auto w = wide.narrow(1, 5, 61);
+  const auto packed = pack_matrix(wide.data_ptr<float>() + 5, 37, 61, 70);
+  auto y = at::empty({8, 37});
+  gemm_packed(x.data_ptr<float>(), 8, 61, packed, b.data_ptr<float>(), addend.data_ptr<float>(), 37,
+              y.data_ptr<float>(), 37, true);
+  EXPECT_LT(max_diff(y, at::relu(x.matmul(w.t()) + b + addend)), 1e-4);
+  auto v = at::empty({37});
+  gemv_packed(packed, x.data_ptr<float>(), b.data_ptr<float>(), v.data_ptr<float>());
+  EXPECT_LT(max_diff(v, w.mv(x[0]) + b), 1e-4);
+  // 1024 rows: the 4-panel groups of the vector product.
+  const auto big = at::randn({1024, 256}), h = at::randn({256});
+  auto out = at::empty({1024});
+  gemv_packed(pack_matrix(big.data_ptr<float>(), 1024, 256, 256), h.data_ptr<float>(), nullptr,
+              out.data_ptr<float>());
+  EXPECT_LT(max_diff(out, big.mv(h)), 1e-3);
+}
+
+TEST_P(KernelPaths, LstmCellMatchesTheGateFormulas) {
   at::manual_seed(5);
   const int64_t H = 24;
   const auto gates = at::randn({4 * H}) * 3, c0 = at::randn({H});

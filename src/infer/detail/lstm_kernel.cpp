@@ -12,6 +12,7 @@
 #include <immintrin.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstring>
 
@@ -30,6 +31,21 @@ void gemm_portable(const float* x, int64_t n, int64_t k, int64_t ldx, const floa
       const float* wr = w + j * ldw;
       float acc = 0;
       for (int64_t q = 0; q < k; ++q) acc += xr[q] * wr[q];
+      float v = acc + (b ? b[j] : 0.f) + (addend ? addend[i * ld_addend + j] : 0.f);
+      y[i * ldy + j] = relu ? std::max(v, 0.f) : v;
+    }
+  }
+}
+
+void gemm_packed_portable(const float* x, int64_t n, int64_t ldx, const PackedMatrix& w,
+                          const float* b, const float* addend, int64_t ld_addend, float* y,
+                          int64_t ldy, bool relu) {
+  const int64_t k = w.cols;
+  for (int64_t i = 0; i < n; ++i) {
+    for (int64_t j = 0; j < w.rows; ++j) {
+      const float* panel = w.panel(j / kPanel) + j % kPanel;
+      float acc = 0;
+      for (int64_t q = 0; q < k; ++q) acc += x[i * ldx + q] * panel[q * kPanel];
       float v = acc + (b ? b[j] : 0.f) + (addend ? addend[i * ld_addend + j] : 0.f);
       y[i * ldy + j] = relu ? std::max(v, 0.f) : v;
     }
@@ -145,6 +161,104 @@ MP_AVX2 void gemv_avx2(const float* w, int64_t rows, int64_t cols, int64_t ldw, 
   for (; r < rows; ++r) block<1, 1>(x, 0, cols, 0, w, r, ldw, b, nullptr, 0, y, 0, false);
 }
 
+// Packed products: R rows of x against one panel (32 outputs = 4 vectors): R·4 accumulators.
+template <int R>
+MP_AVX2 inline void packed_tile_avx2(const float* x, int64_t ldx, const float* panel, int64_t k,
+                                     __m256 (&acc)[R][4]) {
+  for (int r = 0; r < R; ++r) {
+    for (int c = 0; c < 4; ++c) acc[r][c] = _mm256_setzero_ps();
+  }
+  for (int64_t q = 0; q < k; ++q) {
+    const float* wq = panel + q * kPanel;
+    const __m256 w0 = _mm256_loadu_ps(wq), w1 = _mm256_loadu_ps(wq + 8);
+    const __m256 w2 = _mm256_loadu_ps(wq + 16), w3 = _mm256_loadu_ps(wq + 24);
+    for (int r = 0; r < R; ++r) {
+      const __m256 xb = _mm256_broadcast_ss(x + r * ldx + q);
+      acc[r][0] = _mm256_fmadd_ps(xb, w0, acc[r][0]);
+      acc[r][1] = _mm256_fmadd_ps(xb, w1, acc[r][1]);
+      acc[r][2] = _mm256_fmadd_ps(xb, w2, acc[r][2]);
+      acc[r][3] = _mm256_fmadd_ps(xb, w3, acc[r][3]);
+    }
+  }
+}
+
+// Adds bias and addend, applies relu and stores the valid outputs of one 8-wide vector.
+MP_AVX2 inline void store8(__m256 v, int64_t j0, int64_t m, const float* b, const float* addend_row,
+                           float* y_row, bool relu) {
+  const int64_t valid = std::min<int64_t>(8, m - j0);
+  if (valid <= 0) return;
+  if (valid == 8) {
+    if (b) v = _mm256_add_ps(v, _mm256_loadu_ps(b + j0));
+    if (addend_row) v = _mm256_add_ps(v, _mm256_loadu_ps(addend_row + j0));
+    if (relu) v = _mm256_max_ps(v, _mm256_setzero_ps());
+    _mm256_storeu_ps(y_row + j0, v);
+    return;
+  }
+  alignas(32) float tmp[8];
+  _mm256_store_ps(tmp, v);
+  for (int64_t c = 0; c < valid; ++c) {
+    float value = tmp[c] + (b ? b[j0 + c] : 0.f) + (addend_row ? addend_row[j0 + c] : 0.f);
+    y_row[j0 + c] = relu ? std::max(value, 0.f) : value;
+  }
+}
+
+template <int R>
+MP_AVX2 inline void packed_rows_avx2(const float* x, int64_t i, int64_t ldx, const PackedMatrix& w,
+                                     int64_t p, const float* b, const float* addend,
+                                     int64_t ld_addend, float* y, int64_t ldy, bool relu) {
+  __m256 acc[R][4];
+  packed_tile_avx2<R>(x + i * ldx, ldx, w.panel(p), w.cols, acc);
+  for (int r = 0; r < R; ++r) {
+    const float* addend_row = addend ? addend + (i + r) * ld_addend : nullptr;
+    for (int c = 0; c < 4; ++c) {
+      store8(acc[r][c], p * kPanel + c * 8, w.rows, b, addend_row, y + (i + r) * ldy, relu);
+    }
+  }
+}
+
+MP_AVX2 void gemm_packed_avx2(const float* x, int64_t n, int64_t ldx, const PackedMatrix& w,
+                              const float* b, const float* addend, int64_t ld_addend, float* y,
+                              int64_t ldy, bool relu) {
+  const int64_t panels = (w.rows + kPanel - 1) / kPanel;
+  constexpr int64_t kRowChunk = 96;  // rows of x kept in L2 while every panel passes
+  for (int64_t i0 = 0; i0 < n; i0 += kRowChunk) {
+    const int64_t i1 = std::min(n, i0 + kRowChunk);
+    for (int64_t p = 0; p < panels; ++p) {
+      int64_t i = i0;
+      for (; i + 3 <= i1; i += 3) packed_rows_avx2<3>(x, i, ldx, w, p, b, addend, ld_addend, y, ldy, relu);
+      for (; i < i1; ++i) packed_rows_avx2<1>(x, i, ldx, w, p, b, addend, ld_addend, y, ldy, relu);
+    }
+  }
+}
+
+// G panels at once (G·4 accumulators) so the FMA chains are independent.
+template <int G>
+MP_AVX2 inline void packed_gemv_group_avx2(const PackedMatrix& w, int64_t p, const float* x,
+                                           const float* b, float* y) {
+  __m256 acc[G][4];
+  for (int g = 0; g < G; ++g) {
+    for (int c = 0; c < 4; ++c) acc[g][c] = _mm256_setzero_ps();
+  }
+  const int64_t k = w.cols;
+  for (int64_t q = 0; q < k; ++q) {
+    const __m256 xb = _mm256_broadcast_ss(x + q);
+    for (int g = 0; g < G; ++g) {
+      const float* wq = w.panel(p + g) + q * kPanel;
+      for (int c = 0; c < 4; ++c) acc[g][c] = _mm256_fmadd_ps(xb, _mm256_loadu_ps(wq + 8 * c), acc[g][c]);
+    }
+  }
+  for (int g = 0; g < G; ++g) {
+    for (int c = 0; c < 4; ++c) store8(acc[g][c], (p + g) * kPanel + 8 * c, w.rows, b, nullptr, y, false);
+  }
+}
+
+MP_AVX2 void gemv_packed_avx2(const PackedMatrix& w, const float* x, const float* b, float* y) {
+  const int64_t panels = (w.rows + kPanel - 1) / kPanel;
+  int64_t p = 0;
+  for (; p + 2 <= panels; p += 2) packed_gemv_group_avx2<2>(w, p, x, b, y);
+  for (; p < panels; ++p) packed_gemv_group_avx2<1>(w, p, x, b, y);
+}
+
 // ---- AVX-512 (products only; the cells stay AVX2) ----
 
 #define MP_AVX512 __attribute__((target("avx512f,avx2,fma")))
@@ -229,6 +343,90 @@ MP_AVX512 void gemv_avx512(const float* w, int64_t rows, int64_t cols, int64_t l
   for (; r < rows; ++r) block512<1, 1>(x, 0, cols, 0, w, r, ldw, b, nullptr, 0, y, 0, false);
 }
 
+template <int R>
+MP_AVX512 inline void packed_rows_avx512(const float* x, int64_t i, int64_t ldx,
+                                         const PackedMatrix& w, int64_t p, const float* b,
+                                         const float* addend, int64_t ld_addend, float* y,
+                                         int64_t ldy, bool relu) {
+  __m512 acc[R][2];
+  for (int r = 0; r < R; ++r) acc[r][0] = acc[r][1] = _mm512_setzero_ps();
+  const float* panel = w.panel(p);
+  const float* xi = x + i * ldx;
+  for (int64_t q = 0; q < w.cols; ++q) {
+    const __m512 w0 = _mm512_loadu_ps(panel + q * kPanel);
+    const __m512 w1 = _mm512_loadu_ps(panel + q * kPanel + 16);
+    for (int r = 0; r < R; ++r) {
+      const __m512 xb = _mm512_set1_ps(xi[r * ldx + q]);
+      acc[r][0] = _mm512_fmadd_ps(xb, w0, acc[r][0]);
+      acc[r][1] = _mm512_fmadd_ps(xb, w1, acc[r][1]);
+    }
+  }
+  for (int r = 0; r < R; ++r) {
+    const float* addend_row = addend ? addend + (i + r) * ld_addend : nullptr;
+    float* y_row = y + (i + r) * ldy;
+    for (int c = 0; c < 2; ++c) {
+      const int64_t j0 = p * kPanel + c * 16;
+      const int64_t valid = std::min<int64_t>(16, w.rows - j0);
+      if (valid <= 0) continue;
+      const __mmask16 mask = valid == 16 ? static_cast<__mmask16>(0xFFFF) : tail_mask512(valid);
+      __m512 v = acc[r][c];
+      if (b) v = _mm512_add_ps(v, _mm512_maskz_loadu_ps(mask, b + j0));
+      if (addend_row) v = _mm512_add_ps(v, _mm512_maskz_loadu_ps(mask, addend_row + j0));
+      if (relu) v = _mm512_max_ps(v, _mm512_setzero_ps());
+      _mm512_mask_storeu_ps(y_row + j0, mask, v);
+    }
+  }
+}
+
+MP_AVX512 void gemm_packed_avx512(const float* x, int64_t n, int64_t ldx, const PackedMatrix& w,
+                                  const float* b, const float* addend, int64_t ld_addend, float* y,
+                                  int64_t ldy, bool relu) {
+  const int64_t panels = (w.rows + kPanel - 1) / kPanel;
+  constexpr int64_t kRowChunk = 96;  // rows of x kept in L2 while every panel passes
+  for (int64_t i0 = 0; i0 < n; i0 += kRowChunk) {
+    const int64_t i1 = std::min(n, i0 + kRowChunk);
+    for (int64_t p = 0; p < panels; ++p) {
+      int64_t i = i0;
+      for (; i + 6 <= i1; i += 6) packed_rows_avx512<6>(x, i, ldx, w, p, b, addend, ld_addend, y, ldy, relu);
+      for (; i < i1; ++i) packed_rows_avx512<1>(x, i, ldx, w, p, b, addend, ld_addend, y, ldy, relu);
+    }
+  }
+}
+
+template <int G>
+MP_AVX512 inline void packed_gemv_group_avx512(const PackedMatrix& w, int64_t p, const float* x,
+                                               const float* b, float* y) {
+  __m512 acc[G][2];
+  for (int g = 0; g < G; ++g) acc[g][0] = acc[g][1] = _mm512_setzero_ps();
+  for (int64_t q = 0; q < w.cols; ++q) {
+    const __m512 xb = _mm512_set1_ps(x[q]);
+    for (int g = 0; g < G; ++g) {
+      const float* wq = w.panel(p + g) + q * kPanel;
+      acc[g][0] = _mm512_fmadd_ps(xb, _mm512_loadu_ps(wq), acc[g][0]);
+      acc[g][1] = _mm512_fmadd_ps(xb, _mm512_loadu_ps(wq + 16), acc[g][1]);
+    }
+  }
+  for (int g = 0; g < G; ++g) {
+    for (int c = 0; c < 2; ++c) {
+      const int64_t j0 = (p + g) * kPanel + c * 16;
+      const int64_t valid = std::min<int64_t>(16, w.rows - j0);
+      if (valid <= 0) continue;
+      const __mmask16 mask = valid == 16 ? static_cast<__mmask16>(0xFFFF) : tail_mask512(valid);
+      __m512 v = acc[g][c];
+      if (b) v = _mm512_add_ps(v, _mm512_maskz_loadu_ps(mask, b + j0));
+      _mm512_mask_storeu_ps(y + j0, mask, v);
+    }
+  }
+}
+
+MP_AVX512 void gemv_packed_avx512(const PackedMatrix& w, const float* x, const float* b, float* y) {
+  const int64_t panels = (w.rows + kPanel - 1) / kPanel;
+  int64_t p = 0;
+  for (; p + 4 <= panels; p += 4) packed_gemv_group_avx512<4>(w, p, x, b, y);
+  for (; p + 2 <= panels; p += 2) packed_gemv_group_avx512<2>(w, p, x, b, y);
+  for (; p < panels; ++p) packed_gemv_group_avx512<1>(w, p, x, b, y);
+}
+
 // exp(x): Cephes' expf (range reduction by ln 2, degree-5 polynomial), about 1 ulp, the scheme of
 // the vectorised exp LibTorch's sigmoid and tanh use.
 MP_AVX2 inline __m256 exp_avx2(__m256 x) {
@@ -296,21 +494,35 @@ bool detect_avx512() {
   return detect_avx2() && __builtin_cpu_supports("avx512f");
 }
 
-const bool kAvx2 = detect_avx2();
-const bool kAvx512 = detect_avx512();
+KernelLevel supported_level() {
+  if (detect_avx512()) return KernelLevel::avx512;
+  return detect_avx2() ? KernelLevel::avx2 : KernelLevel::portable;
+}
+
+const KernelLevel kSupported = supported_level();
+// Relaxed atomic: written only by tests (set_kernel_level) before the products run.
+std::atomic<int> g_level{static_cast<int>(kSupported)};
+
+KernelLevel level() { return static_cast<KernelLevel>(g_level.load(std::memory_order_relaxed)); }
 
 }  // namespace
 
-bool uses_avx2() { return kAvx2; }
-bool uses_avx512() { return kAvx512; }
+KernelLevel kernel_level() { return level(); }
+KernelLevel set_kernel_level(KernelLevel requested) {
+  const auto chosen = std::min(static_cast<int>(requested), static_cast<int>(kSupported));
+  g_level.store(chosen, std::memory_order_relaxed);
+  return static_cast<KernelLevel>(chosen);
+}
+bool uses_avx2() { return level() >= KernelLevel::avx2; }
+bool uses_avx512() { return level() >= KernelLevel::avx512; }
 
 void gemm_nt(const float* x, int64_t n, int64_t k, int64_t ldx, const float* w, int64_t m,
              int64_t ldw, const float* b, const float* addend, int64_t ld_addend, float* y,
              int64_t ldy, bool relu) {
   if (n <= 0 || m <= 0) return;
-  if (kAvx512) {
+  if (uses_avx512()) {
     gemm_avx512(x, n, k, ldx, w, m, ldw, b, addend, ld_addend, y, ldy, relu);
-  } else if (kAvx2) {
+  } else if (uses_avx2()) {
     gemm_avx2(x, n, k, ldx, w, m, ldw, b, addend, ld_addend, y, ldy, relu);
   } else {
     gemm_portable(x, n, k, ldx, w, m, ldw, b, addend, ld_addend, y, ldy, relu);
@@ -319,17 +531,52 @@ void gemm_nt(const float* x, int64_t n, int64_t k, int64_t ldx, const float* w, 
 
 void gemv(const float* w, int64_t rows, int64_t cols, int64_t ldw, const float* x, const float* b,
           float* y) {
-  if (kAvx512) {
+  if (uses_avx512()) {
     gemv_avx512(w, rows, cols, ldw, x, b, y);
-  } else if (kAvx2) {
+  } else if (uses_avx2()) {
     gemv_avx2(w, rows, cols, ldw, x, b, y);
   } else {
     gemm_portable(x, 1, cols, cols, w, rows, ldw, b, nullptr, 0, y, rows, false);
   }
 }
 
+PackedMatrix pack_matrix(const float* w, int64_t m, int64_t k, int64_t ldw) {
+  PackedMatrix out;
+  out.rows = m;
+  out.cols = k;
+  const int64_t panels = (m + kPanel - 1) / kPanel;
+  out.data.assign(static_cast<size_t>(panels * k * kPanel), 0.f);
+  for (int64_t j = 0; j < m; ++j) {
+    float* panel = out.data.data() + (j / kPanel) * k * kPanel + j % kPanel;
+    for (int64_t q = 0; q < k; ++q) panel[q * kPanel] = w[j * ldw + q];
+  }
+  return out;
+}
+
+void gemm_packed(const float* x, int64_t n, int64_t ldx, const PackedMatrix& w, const float* b,
+                 const float* addend, int64_t ld_addend, float* y, int64_t ldy, bool relu) {
+  if (n <= 0 || w.rows <= 0) return;
+  if (uses_avx512()) {
+    gemm_packed_avx512(x, n, ldx, w, b, addend, ld_addend, y, ldy, relu);
+  } else if (uses_avx2()) {
+    gemm_packed_avx2(x, n, ldx, w, b, addend, ld_addend, y, ldy, relu);
+  } else {
+    gemm_packed_portable(x, n, ldx, w, b, addend, ld_addend, y, ldy, relu);
+  }
+}
+
+void gemv_packed(const PackedMatrix& w, const float* x, const float* b, float* y) {
+  if (uses_avx512()) {
+    gemv_packed_avx512(w, x, b, y);
+  } else if (uses_avx2()) {
+    gemv_packed_avx2(w, x, b, y);
+  } else {
+    gemm_packed_portable(x, 1, w.cols, w, b, nullptr, 0, y, w.rows, false);
+  }
+}
+
 void lstm_cell(float* gates, float* c, float* h, int64_t hidden) {
-  if (kAvx2) {
+  if (uses_avx2()) {
     cell_avx2(gates, c, h, hidden, false);
   } else {
     cell_portable(gates, c, h, hidden, false);
@@ -337,14 +584,14 @@ void lstm_cell(float* gates, float* c, float* h, int64_t hidden) {
 }
 
 void lstm_cell_from_zero(float* gates, float* c, float* h, int64_t hidden) {
-  if (kAvx2) {
+  if (uses_avx2()) {
     cell_avx2(gates, c, h, hidden, true);
   } else {
     cell_portable(gates, c, h, hidden, true);
   }
 }
 
-void lstm_direction(const float* w_hh, int64_t hidden, const float* input_gates,
+void lstm_direction(const PackedMatrix& w_hh, int64_t hidden, const float* input_gates,
                     int64_t gate_stride, int64_t first, int64_t last, bool zero_state, float* h,
                     float* c, float* out, int64_t out_stride, float* scratch) {
   const int64_t step = last >= first ? 1 : -1;
@@ -357,7 +604,7 @@ void lstm_direction(const float* w_hh, int64_t hidden, const float* input_gates,
       lstm_cell_from_zero(scratch, c, h, hidden);
       zero_state = false;
     } else {
-      gemv(w_hh, gates, hidden, hidden, h, x, scratch);
+      gemv_packed(w_hh, h, x, scratch);
       lstm_cell(scratch, c, h, hidden);
     }
     std::memcpy(out + t * out_stride, h, sizeof(float) * hidden);

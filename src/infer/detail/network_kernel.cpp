@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cstring>
+#include <memory>
 #include <string>
 
 #include "core/error.h"
@@ -48,10 +49,23 @@ RnnWeights extract(const models::Rnn& rnn) {
       dir.w_ih = get("weight_ih" + suffix);
       dir.w_hh = get("weight_hh" + suffix);
       dir.bias = get("bias_ih" + suffix) + get("bias_hh" + suffix);
+      dir.ih = pack_matrix(dir.w_ih.data_ptr<float>(), dir.w_ih.size(0), dir.w_ih.size(1), dir.w_ih.size(1));
+      dir.hh = pack_matrix(dir.w_hh.data_ptr<float>(), dir.w_hh.size(0), dir.w_hh.size(1), dir.w_hh.size(1));
     }
   }
   w.w2 = kernel_copy(rnn->linear2->weight);
   w.b2 = kernel_copy(rnn->linear2->bias);
+  MP_CHECK(w.n_out <= 128, "Linear2 wider than the per-frame buffers");
+  const float* w1 = w.w1.data_ptr<float>();
+  w.linear1 = pack_matrix(w1, w.hidden, w.n_in, w.n_in);
+  if (w.n_in == kUnit) {
+    w.linear1_joints = pack_matrix(w1, w.hidden, kJoints, kUnit);
+    w.linear1_imu = pack_matrix(w1 + kJoints, w.hidden, kImu, kUnit);
+  }
+  const int64_t width = w.directions() * w.hidden;
+  for (int d = 0; d < w.directions(); ++d) {
+    w.linear2_half[d] = pack_matrix(w.w2.data_ptr<float>() + d * w.hidden, w.n_out, w.hidden, width);
+  }
   return w;
 }
 
@@ -65,6 +79,19 @@ float* scratch_for(int64_t n) {
 
 using Tasks = std::vector<std::function<void()>>;
 
+// Uninitialised work array of a whole-sequence pass (every element is written before it is read;
+// zero-filling them cost ~4 % of the offline time).
+class Buffer {
+ public:
+  explicit Buffer(int64_t n) : data_(new float[static_cast<size_t>(n)]) {}
+  float* data() { return data_.get(); }
+  const float* data() const { return data_.get(); }
+  float operator[](int64_t i) const { return data_[static_cast<size_t>(i)]; }
+
+ private:
+  std::unique_ptr<float[]> data_;
+};
+
 // One direction of one LSTM layer along frames first → last (reverse when last < first): the input
 // projection of the frames on that path (x: layer input, row stride ldx), then the recurrence.
 // Writes h_t to out + t·out_stride. gates: >= (path frames)·4H floats. State (h, c) null = zero
@@ -73,15 +100,15 @@ void direction_pass(const LstmDirectionWeights& dir, int64_t hidden, const float
                     int64_t first, int64_t last, float* gates, float* out, int64_t out_stride,
                     float* h = nullptr, float* c = nullptr, bool zero_state = true) {
   const int64_t lo = std::min(first, last), hi = std::max(first, last), rows = hi - lo + 1;
-  const int64_t in = dir.w_ih.size(1), G = 4 * hidden;
-  gemm_nt(x + lo * ldx, rows, in, ldx, ptr(dir.w_ih), G, in, ptr(dir.bias), nullptr, 0, gates, G);
+  const int64_t G = 4 * hidden;
+  gemm_packed(x + lo * ldx, rows, ldx, dir.ih, ptr(dir.bias), nullptr, 0, gates, G);
   float* s = scratch_for(6 * hidden);
   if (h == nullptr) {
     h = s + G;
     c = s + G + hidden;
     zero_state = true;
   }
-  lstm_direction(ptr(dir.w_hh), hidden, gates, G, first - lo, last - lo, zero_state, h, c,
+  lstm_direction(dir.hh, hidden, gates, G, first - lo, last - lo, zero_state, h, c,
                  out + lo * out_stride, out_stride, s);
 }
 
@@ -91,16 +118,16 @@ void direction_pass(const LstmDirectionWeights& dir, int64_t hidden, const float
 void downstream_input(const RnnWeights& w, const float* part0, const float* part1, int64_t n,
                       const float* imu_term, int64_t ld_imu_term, float* joints, float* a) {
   for (int64_t i = 0; i < n * kJoints; ++i) joints[i] = part0[i] + part1[i];
-  gemm_nt(joints, n, kJoints, kJoints, ptr(w.w1), w.hidden, kUnit, nullptr, imu_term, ld_imu_term,
-          a, w.hidden, true);
+  gemm_packed(joints, n, kJoints, w.linear1_joints, nullptr, imu_term, ld_imu_term, a, w.hidden,
+              true);
 }
 
 // The Linear2 half of direction d for n frames of y (row stride 2H): part = y_d·W2[:, dH:(d+1)H]ᵀ
 // (+ b2 for d = 0). The two halves are summed by the caller.
 void linear2_half(const RnnWeights& w, int d, const float* y, int64_t n, float* part) {
   const int64_t H = w.hidden;
-  gemm_nt(y + d * H, n, H, 2 * H, ptr(w.w2) + d * H, w.n_out, 2 * H, d == 0 ? ptr(w.b2) : nullptr,
-          nullptr, 0, part, w.n_out);
+  gemm_packed(y + d * H, n, 2 * H, w.linear2_half[d], d == 0 ? ptr(w.b2) : nullptr, nullptr, 0,
+              part, w.n_out);
 }
 
 // One unidirectional step from (h, c) of each layer: Linear1 → 2 LSTM layers → Linear2.
@@ -110,7 +137,7 @@ void velocity_step(const RnnWeights& w, const float* input, VelocityState& state
   float* a = s;           // H
   float* g = s + H;       // 4H
   float* g2 = s + 5 * H;  // 4H
-  gemv(ptr(w.w1), H, w.n_in, w.n_in, input, ptr(w.b1), a);
+  gemv_packed(w.linear1, input, ptr(w.b1), a);
   for (int64_t q = 0; q < H; ++q) a[q] = std::max(a[q], 0.f);
   if (state.h.size() != static_cast<size_t>(2 * H)) {
     state.h.assign(2 * H, 0.f);
@@ -121,17 +148,17 @@ void velocity_step(const RnnWeights& w, const float* input, VelocityState& state
     const auto& dir = w.lstm[layer][0];
     float* h = state.h.data() + layer * H;
     float* c = state.c.data() + layer * H;
-    gemv(ptr(dir.w_ih), 4 * H, dir.w_ih.size(1), dir.w_ih.size(1), x, ptr(dir.bias), g);
+    gemv_packed(dir.ih, x, ptr(dir.bias), g);
     if (state.zero) {
       lstm_cell_from_zero(g, c, h, H);
     } else {
-      gemv(ptr(dir.w_hh), 4 * H, H, H, h, g, g2);
+      gemv_packed(dir.hh, h, g, g2);
       lstm_cell(g2, c, h, H);
     }
     x = h;
   }
   state.zero = false;
-  gemv(ptr(w.w2), w.n_out, H, H, x, ptr(w.b2), out);
+  gemv_packed(w.linear2_half[0], x, ptr(w.b2), out);
 }
 
 }  // namespace
@@ -180,9 +207,9 @@ SequenceOutput forward_sequence(const NetworkKernel& kernel, const at::Tensor& i
   const auto& C = kernel.contact;
   const auto& V = kernel.velocity;
   const int64_t H = J.hidden, Hp = P.hidden, Hc = C.hidden, Hv = V.hidden;
-  auto buffer = [](int64_t n) { return std::vector<float>(static_cast<size_t>(n)); };
+  auto buffer = [](int64_t n) { return Buffer(n); };
   auto y0 = buffer(T * 2 * H), y1 = buffer(T * 2 * H);
-  std::array<std::vector<float>, 2> joints_part{buffer(T * kJoints), buffer(T * kJoints)};
+  std::array<Buffer, 2> joints_part{buffer(T * kJoints), buffer(T * kJoints)};
   Tasks tasks;
   auto run = [&] {
     run_tasks(tasks);
@@ -193,7 +220,7 @@ SequenceOutput forward_sequence(const NetworkKernel& kernel, const at::Tensor& i
   for (int d = 0; d < 2; ++d) {
     tasks.emplace_back([&, d] {
       auto a = buffer(T * H), gates = buffer(T * 4 * H);
-      gemm_nt(x, T, kImu, kImu, ptr(J.w1), H, kImu, ptr(J.b1), nullptr, 0, a.data(), H, true);
+      gemm_packed(x, T, kImu, J.linear1, ptr(J.b1), nullptr, 0, a.data(), H, true);
       direction_pass(J.lstm[0][d], H, a.data(), H, d == 0 ? 0 : T - 1, d == 0 ? T - 1 : 0,
                      gates.data(), y0.data() + d * H, 2 * H);
     });
@@ -221,8 +248,7 @@ SequenceOutput forward_sequence(const NetworkKernel& kernel, const at::Tensor& i
   auto layer0 = [&](const RnnWeights& w, int d, float* out, int64_t out_stride, float* h,
                     float* c, bool zero) {
     auto joints = buffer(T * kJoints), a = buffer(T * w.hidden), gates = buffer(T * 4 * w.hidden);
-    gemm_nt(x, T, kImu, kImu, ptr(w.w1) + kJoints, w.hidden, kUnit, ptr(w.b1), nullptr, 0, a.data(),
-            w.hidden);
+    gemm_packed(x, T, kImu, w.linear1_imu, ptr(w.b1), nullptr, 0, a.data(), w.hidden);
     downstream_input(w, joints_part[0].data(), joints_part[1].data(), T, a.data(), w.hidden,
                      joints.data(), a.data());
     direction_pass(w.lstm[0][d], w.hidden, a.data(), w.hidden, d == 0 ? 0 : T - 1,
@@ -242,14 +268,14 @@ SequenceOutput forward_sequence(const NetworkKernel& kernel, const at::Tensor& i
 
   SequenceOutput out;
   out.velocity = at::empty({T, V.n_out}, at::kFloat);
-  std::array<std::vector<float>, 2> pose_part{buffer(T * P.n_out), buffer(T * P.n_out)};
-  std::array<std::vector<float>, 2> contact_part{buffer(T * C.n_out), buffer(T * C.n_out)};
+  std::array<Buffer, 2> pose_part{buffer(T * P.n_out), buffer(T * P.n_out)};
+  std::array<Buffer, 2> contact_part{buffer(T * C.n_out), buffer(T * C.n_out)};
   tasks.emplace_back([&] {
     auto gates = buffer(T * 4 * Hv);
     direction_pass(V.lstm[1][0], Hv, v0.data(), Hv, 0, T - 1, gates.data(), v1.data(), Hv,
                    velocity_state.h.data() + Hv, velocity_state.c.data() + Hv, velocity_zero);
-    gemm_nt(v1.data(), T, Hv, Hv, ptr(V.w2), V.n_out, Hv, ptr(V.b2), nullptr, 0,
-            out.velocity.data_ptr<float>(), V.n_out);
+    gemm_packed(v1.data(), T, Hv, V.linear2_half[0], ptr(V.b2), nullptr, 0,
+                out.velocity.data_ptr<float>(), V.n_out);
   });
   auto layer1 = [&](const RnnWeights& w, int d, const float* in, float* y, float* part) {
     auto gates = buffer(T * 4 * w.hidden);
@@ -266,8 +292,7 @@ SequenceOutput forward_sequence(const NetworkKernel& kernel, const at::Tensor& i
   run();
   velocity_state.zero = false;
 
-  auto sum = [](const std::vector<float>& a, const std::vector<float>& b, int64_t rows,
-                int64_t cols) {
+  auto sum = [](const Buffer& a, const Buffer& b, int64_t rows, int64_t cols) {
     auto t = at::empty({rows, cols}, at::kFloat);
     float* p = t.data_ptr<float>();
     for (int64_t i = 0; i < rows * cols; ++i) p[i] = a[i] + b[i];
@@ -315,21 +340,19 @@ void push_frame(const NetworkKernel& kernel, WindowBuffers& b, const float* fram
   // input projections, and the IMU half of the downstream Linear1 layers (their joint half
   // changes with every window).
   float* a = b.scratch.data();
-  gemv(ptr(J.w1), H, kImu, kImu, frame, ptr(J.b1), a);
+  gemv_packed(J.linear1, frame, ptr(J.b1), a);
   for (int64_t q = 0; q < H; ++q) a[q] = std::max(a[q], 0.f);
   const int64_t slot = b.filled ? b.head : 0;
   float* row_gates = b.joints_gates.data() + slot * 8 * H;
   for (int d = 0; d < 2; ++d) {
-    gemv(ptr(J.lstm[0][d].w_ih), 4 * H, H, H, a, ptr(J.lstm[0][d].bias), row_gates + d * 4 * H);
+    gemv_packed(J.lstm[0][d].ih, a, ptr(J.lstm[0][d].bias), row_gates + d * 4 * H);
   }
   float* row_pose = b.pose_imu.data() + slot * H;
   float* row_contact = b.contact_imu.data() + slot * Hc;
   float* row_velocity = b.velocity_imu.data() + slot * Hv;
-  gemv(ptr(kernel.pose.w1) + kJoints, H, kImu, kUnit, frame, ptr(kernel.pose.b1), row_pose);
-  gemv(ptr(kernel.contact.w1) + kJoints, Hc, kImu, kUnit, frame, ptr(kernel.contact.b1),
-       row_contact);
-  gemv(ptr(kernel.velocity.w1) + kJoints, Hv, kImu, kUnit, frame, ptr(kernel.velocity.b1),
-       row_velocity);
+  gemv_packed(kernel.pose.linear1_imu, frame, ptr(kernel.pose.b1), row_pose);
+  gemv_packed(kernel.contact.linear1_imu, frame, ptr(kernel.contact.b1), row_contact);
+  gemv_packed(kernel.velocity.linear1_imu, frame, ptr(kernel.velocity.b1), row_velocity);
   std::memcpy(b.imu.data() + slot * kImu, frame, sizeof(float) * kImu);
 
   auto replicate = [&](std::vector<float>& v, int64_t width, int64_t from, int64_t to) {
@@ -375,7 +398,7 @@ FrameValues forward_window(const NetworkKernel& kernel, WindowBuffers& b, int64_
   for (int d = 0; d < 2; ++d) {
     tasks.emplace_back([&, d] {
       float* s = scratch_for(6 * H);
-      lstm_direction(ptr(J.lstm[0][d].w_hh), H, jg + d * 4 * H, 8 * H, d == 0 ? 0 : W - 1,
+      lstm_direction(J.lstm[0][d].hh, H, jg + d * 4 * H, 8 * H, d == 0 ? 0 : W - 1,
                      d == 0 ? W - 1 : 0, true, s + 4 * H, s + 5 * H, b.joints_y0.data() + d * H,
                      2 * H, s);
     });
@@ -445,8 +468,8 @@ FrameValues forward_window(const NetworkKernel& kernel, WindowBuffers& b, int64_
       direction_pass(V.lstm[1][0], Hv, b.velocity_y0.data(), Hv, 0, W - 1, t.gates.data(),
                      b.velocity_y1.data(), Hv, velocity_state.h.data() + Hv,
                      velocity_state.c.data() + Hv, velocity_zero);
-      gemv(ptr(V.w2), V.n_out, Hv, Hv, b.velocity_y1.data() + O * Hv, ptr(V.b2),
-           values.velocity.data());
+      gemv_packed(V.linear2_half[0], b.velocity_y1.data() + O * Hv, ptr(V.b2),
+                  values.velocity.data());
     });
   }
   auto layer1 = [&](const RnnWeights& w, int d, const std::vector<float>& in,
@@ -454,8 +477,8 @@ FrameValues forward_window(const NetworkKernel& kernel, WindowBuffers& b, int64_
     const int64_t Hw = w.hidden;
     direction_pass(w.lstm[1][d], Hw, in.data(), 2 * Hw, d == 0 ? 0 : W - 1, O, t.gates.data(),
                    y.data() + d * Hw, 2 * Hw);
-    gemv(ptr(w.w2) + d * Hw, w.n_out, Hw, 2 * Hw, y.data() + O * 2 * Hw + d * Hw,
-         d == 0 ? ptr(w.b2) : nullptr, t.part.data());
+    gemv_packed(w.linear2_half[d], y.data() + O * 2 * Hw + d * Hw, d == 0 ? ptr(w.b2) : nullptr,
+                t.part.data());
   };
   for (int d = 0; d < 2; ++d) {
     tasks.emplace_back([&, d] { layer1(P, d, b.pose_y0, b.pose_y1, b.tasks[2 + d]); });
@@ -501,25 +524,27 @@ void bidirectional_step(const RnnWeights& w, const float* input,
   float* g = s + 4 * H;   // 4H
   float* g2 = s + 8 * H;  // 4H
   float* cb = s + 12 * H; // H: reverse-direction cell
-  gemv(ptr(w.w1), H, w.n_in, w.n_in, input, ptr(w.b1), in);
+  gemv_packed(w.linear1, input, ptr(w.b1), in);
   for (int64_t q = 0; q < H; ++q) in[q] = std::max(in[q], 0.f);
   for (int layer = 0; layer < 2; ++layer) {
     const auto& fwd = w.lstm[layer][0];
     const auto& rev = w.lstm[layer][1];
-    const int64_t n_in = fwd.w_ih.size(1);
-    gemv(ptr(fwd.w_ih), 4 * H, n_in, n_in, in, ptr(fwd.bias), g);
+    gemv_packed(fwd.ih, in, ptr(fwd.bias), g);
     if (zero) {
       lstm_cell_from_zero(g, c[layer].data(), h[layer].data(), H);
     } else {
-      gemv(ptr(fwd.w_hh), 4 * H, H, H, h[layer].data(), g, g2);
+      gemv_packed(fwd.hh, h[layer].data(), g, g2);
       lstm_cell(g2, c[layer].data(), h[layer].data(), H);
     }
-    gemv(ptr(rev.w_ih), 4 * H, n_in, n_in, in, ptr(rev.bias), g);
+    gemv_packed(rev.ih, in, ptr(rev.bias), g);
     lstm_cell_from_zero(g, cb, y + H, H);
     std::memcpy(y, h[layer].data(), sizeof(float) * H);
     if (layer == 0) std::memcpy(in, y, sizeof(float) * 2 * H);
   }
-  gemv(ptr(w.w2), w.n_out, 2 * H, 2 * H, y, ptr(w.b2), out);
+  // Linear2 as its two halves: out = W2[:, H:]·y_rev + (W2[:, :H]·y_fwd + b2).
+  float half[128];
+  gemv_packed(w.linear2_half[0], y, ptr(w.b2), half);
+  gemv_packed(w.linear2_half[1], y + H, half, out);
 }
 
 }  // namespace

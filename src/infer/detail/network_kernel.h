@@ -11,6 +11,7 @@
 #include <functional>
 #include <vector>
 
+#include "infer/detail/lstm_kernel.h"
 #include "models/mobileposer_net.h"
 #include "models/rnn.h"
 
@@ -21,6 +22,7 @@ struct LstmDirectionWeights {
   at::Tensor w_ih;  // [4H, in]
   at::Tensor w_hh;  // [4H, H]
   at::Tensor bias;  // [4H] = b_ih + b_hh
+  PackedMatrix ih, hh;
 };
 
 struct RnnWeights {
@@ -29,11 +31,15 @@ struct RnnWeights {
   at::Tensor w1, b1;                           // Linear1 [H, n_in], [H]
   std::array<std::array<LstmDirectionWeights, 2>, 2> lstm;  // [layer][direction]
   at::Tensor w2, b2;                           // Linear2 [n_out, H·dirs], [n_out]
+  PackedMatrix linear1;                        // all of W1
+  PackedMatrix linear1_joints, linear1_imu;    // W1 columns 0:72 and 72:132 (downstream modules)
+  std::array<PackedMatrix, 2> linear2_half;    // W2 columns d·H:(d+1)·H (unidirectional: [0] = W2)
   int64_t directions() const { return bidirectional ? 2 : 1; }
 };
 
-// The network's weights in kernel layout: views of the parameters where they are contiguous CPU
-// float32 (no copy), plus the summed LSTM biases. Cheap to build; constant afterwards.
+// The network's weights in kernel layout: the parameters (views where they are contiguous CPU
+// float32), the summed LSTM biases and packed copies for the products (about 27 MB, a few ms to
+// build). Constant afterwards.
 struct NetworkKernel {
   explicit NetworkKernel(const models::MobilePoserNet& net);
   RnnWeights joints, pose, contact, velocity;
