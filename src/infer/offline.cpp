@@ -9,6 +9,7 @@
 #include "core/error.h"
 #include "core/tensor_check.h"
 #include "infer/detail/network_kernel.h"
+#include "infer/physics_hook.h"
 #include "models/post_process.h"
 #include "models/network_sizes.h"
 #include "physics/optimizer.h"
@@ -76,45 +77,21 @@ void refine_with_physics(const physics::PhysicsOptimizer& optimizer, physics::Ph
   MP_CHECK_SHAPE(prediction.pose_local, {frames, 24, 3, 3}, "pose_local");
   MP_CHECK_SHAPE(prediction.velocity, {frames, 24, 3}, "velocity");
   MP_CHECK_SHAPE(prediction.contact_logits, {frames, 2}, "contact logits");
-  auto pose = prediction.pose_local.to(at::kDouble).contiguous();
-  const auto velocity = prediction.velocity.to(at::kDouble).contiguous();
-  const auto logits = prediction.contact_logits.to(at::kDouble).contiguous();
+  auto pose = prediction.pose_local.to(at::kFloat).contiguous().clone();
+  auto joints = prediction.joints.defined()
+                    ? prediction.joints.to(at::kFloat).reshape({frames, 24, 3}).contiguous().clone()
+                    : at::zeros({frames, 24, 3});
+  const auto velocity = prediction.velocity.to(at::kFloat).contiguous();
+  const auto logits = prediction.contact_logits.to(at::kFloat).contiguous();
   auto tran = prediction.tran.defined() ? prediction.tran.to(at::kFloat).contiguous().clone()
                                         : at::zeros({frames, 3});
-  double* pose_data = pose.data_ptr<double>();
-  const double* vel_data = velocity.data_ptr<double>();
-  const double* logit_data = logits.data_ptr<double>();
-  float* tran_data = tran.data_ptr<float>();
-  const bool keep_physics_translation =
-      optimizer.options().physics_translation == physics::TranslationSource::kPhysics;
-
-  physics::PhysicsInput input;
   for (int64_t t = 0; t < frames; ++t) {
-    double* frame_pose = pose_data + t * 24 * 9;
-    for (int j = 0; j < 24; ++j) {
-      for (int r = 0; r < 3; ++r) {
-        for (int c = 0; c < 3; ++c) input.pose[j](r, c) = frame_pose[j * 9 + r * 3 + c];
-      }
-    }
-    physics::JointVelocities v_hat;
-    for (int j = 0; j < 24; ++j) {
-      for (int k = 0; k < 3; ++k) v_hat(j, k) = vel_data[t * 72 + j * 3 + k];
-    }
-    // D18(a): global m/s velocities (2·v̂ with the root added) by default; compat as is.
-    input.joint_velocity = physics::physics_joint_velocity(v_hat, optimizer.options());
-    input.contact_logits = Eigen::Vector2d(logit_data[t * 2], logit_data[t * 2 + 1]);
-    const auto out = optimizer.step(state, input);
-    for (int j = 0; j < 24; ++j) {
-      for (int r = 0; r < 3; ++r) {
-        for (int c = 0; c < 3; ++c) frame_pose[j * 9 + r * 3 + c] = out.pose[j](r, c);
-      }
-    }
-    // D18(d): the original discards the physics translation; `physics` keeps it.
-    if (keep_physics_translation) {
-      for (int k = 0; k < 3; ++k) tran_data[t * 3 + k] = static_cast<float>(out.translation[k]);
-    }
+    refine_frame(optimizer, state, pose.data_ptr<float>() + t * 216,
+                 joints.data_ptr<float>() + t * 72, velocity.data_ptr<float>() + t * 72,
+                 logits.data_ptr<float>() + t * 2, tran.data_ptr<float>() + t * 3);
   }
-  prediction.pose_local = pose.to(at::kFloat);
+  prediction.pose_local = pose;
+  prediction.joints = joints;
   prediction.tran = tran;
 }
 

@@ -33,7 +33,8 @@ struct OfflineOptions {
 struct Prediction {
   at::Tensor pose_local;      // [T,24,3,3] local rotations (joint 0 = global root), §5.5; refined
                               // by physics when enabled
-  at::Tensor joints;          // [T,24,3] Joints output, m, root at origin, world axes
+  at::Tensor joints;          // [T,24,3] Joints output, m, root at origin, world axes; with
+                              // physics the joints of the refined pose
   at::Tensor tran;            // [T,3] m: fused (§7), or the physics translation when
                               // physics_translation = physics (D18(d))
   at::Tensor contact_logits;  // [T,2] left, right
@@ -54,7 +55,8 @@ Prediction predict_offline(const models::MobilePoserNet& net, const at::Tensor& 
 
 // Physics refinement of a prediction in place (method.md §9): per frame local pose, joint
 // velocities converted by physics::physics_joint_velocity (D18(a)), the contact logits. Replaces
-// pose_local, and tran when physics_translation = physics. `state` is used as is (caller resets).
+// pose_local, joints (FK of the refined pose, see refine_frame) and tran when
+// physics_translation = physics. `state` is used as is (caller resets).
 void refine_with_physics(const physics::PhysicsOptimizer& optimizer, physics::PhysicsState& state,
                          Prediction& prediction);
 

@@ -17,4 +17,14 @@ namespace mp::infer {
 std::unique_ptr<physics::PhysicsOptimizer> make_physics_optimizer(
     const body::BodyModel& model, const physics::OptimizerOptions& options);
 
+// One network frame through the optimizer (method.md §9), on the float buffers the pipelines
+// hold. pose [24·9] local rotations (row-major, joint 0 global) is replaced by the refined pose,
+// and joints [24·3] by that pose's joint positions (the character's rest joints, root at the
+// origin), so that joints keep describing the emitted pose. velocity [24·3] is the Velocity
+// output (network units), logits [2] the contact logits. tran [3] becomes the physics
+// translation when the options keep it (D18(d)), else it is left alone.
+void refine_frame(const physics::PhysicsOptimizer& optimizer, physics::PhysicsState& state,
+                  float* pose, float* joints, const float* velocity, const float* logits,
+                  float* tran);
+
 }  // namespace mp::infer

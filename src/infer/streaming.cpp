@@ -13,6 +13,7 @@
 #include "infer/detail/frame_math.h"
 #include "infer/detail/network_kernel.h"
 #include "models/network_sizes.h"
+#include "infer/physics_hook.h"
 #include "physics/optimizer.h"
 
 namespace mp::infer {
@@ -185,34 +186,9 @@ std::optional<FrameOutput> step(const StreamingPipeline& pipeline, StreamState& 
     // §9: the optimizer refines the emitted frame; its translation replaces the fused one only
     // with physics_translation = physics (D18(d)).
     const auto& optimizer = *options.physics.optimizer;
-    physics::PhysicsInput in;
-    const auto pose = out.pose_local.to(at::kDouble).contiguous();
-    const double* p = pose.data_ptr<double>();
-    for (int j = 0; j < 24; ++j) {
-      for (int r = 0; r < 3; ++r) {
-        for (int c = 0; c < 3; ++c) in.pose[j](r, c) = p[j * 9 + r * 3 + c];
-      }
-    }
-    physics::JointVelocities v_hat;
-    for (int j = 0; j < 24; ++j) {
-      for (int a = 0; a < 3; ++a) v_hat(j, a) = values.velocity[j * 3 + a];
-    }
-    in.joint_velocity = physics::physics_joint_velocity(v_hat, optimizer.options());
-    in.contact_logits = Eigen::Vector2d(values.contact[0], values.contact[1]);
-    const auto refined = optimizer.step(*b.physics, in);
-    auto refined_pose = at::empty({24, 3, 3}, at::kDouble);
-    double* q = refined_pose.data_ptr<double>();
-    for (int j = 0; j < 24; ++j) {
-      for (int r = 0; r < 3; ++r) {
-        for (int c = 0; c < 3; ++c) q[j * 9 + r * 3 + c] = refined.pose[j](r, c);
-      }
-    }
-    out.pose_local = refined_pose.to(at::kFloat);
-    if (optimizer.options().physics_translation == physics::TranslationSource::kPhysics) {
-      out.tran = at::tensor({static_cast<float>(refined.translation[0]),
-                             static_cast<float>(refined.translation[1]),
-                             static_cast<float>(refined.translation[2])});
-    }
+    float* tran = out.tran.data_ptr<float>();
+    refine_frame(optimizer, *b.physics, out.pose_local.data_ptr<float>(),
+                 out.joints.data_ptr<float>(), values.velocity.data(), values.contact.data(), tran);
   }
   return out;
 }

@@ -55,7 +55,8 @@ struct FrameOutput {
   int64_t frame_index = 0;
   at::Tensor pose_local;      // [24,3,3] local rotations, joint 0 = global root (§5.5); refined
                               // by physics when enabled
-  at::Tensor joints;          // [24,3] m, root at origin, world axes
+  at::Tensor joints;          // [24,3] m, root at origin, world axes (of the refined pose with
+                              // physics)
   at::Tensor tran;            // [3] m, root position: online fusion (§8), or the physics
                               // translation with physics_translation = physics (D18(d))
   at::Tensor contact_logits;  // [2]

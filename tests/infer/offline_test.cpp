@@ -6,8 +6,11 @@
 #include <ATen/ATen.h>
 #include <c10/core/GradMode.h>
 
+#include "body/body_model.h"
+#include "body/forward_kinematics.h"
 #include "body/joint_sets.h"
 #include "core/error.h"
+#include "infer/physics_hook.h"
 #include "infer/test_inputs.h"
 #include "models/post_process.h"
 
@@ -83,6 +86,25 @@ TEST(PredictOffline, CompatCarriesTheVelocityStateAcrossCalls) {
   EXPECT_LT(max_diff(carried.h, r2.velocity_state.h), 1e-5);
   const auto fresh = predict_offline(model.net, second, -0.9, {});
   EXPECT_GT(max_diff(fresh.velocity, b.velocity), 1e-4);
+}
+
+TEST(PredictOffline, PhysicsRefinesThePoseAndKeepsJointsConsistentWithIt) {
+  c10::NoGradGuard no_grad;
+  const auto model = seeded_model();
+  const auto imu = masked_imu(24);
+  const auto body = body::BodyModel::builtin();
+  const auto optimizer = make_physics_optimizer(*body, physics::OptimizerOptions());
+  OfflineOptions options;
+  options.physics.optimizer = optimizer.get();
+  const auto plain = predict_offline(model.net, imu, -0.9, {});
+  const auto refined = predict_offline(model.net, imu, -0.9, options);
+  EXPECT_GT(max_diff(refined.pose_local, plain.pose_local), 1e-3);  // physics changed the pose
+  // joints describe the emitted pose: the mean-shape FK of the refined rotations, root at 0.
+  const auto rest = body::rest_shape(*body, at::Tensor()).joints;
+  const auto fk = body::forward_kinematics(refined.pose_local, rest).joints;
+  EXPECT_LT(max_diff(refined.joints, fk), 1e-5);
+  // The fused translation is kept by default (D18(d)).
+  EXPECT_TRUE(at::equal(refined.tran, plain.tran));
 }
 
 TEST(PredictOffline, RejectsABadImuShape) {

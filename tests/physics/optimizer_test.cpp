@@ -9,6 +9,7 @@
 #include <cmath>
 #include <limits>
 #include <string>
+#include <utility>
 
 #include "core/config.h"
 #include "core/error.h"
@@ -143,6 +144,37 @@ TEST(OptimizerOptions, ReadsPhysicsSectionOfConfig) {
   EXPECT_DOUBLE_EQ(
       OptimizerOptions::from_config(core::Config::parse("", "e.toml"), true).effective_kp_linear(),
       3600);
+}
+
+TEST(OptimizerOptions, ShippedConfigListsEveryKeyWithItsDefault) {
+  const auto config = core::Config::load_file(std::string(MP_SOURCE_DIR) + "/configs/physics.toml");
+  for (const auto& key : OptimizerOptions::config_keys()) {
+    EXPECT_EQ(config.entries().count("physics." + key), 1u) << key;
+  }
+  const OptimizerOptions o = OptimizerOptions::from_config(config), d;
+  EXPECT_EQ(o.delta_t.has_value(), d.delta_t.has_value());
+  EXPECT_EQ(o.floor_y.has_value(), d.floor_y.has_value());
+  EXPECT_DOUBLE_EQ(o.effective_delta_t(), d.effective_delta_t());
+  EXPECT_DOUBLE_EQ(o.effective_kp_angular(), d.effective_kp_angular());
+  EXPECT_DOUBLE_EQ(o.effective_kd_angular(), d.effective_kd_angular());
+  EXPECT_DOUBLE_EQ(o.effective_kp_linear(), d.effective_kp_linear());
+  EXPECT_DOUBLE_EQ(o.effective_kd_linear(), d.effective_kd_linear());
+  for (auto [a, b] : {std::pair{o.coeff_jvel, d.coeff_jvel}, {o.coeff_lambda, d.coeff_lambda},
+                      {o.coeff_virtual, d.coeff_virtual}, {o.coeff_tau, d.coeff_tau},
+                      {o.friction_mu, d.friction_mu}, {o.support_half_side_m, d.support_half_side_m},
+                      {o.foot_contact_margin_m, d.foot_contact_margin_m},
+                      {o.min_contact_height_m, d.min_contact_height_m},
+                      {o.nonfoot_max_slide_mps, d.nonfoot_max_slide_mps},
+                      {o.nonfoot_max_rise_mps, d.nonfoot_max_rise_mps},
+                      {o.foot_prob_pin, d.foot_prob_pin}, {o.foot_prob_clamp, d.foot_prob_clamp},
+                      {o.foot_bound_eps_mps, d.foot_bound_eps_mps}, {o.blowup_norm, d.blowup_norm},
+                      {o.vel_scale, d.vel_scale}, {o.fps, d.fps}}) {
+    EXPECT_DOUBLE_EQ(a, b);
+  }
+  EXPECT_EQ(o.max_qp_iterations, d.max_qp_iterations);
+  EXPECT_EQ(o.reset_per_sequence, d.reset_per_sequence);
+  EXPECT_EQ(o.physics_translation, d.physics_translation);
+  EXPECT_EQ(o.global_joint_velocity, d.global_joint_velocity);
 }
 
 TEST(OptimizerOptions, ConfigErrorsNameFileAndLine) {
