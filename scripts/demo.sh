@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# The main job on embedded defaults: setup, generated motions, IMU synthesis and a dataset
-# summary (it grows with each capability). Output under demo/ (or $1).
+# The main job on generated data: setup, motions, IMU synthesis, training of the four modules
+# (configs/quick.toml), evaluation on held-out motions and a physics-refined BVH. Output under
+# demo/ (or $1); a few minutes on a laptop CPU.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup.sh

@@ -1,11 +1,9 @@
-add_executable(mobileposer main.cpp common.cpp summaries.cpp synth.cpp inspect.cpp body.cpp motions.cpp
-                           bench.cpp demo.cpp import.cpp train.cpp)
-target_link_libraries(mobileposer PRIVATE mp::data mp::train mp::physics cxxopts::cxxopts)
+add_executable(mobileposer
+  main.cpp common.cpp summaries.cpp synth.cpp inspect.cpp body.cpp motions.cpp bench.cpp demo.cpp
+  import.cpp train.cpp eval.cpp infer.cpp stream.cpp)
+target_link_libraries(mobileposer PRIVATE mp::data mp::train mp::physics mp::eval mp::infer
+                                          cxxopts::cxxopts)
 target_include_directories(mobileposer PRIVATE ${PROJECT_SOURCE_DIR}/src)
 set_target_properties(mobileposer PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
-mp_warnings(mobileposer)
-target_sources(mobileposer PRIVATE eval.cpp)
-target_link_libraries(mobileposer PRIVATE mp::eval)
-target_sources(mobileposer PRIVATE infer.cpp stream.cpp)
-target_link_libraries(mobileposer PRIVATE mp::infer)
 target_compile_definitions(mobileposer PRIVATE MP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+mp_warnings(mobileposer)

@@ -68,7 +68,7 @@ bool parse(cxxopts::Options& options, int argc, char** argv, const std::string& 
   return true;
 }
 
-CommonFlags apply_common(const cxxopts::ParseResult& result) {
+CommonFlags apply_common(const cxxopts::ParseResult& result, const std::string& default_config) {
   CommonFlags flags;
   try {
     flags.threads = result["threads"].as<int>();
@@ -83,13 +83,16 @@ CommonFlags apply_common(const cxxopts::ParseResult& result) {
   if (result.count("quiet")) core::set_log_level(core::LogLevel::kWarning);
   core::configure_threads(flags.threads);
   core::set_global_seed(flags.seed);
-  if (result.arguments().size() > 0) {
-    for (const auto& kv : result.arguments()) {
-      if (kv.key() == "config") flags.config = core::Config::load_file(kv.value());
+  bool has_config = false;
+  for (const auto& kv : result.arguments()) {
+    if (kv.key() == "config") {
+      flags.config = core::Config::load_file(kv.value());
+      has_config = true;
     }
-    for (const auto& kv : result.arguments()) {
-      if (kv.key() == "set") flags.config.set(kv.value());
-    }
+  }
+  if (!has_config && !default_config.empty()) flags.config = core::Config::load_file(default_config);
+  for (const auto& kv : result.arguments()) {
+    if (kv.key() == "set") flags.config.set(kv.value());
   }
   return flags;
 }

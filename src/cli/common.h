@@ -29,8 +29,9 @@ void add_config_options(cxxopts::Options& options);
 bool parse(cxxopts::Options& options, int argc, char** argv, const std::string& example,
            cxxopts::ParseResult& result);
 
-// Applies --threads/--seed/--progress and loads --config/--set.
-CommonFlags apply_common(const cxxopts::ParseResult& result);
+// Applies --threads/--seed/--progress and loads --config (else `default_config` when not empty),
+// then the --set overrides.
+CommonFlags apply_common(const cxxopts::ParseResult& result, const std::string& default_config = "");
 
 // A file of the source tree (scripts, reference benchmarks): $MP_SOURCE_DIR/<relative>, else next
 // to the build folder (<binary dir>/../<relative>), else the source folder this binary was built

@@ -3,6 +3,10 @@
 
 #include <ATen/ATen.h>
 
+#include <cmath>
+#include <cstdio>
+#include <string>
+
 #include "cli/common.h"
 #include "core/progress.h"
 #include "io/dataset_file.h"
@@ -56,6 +60,53 @@ void print_dataset_summary(const std::string& path, std::ostream& out) {
   if (reader.num_sequences() > shown) out << "(" << reader.num_sequences() - shown << " more sequences)\n";
   out << "total: " << io::format_count(reader.num_sequences()) << " sequences, " << io::format_count(reader.num_frames())
       << " frames, " << io::format_fixed(reader.num_frames() / a.fps / 60.0, 1) << " min\n";
+}
+
+namespace {
+
+std::string loss_cell(double value) {
+  if (!std::isfinite(value)) return "-";
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%.5g", value);
+  return buffer;
+}
+
+}  // namespace
+
+void print_train_summary(const train::TrainSummary& summary, std::ostream& out) {
+  io::Table table(
+      {"module", "epochs", "best epoch", "best val loss", "initial val loss", "samples/s", "time"});
+  for (const auto& m : summary.modules) {
+    table.add_row({train::module_name(m.module), std::to_string(m.epochs),
+                   std::to_string(m.best_epoch), loss_cell(m.best_val_loss),
+                   loss_cell(m.initial_val_loss),
+                   m.epochs_run > 0 ? io::format_fixed(m.samples_per_s, 1) : "-",
+                   core::format_duration(m.seconds)});
+  }
+  out << "train: " << summary.sequences << " sequences, " << summary.frames << " frames, "
+      << summary.train_windows << " training / " << summary.val_windows
+      << " validation windows, device " << summary.device << ", "
+      << core::format_duration(summary.seconds) << "\n\n"
+      << table.markdown() << "\n";
+  for (const auto& m : summary.modules) {
+    const std::string dir = summary.out + "/" + train::module_name(m.module);
+    if (!m.best_checkpoint.empty()) {
+      print_wrote(m.best_checkpoint, "best " + std::string(train::module_name(m.module)) +
+                                         ", epoch " + std::to_string(m.best_epoch) + ", val loss " +
+                                         loss_cell(m.best_val_loss));
+    }
+    print_wrote(dir + "/last.pt", "resumable state after epoch " + std::to_string(m.epochs));
+    print_wrote(dir + "/log.jsonl",
+                "epochs 0-" + std::to_string(m.history.size()) + "; the same in log.csv");
+  }
+  if (!summary.model_path.empty()) {
+    std::string sources;
+    for (const auto& [module, path] : summary.model_sources) {
+      sources += (sources.empty() ? "" : ", ") + module + " from " + path;
+    }
+    print_wrote(summary.model_path, sources);
+    print_wrote(summary.model_json, "config, fps, sensor set, combos, sources");
+  }
 }
 
 }  // namespace mp::cli

@@ -1,8 +1,6 @@
-set(MP_E2E_TESTS synth_e2e_test.cpp)
-foreach(source motions_e2e_test.cpp body_e2e_test.cpp convert_pickle_test.cpp import_e2e_test.cpp train_e2e_test.cpp eval_e2e_test.cpp infer_e2e_test.cpp)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${source})
-    list(APPEND MP_E2E_TESTS ${source})
-  endif()
-endforeach()
-mp_test(e2e SOURCES ${MP_E2E_TESTS} DEPS mp::data mp::models)
+mp_test(e2e
+  SOURCES synth_e2e_test.cpp motions_e2e_test.cpp body_e2e_test.cpp convert_pickle_test.cpp
+          import_e2e_test.cpp train_e2e_test.cpp eval_e2e_test.cpp infer_e2e_test.cpp
+          demo_e2e_test.cpp
+  DEPS mp::data mp::models)
 add_dependencies(e2e_tests mobileposer)
