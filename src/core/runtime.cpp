@@ -6,7 +6,11 @@
 #include <torch/version.h>
 #include <dlfcn.h>
 #include <unistd.h>
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
 
+#include <climits>
 #include <fstream>
 #include <thread>
 
@@ -23,7 +27,7 @@ void set_blas_threads(int threads) {
 std::string blas_name() {
   using Config = char* (*)();
   if (auto fn = reinterpret_cast<Config>(dlsym(RTLD_DEFAULT, "openblas_get_config"))) {
-    return std::string("OpenBLAS ") + fn();
+    return fn();  // "OpenBLAS 0.3.21 ..."
   }
   return "reference or unknown BLAS";
 }
@@ -38,7 +42,22 @@ void configure_threads(int threads) {
   if (threads <= 0) threads = hardware_threads();
   g_threads = threads;
   at::set_num_threads(threads);
-  set_blas_threads(threads);
+  set_blas_threads(1);
+}
+
+TrainingThreads::TrainingThreads() : threads_(configured_threads()) {
+  at::set_num_threads(1);
+  set_blas_threads(threads_);
+}
+
+TrainingThreads::~TrainingThreads() { configure_threads(threads_); }
+
+void keep_freed_memory() {
+#if defined(__GLIBC__)
+  mallopt(M_MMAP_MAX, 0);
+  mallopt(M_TRIM_THRESHOLD, INT_MAX);
+  mallopt(M_TOP_PAD, 64 << 20);
+#endif
 }
 
 int configured_threads() { return g_threads > 0 ? g_threads : at::get_num_threads(); }

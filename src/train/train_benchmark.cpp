@@ -18,7 +18,6 @@
 #include "io/dataset_file.h"
 #include "models/mobileposer_net.h"
 #include "models/weights.h"
-#include "train/detail/memory.h"
 #include "train/detail/module_step.h"
 #include "train/train_options.h"
 
@@ -98,7 +97,9 @@ void write_synthetic_training_dataset(const std::string& path, int64_t sequences
 core::BenchmarkReport benchmark_train(const TrainBenchmarkOptions& options) {
   options.validate();
   const auto device = bench_device(options.device);
-  detail::keep_freed_memory();  // as train() does
+  // The same memory and thread policy as train().
+  core::keep_freed_memory();
+  const core::TrainingThreads training_threads;
   const auto modules = parse_modules(options.modules);
   const std::string dir =
       (fs::temp_directory_path() / ("mobileposer-bench-train-" + std::to_string(::getpid())))

@@ -20,12 +20,12 @@
 #include "core/interrupt.h"
 #include "core/log.h"
 #include "core/progress.h"
+#include "core/runtime.h"
 #include "io/dataset_file.h"
 #include "io/state_dict.h"
 #include "models/mobileposer_net.h"
 #include "models/weights.h"
 #include "train/detail/checkpoint.h"
-#include "train/detail/memory.h"
 #include "train/detail/module_step.h"
 
 namespace mp::train {
@@ -454,7 +454,8 @@ TrainSummary train(const TrainOptions& options_in) {
   const auto start = Clock::now();
   TrainOptions options = options_in;
   options.validate();
-  detail::keep_freed_memory();
+  core::keep_freed_memory();
+  const core::TrainingThreads training_threads;
   // Only the Velocity module needs translation targets (§4.5); compat splits by window (D15).
   options.data_options.with_velocity = options.trains(ModuleKind::kVelocity);
   if (options.compat) options.data_options.by_sequence = false;
