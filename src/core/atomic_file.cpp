@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <filesystem>
+#include <fstream>
 #include <system_error>
 
 #include "core/error.h"
@@ -39,6 +40,17 @@ void AtomicFile::commit() {
   fs::rename(temp_path_, path_, ec);
   if (ec) throw Error::bad_input(path_ + ": cannot rename from " + temp_path_ + ": " + ec.message());
   committed_ = true;
+}
+
+void write_file_atomically(const std::string& path, const char* bytes, size_t size) {
+  AtomicFile file(path);
+  {
+    std::ofstream out(file.temp_path(), std::ios::binary | std::ios::trunc);
+    out.write(bytes, static_cast<std::streamsize>(size));
+    out.close();
+    if (!out) throw Error::bad_input(path + ": cannot write");
+  }
+  file.commit();
 }
 
 void create_directories(const std::string& dir) {

@@ -2,6 +2,7 @@
 // when complete, so bad input or a crash never leaves a half file (DESIGN.md "Errors").
 #pragma once
 
+#include <cstddef>
 #include <string>
 
 namespace mp::core {
@@ -23,6 +24,13 @@ class AtomicFile {
   std::string path_, temp_path_;
   bool committed_ = false;
 };
+
+// Writes `bytes` (text or binary) to `path` through an AtomicFile; kBadInput "<path>: cannot
+// write" when the write fails (disk full, permissions), leaving no file behind.
+void write_file_atomically(const std::string& path, const char* bytes, size_t size);
+inline void write_file_atomically(const std::string& path, const std::string& bytes) {
+  write_file_atomically(path, bytes.data(), bytes.size());
+}
 
 // Creates `dir` and its parents; kBadInput naming `dir` if that fails.
 void create_directories(const std::string& dir);

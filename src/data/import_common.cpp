@@ -9,6 +9,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -216,6 +217,39 @@ void convert_pickles(const std::string& what, const std::string& root, const std
     throw Error::internal(what + ": converter " + converter.script + " stopped after " + std::to_string(next) + " of " +
                           std::to_string(files.size()) + " files (status " + std::to_string(code) + ")");
   }
+}
+
+std::vector<std::string> list_pickles(const std::string& root, const std::string& folder) {
+  std::vector<std::string> pickles;
+  std::error_code ec;
+  for (const auto& entry : std::filesystem::directory_iterator(std::filesystem::path(root) / folder, ec)) {
+    if (entry.is_regular_file(ec) && entry.path().extension() == ".pkl") {
+      pickles.push_back(folder + "/" + entry.path().filename().string());
+    }
+  }
+  std::sort(pickles.begin(), pickles.end());
+  return pickles;
+}
+
+std::shared_ptr<const body::BodyModel> load_import_body(const std::string& what, const std::string& path,
+                                                        const std::string& builtin_note) {
+  auto model = body::BodyModel::load(path);
+  if (model->is_builtin()) {
+    core::log_info(what + ": no --body-model given: " + builtin_note + " use the built-in body (not SMPL)");
+  }
+  return model;
+}
+
+io::DatasetAttributes import_attributes(const std::string& source, bool has_translation,
+                                        const body::BodyModel& model, const std::string& model_path) {
+  io::DatasetAttributes attributes;
+  attributes.fps = 30;
+  attributes.source = source;
+  attributes.has_translation = has_translation;
+  attributes.sensor_set = "mobileposer";
+  attributes.body_model_sha256 = model.sha256();
+  attributes.body_model = model.is_builtin() ? "builtin" : model_path;
+  return attributes;
 }
 
 TempFolder::TempFolder(const std::string& label) {

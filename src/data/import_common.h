@@ -49,6 +49,10 @@ struct ConvertedFile {
 void convert_pickles(const std::string& what, const std::string& root, const std::vector<std::string>& files,
                      const std::string& work_dir, const std::function<void(const ConvertedFile&)>& on_file);
 
+// The .pkl files directly in root/folder as "folder/<file>.pkl", sorted by name (the original
+// lists them in file-system order, method.md §12.1).
+std::vector<std::string> list_pickles(const std::string& root, const std::string& folder);
+
 // A private temporary folder, removed with everything in it on destruction.
 class TempFolder {
  public:
@@ -137,6 +141,15 @@ class SplitWriters {
   io::DatasetAttributes attributes_;
   std::vector<Split> splits_;
 };
+
+// The body model of an import (`path` empty = the built-in body, logged as "<what>: no
+// --body-model given: <builtin_note> use the built-in body (not SMPL)").
+std::shared_ptr<const body::BodyModel> load_import_body(const std::string& what, const std::string& path,
+                                                        const std::string& builtin_note);
+// Attributes shared by the imports: 30 fps, `source`, `has_translation`, sensor set "mobileposer",
+// the body model's name ("builtin" or `model_path`) and hash; the caller adjusts the rest.
+io::DatasetAttributes import_attributes(const std::string& source, bool has_translation,
+                                        const body::BodyModel& model, const std::string& model_path);
 
 // "<prefix>_<split>.h5"; a trailing ".h5" on the prefix is dropped first.
 std::string split_path(const std::string& prefix, const std::string& split);

@@ -97,14 +97,7 @@ std::vector<DipFile> find_dip_files(const std::string& root) {
   std::sort(subjects.begin(), subjects.end());
   std::vector<DipFile> files;
   for (const auto& [name, subject] : subjects) {
-    std::vector<std::string> pickles;
-    for (const auto& entry : fs::directory_iterator(fs::path(root) / name, ec)) {
-      if (entry.is_regular_file(ec) && entry.path().extension() == ".pkl") {
-        pickles.push_back(name + "/" + entry.path().filename().string());
-      }
-    }
-    std::sort(pickles.begin(), pickles.end());
-    for (auto& p : pickles) files.push_back({std::move(p), subject});
+    for (auto& p : list_pickles(root, name)) files.push_back({std::move(p), subject});
   }
   if (files.empty()) throw Error::bad_input(root + ": no .pkl files in the s_01 … s_10 folders");
   return files;
@@ -119,18 +112,9 @@ ImportSummary import_dip(const DipImportOptions& options) {
   summary.source = "dip";
   const auto files = find_dip_files(options.source_dir);
   summary.files = static_cast<int64_t>(files.size());
-  const auto model = body::BodyModel::load(options.body_model);
-  if (model->is_builtin()) {
-    core::log_info("import dip: no --body-model given: stored joints use the built-in body (not SMPL)");
-  }
-
-  io::DatasetAttributes attributes;
-  attributes.fps = 30;
-  attributes.source = "dip";
-  attributes.has_translation = false;
-  attributes.sensor_set = "mobileposer";  // DIP sensors 9/10 sit on the thighs, like the pockets
-  attributes.body_model_sha256 = model->sha256();
-  attributes.body_model = model->is_builtin() ? "builtin" : options.body_model;
+  const auto model = load_import_body("import dip", options.body_model, "stored joints");
+  // DIP sensors 9/10 sit on the thighs, like the pockets: sensor set mobileposer.
+  const auto attributes = import_attributes("dip", false, *model, options.body_model);
   SplitWriters writers(options.source_dir, attributes);
   writers.add_split("train", split_path(options.out_prefix, "train"));
   writers.add_split("test", split_path(options.out_prefix, "test"));

@@ -123,14 +123,7 @@ std::vector<ImuPoserFile> find_imuposer_files(const std::string& root) {
   std::sort(subjects.begin(), subjects.end());  // P1, P2, …, P10 by number
   std::vector<ImuPoserFile> files;
   for (const auto& [subject, name] : subjects) {
-    std::vector<std::string> pickles;
-    for (const auto& entry : fs::directory_iterator(fs::path(root) / name, ec)) {
-      if (entry.is_regular_file(ec) && entry.path().extension() == ".pkl") {
-        pickles.push_back(name + "/" + entry.path().filename().string());
-      }
-    }
-    std::sort(pickles.begin(), pickles.end());
-    for (auto& p : pickles) files.push_back({std::move(p), subject});
+    for (auto& p : list_pickles(root, name)) files.push_back({std::move(p), subject});
   }
   if (files.empty()) throw Error::bad_input(root + ": no .pkl files in the P1 … P10 folders");
   return files;
@@ -145,10 +138,7 @@ ImportSummary import_imuposer(const ImuPoserImportOptions& options) {
   summary.source = "imuposer";
   const auto files = find_imuposer_files(options.source_dir);
   summary.files = static_cast<int64_t>(files.size());
-  const auto model = body::BodyModel::load(options.body_model);
-  if (model->is_builtin()) {
-    core::log_info("import imuposer: no --body-model given: stored joints use the built-in body (not SMPL)");
-  }
+  const auto model = load_import_body("import imuposer", options.body_model, "stored joints");
   const ImuFrame forced = options.compat ? ImuFrame::kStored : options.imu_frame;
   const bool resample = !options.compat && std::abs(options.source_fps - 30) > 1e-9;
   if (options.compat) {
@@ -159,13 +149,7 @@ ImportSummary import_imuposer(const ImuPoserImportOptions& options) {
                             (resample ? "resampled to 30 fps" : "kept"));
   }
 
-  io::DatasetAttributes attributes;
-  attributes.fps = 30;
-  attributes.source = "imuposer";
-  attributes.has_translation = true;
-  attributes.sensor_set = "mobileposer";
-  attributes.body_model_sha256 = model->sha256();
-  attributes.body_model = model->is_builtin() ? "builtin" : options.body_model;
+  const auto attributes = import_attributes("imuposer", true, *model, options.body_model);
   SplitWriters writers(options.source_dir, attributes);
   writers.add_split("train", split_path(options.out_prefix, "train"));
   writers.add_split("test", split_path(options.out_prefix, "test"));

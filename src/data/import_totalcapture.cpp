@@ -311,12 +311,8 @@ ImportSummary import_totalcapture(const TotalCaptureImportOptions& options) {
         "import totalcapture: no --vicon folder: translation is zero (has_translation = false) and "
         "the acceleration bias is estimated without root motion");
   }
-  const auto model = body::BodyModel::load(options.body_model);
-  if (model->is_builtin()) {
-    core::log_info(
-        "import totalcapture: no --body-model given: bias correction and joints use the built-in body "
-        "(not SMPL)");
-  }
+  const auto model =
+      load_import_body("import totalcapture", options.body_model, "bias correction and joints");
 
   // Default (D10): reorder into (lw, rw, left leg, right leg, head, pelvis), bias at 60 Hz with
   // the lower-leg vertices, then 30 fps. Compat: the original's (a)-(d), (f).
@@ -336,13 +332,9 @@ ImportSummary import_totalcapture(const TotalCaptureImportOptions& options) {
                             "TotalCapture), sensor_set = transpose");
   }
 
-  io::DatasetAttributes attributes;
+  auto attributes = import_attributes("totalcapture", has_vicon, *model, options.body_model);
   attributes.fps = out_fps;
-  attributes.source = "totalcapture";
-  attributes.has_translation = has_vicon;
   attributes.sensor_set = options.compat ? "mobileposer" : "transpose";
-  attributes.body_model_sha256 = model->sha256();
-  attributes.body_model = model->is_builtin() ? "builtin" : options.body_model;
   SplitWriters writers(options.source_dir, attributes);
   writers.add_split("all", split_path(options.out_prefix, ""));
 

@@ -306,16 +306,6 @@ std::string line_chart(const EvalReport& r, const std::string& title, const std:
   return o.str();
 }
 
-void write_file(const std::string& path, const std::string& text) {
-  core::AtomicFile file(path);
-  {
-    std::ofstream out(file.temp_path(), std::ios::binary);
-    out << text;
-    out.close();
-    if (!out) throw Error::bad_input(path + ": cannot write");
-  }
-  file.commit();
-}
 
 }  // namespace
 
@@ -480,7 +470,7 @@ std::vector<std::string> write_report(const EvalReport& r, const std::string& ou
   std::vector<std::string> written;
   for (const auto& [name, text] : files) {
     const std::string path = out_dir + "/" + name;
-    write_file(path, text);
+    core::write_file_atomically(path, text);
     written.push_back(path);
   }
   return written;

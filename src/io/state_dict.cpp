@@ -194,14 +194,7 @@ void save_state_dict(const std::string& path, const NamedTensors& tensors) {
     dict.insert(key, tensor.detach().to(at::kCPU).clone(at::MemoryFormat::Contiguous));
   }
   const std::vector<char> bytes = torch::jit::pickle_save(c10::IValue(dict));
-  core::AtomicFile file(path);
-  {
-    std::ofstream out(file.temp_path(), std::ios::binary | std::ios::trunc);
-    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-    out.close();
-    if (!out) throw Error::bad_input(path + ": cannot write " + file.temp_path());
-  }
-  file.commit();
+  core::write_file_atomically(path, bytes.data(), bytes.size());
 }
 
 NamedTensors load_state_dict(const std::string& path) {

@@ -438,14 +438,7 @@ void write_model_json(const std::string& path, const TrainOptions& options,
       << "  \"compat\": " << (options.compat ? "true" : "false") << ",\n"
       << "  \"seed\": " << options.seed << ",\n"
       << "  \"config\": " << detail::json_string(options.to_toml()) << "\n}\n";
-  core::AtomicFile file(path);
-  {
-    std::ofstream stream(file.temp_path(), std::ios::binary);
-    stream << out.str();
-    stream.close();
-    if (!stream) throw Error::bad_input(path + ": cannot write");
-  }
-  file.commit();
+  core::write_file_atomically(path, out.str());
 }
 
 }  // namespace

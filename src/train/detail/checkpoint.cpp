@@ -46,16 +46,6 @@ std::vector<std::string> split(const std::string& text) {
 
 std::string csv_number(double value) { return std::isfinite(value) ? json_number(value) : "nan"; }
 
-void write_text_atomically(const std::string& path, const std::string& text) {
-  core::AtomicFile file(path);
-  {
-    std::ofstream out(file.temp_path(), std::ios::binary);
-    out << text;
-    out.close();
-    if (!out) throw Error::bad_input(path + ": cannot write");
-  }
-  file.commit();
-}
 
 TrainState read_state_fields(torch::serialize::InputArchive& archive, const std::string& path) {
   c10::IValue value;
@@ -288,8 +278,8 @@ void write_logs(const std::string& dir, const TrainState& state) {
     for (double v : r.val_terms) csv << "," << csv_number(v);
     csv << "," << csv_number(r.seconds) << "," << csv_number(r.samples_per_s) << "\n";
   }
-  write_text_atomically(dir + "/log.jsonl", jsonl.str());
-  write_text_atomically(dir + "/log.csv", csv.str());
+  core::write_file_atomically(dir + "/log.jsonl", jsonl.str());
+  core::write_file_atomically(dir + "/log.csv", csv.str());
 }
 
 }  // namespace mp::train::detail
