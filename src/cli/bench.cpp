@@ -22,6 +22,7 @@ int run_bench(int argc, char** argv) {
       ("batch-size", "train: windows per step", cxxopts::value<int64_t>()->default_value("256"))
       ("frames", "train: frames per window", cxxopts::value<int64_t>()->default_value("125"))
       ("module", "train: modules to time (all, poser, joints, foot_contact, velocity)", cxxopts::value<std::vector<std::string>>()->default_value("all"))
+      ("reference", "train: also time the original's PackedSequence LSTM path once in PyTorch (minutes on CPU)")
       ("device", "train: cpu, cuda or cuda:N (default: cuda when available)", cxxopts::value<std::string>()->default_value("auto"))
       ("duration-scale", "synth: scale of the generated motion library", cxxopts::value<double>()->default_value("1"));
   options.parse_positional({"what"});
@@ -49,6 +50,7 @@ int run_bench(int argc, char** argv) {
     opts.frames = result["frames"].as<int64_t>();
     opts.device = result["device"].as<std::string>();
     opts.modules = result["module"].as<std::vector<std::string>>();
+    if (result.count("reference")) opts.reference_script = source_file("bench/reference/original_lstm_step.py");
     report = train::benchmark_train(opts);
   } else if (what == "infer") {
     infer::InferBenchmarkOptions opts;

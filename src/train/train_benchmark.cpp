@@ -6,7 +6,10 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <memory>
 
 #include "body/body_model.h"
@@ -23,6 +26,11 @@
 
 namespace mp::train {
 namespace {
+
+std::string read_text(const std::string& path) {
+  std::ifstream in(path);
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
@@ -219,13 +227,48 @@ core::BenchmarkReport benchmark_train(const TrainBenchmarkOptions& options) {
       report.figures.push_back(bare);
     }
   }
+  std::string reference_note = "original's path not run (needs " + options.python +
+                               " with torch and --reference)";
+  if (!options.reference_script.empty() &&
+      std::system((options.python + " -c 'import torch' >/dev/null 2>&1").c_str()) == 0) {
+    const std::string out = dir + "/reference.json";
+    const std::string command = options.python + " " + options.reference_script +
+                                " --batch-size " + std::to_string(options.batch_size) +
+                                " --frames " + std::to_string(options.frames) + " --threads " +
+                                std::to_string(core::configured_threads()) + " >" + out +
+                                " 2>/dev/null";
+    if (std::system(command.c_str()) == 0) {
+      const std::string text = read_text(out);
+      const auto number = [&](const std::string& key) {
+        const auto at = text.find("\"" + key + "\": ");
+        return at == std::string::npos ? std::nan("") : std::stod(text.substr(at + key.size() + 4));
+      };
+      const double packed = number("packed_forward_ms") + number("packed_backward_ms");
+      const double unpacked = number("unpacked_forward_ms") + number("unpacked_backward_ms");
+      if (std::isfinite(packed) && std::isfinite(unpacked)) {
+        report.figures.push_back({"original's path: poser LSTM forward + backward on a "
+                                  "PackedSequence (PyTorch), " + shape,
+                                  "original_packed_lstm_ms", "ms", {packed}, ""});
+        report.figures.push_back({"the same PyTorch LSTM without packing, " + shape,
+                                  "original_unpacked_lstm_ms", "ms", {unpacked}, ""});
+        if (!poser_ms.empty()) {
+          core::BenchmarkFigure speedup{
+              "speed-up: our full poser step vs the original's packed LSTM alone",
+              "poser_speedup_vs_original", "x", {}, ">= 10"};
+          for (double ms : poser_ms) speedup.samples.push_back(packed / ms);
+          report.figures.push_back(speedup);
+        }
+        reference_note = "original's path: bench/reference/original_lstm_step.py, run once";
+      }
+    }
+  }
   report.machine = core::machine_description() + ", device " + device.str();
   report.notes =
       "batch of " + shape +
       " equal-length windows (synthetic data, built-in body), one warm-up step, " +
       std::to_string(options.repetitions) +
       " timed steps per module; each step = prefetched batch, forward, loss, backward, gradient "
-      "clipping (norm 1), Adam/AdamW step";
+      "clipping (norm 1), Adam/AdamW step; " + reference_note;
   return report;
 }
 

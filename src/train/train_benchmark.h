@@ -18,6 +18,12 @@ struct TrainBenchmarkOptions {
   std::vector<std::string> modules = {"all"};  // as --module
   std::string device = "auto";                 // as train.device
   uint64_t seed = 42;
+  // bench/reference/original_lstm_step.py: the original's training path for the Poser LSTM
+  // (PackedSequence forward + backward, PyTorch) on a batch of the same size and thread count,
+  // run once, for the "≥ 10× the original" comparison (minutes per 256-window batch on CPU).
+  // Empty or no python3-torch = skipped.
+  std::string reference_script;
+  std::string python = "/usr/bin/python3";
   void validate() const;
 };
 

@@ -113,12 +113,11 @@ MP_AVX2 inline void micro_kernel(const float* x, int64_t ldx, const float* w, in
   }
 }
 
+// y[i + r, j + c] = relu?(dots[r·C + c] + b[j + c] + addend[i + r, j + c]): the epilogue of both
+// vector paths' blocks (scalar, so it inlines into either target).
 template <int R, int C>
-MP_AVX2 inline void block(const float* x, int64_t i, int64_t k, int64_t ldx, const float* w,
-                          int64_t j, int64_t ldw, const float* b, const float* addend,
-                          int64_t ld_addend, float* y, int64_t ldy, bool relu) {
-  float dots[R * C];
-  micro_kernel<R, C>(x + i * ldx, ldx, w + j * ldw, ldw, k, dots);
+inline void store_dots(const float* dots, int64_t i, int64_t j, const float* b, const float* addend,
+                       int64_t ld_addend, float* y, int64_t ldy, bool relu) {
   for (int r = 0; r < R; ++r) {
     for (int c = 0; c < C; ++c) {
       float v = dots[r * C + c];
@@ -127,6 +126,15 @@ MP_AVX2 inline void block(const float* x, int64_t i, int64_t k, int64_t ldx, con
       y[(i + r) * ldy + j + c] = relu ? std::max(v, 0.f) : v;
     }
   }
+}
+
+template <int R, int C>
+MP_AVX2 inline void block(const float* x, int64_t i, int64_t k, int64_t ldx, const float* w,
+                          int64_t j, int64_t ldw, const float* b, const float* addend,
+                          int64_t ld_addend, float* y, int64_t ldy, bool relu) {
+  float dots[R * C];
+  micro_kernel<R, C>(x + i * ldx, ldx, w + j * ldw, ldw, k, dots);
+  store_dots<R, C>(dots, i, j, b, addend, ld_addend, y, ldy, relu);
 }
 
 template <int R>
@@ -303,14 +311,7 @@ MP_AVX512 inline void block512(const float* x, int64_t i, int64_t k, int64_t ldx
                                int64_t ld_addend, float* y, int64_t ldy, bool relu) {
   float dots[R * C];
   micro_kernel512<R, C>(x + i * ldx, ldx, w + j * ldw, ldw, k, dots);
-  for (int r = 0; r < R; ++r) {
-    for (int c = 0; c < C; ++c) {
-      float v = dots[r * C + c];
-      if (b) v += b[j + c];
-      if (addend) v += addend[(i + r) * ld_addend + j + c];
-      y[(i + r) * ldy + j + c] = relu ? std::max(v, 0.f) : v;
-    }
-  }
+  store_dots<R, C>(dots, i, j, b, addend, ld_addend, y, ldy, relu);
 }
 
 template <int R>
