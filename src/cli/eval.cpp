@@ -26,7 +26,7 @@ int run_eval(int argc, char** argv) {
       "data", "dataset file (.h5) written by synth or import", cxxopts::value<std::string>())(
       "out", "output folder for metrics.md/.csv/.json, items.csv and the SVG plots (created)",
       cxxopts::value<std::string>())(
-      "combos", "device combos, comma separated (default: the method's 12; 'up_to_3' = 25)",
+      "combos", "device combos, comma separated (default: the method's 12; 'plausible' = IMUPoser's 24; 'up_to_3' = 25)",
       cxxopts::value<std::vector<std::string>>())(
       "online", "evaluate the streaming pipeline instead of the offline forward")(
       "physics", "evaluate the physics-refined output ([physics] section of --config)")(

@@ -51,6 +51,16 @@ std::vector<DeviceCombo> up_to_three_device_combos() {
   return out;
 }
 
+std::vector<DeviceCombo> plausible_combos() {
+  std::vector<DeviceCombo> out;
+  for (const char* name : {"lw_rw_h", "rw_lp_rp", "lw_rw_rp", "lw_rp_h", "rw_rp_h", "lw_lp_rp", "lw_rw_lp",
+                           "lw_lp_h", "rw_lp_h", "lw_rw", "lw_lp", "lw_rp", "lw_h", "rw_lp", "rw_rp",
+                           "rw_h", "lp_rp", "lp_h", "rp_h", "lw", "rw", "lp", "rp", "h"}) {
+    out.push_back(parse_combo(name));
+  }
+  return out;
+}
+
 DeviceCombo parse_combo(const std::string& name) {
   std::vector<int> slots;
   std::stringstream parts(name);
@@ -74,6 +84,7 @@ DeviceCombo parse_combo(const std::string& name) {
 std::vector<DeviceCombo> combos_from_names(const std::vector<std::string>& names) {
   if (names.empty() || (names.size() == 1 && names[0] == "default")) return default_combos();
   if (names.size() == 1 && names[0] == "up_to_3") return up_to_three_device_combos();
+  if (names.size() == 1 && names[0] == "plausible") return plausible_combos();
   std::vector<DeviceCombo> out;
   for (const auto& n : names) out.push_back(parse_combo(n));
   return out;

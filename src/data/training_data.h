@@ -24,7 +24,7 @@ struct TrainingDataOptions {
   int64_t window = 125;      // frames per item (method.md §4.4); > 0
   double acc_scale = 30;     // network input = acc / acc_scale (method.md §1.6); > 0
   double vel_scale = 2;      // velocity target = displacement × fps / vel_scale (×15 at 30 fps)
-  std::vector<std::string> combos = {"default"};  // "default" (12), "up_to_3" (25) or names
+  std::vector<std::string> combos = {"default"};  // "default" (12), "plausible" (24), "up_to_3" (25) or names
   double val_fraction = 0.1;  // in [0, 0.5]
   uint64_t split_seed = 42;
   bool by_sequence = true;    // split by sequence (D15); false = the original's window-level split

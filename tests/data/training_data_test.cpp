@@ -47,6 +47,19 @@ TEST(DeviceCombo, DefaultsAreTheMethodsTwelveInOrder) {
   EXPECT_THROW(parse_combo("lw_xx"), Error);
   EXPECT_THROW(parse_combo("lw_lw"), Error);
   EXPECT_EQ(up_to_three_device_combos().size(), 25u);  // C(5,1) + C(5,2) + C(5,3)
+  // IMUPoser's 24: the 25 without lp_rp_h, each once, in its order.
+  const auto plausible = combos_from_names({"plausible"});
+  ASSERT_EQ(plausible.size(), 24u);
+  EXPECT_EQ(plausible.front().name, "lw_rw_h");
+  EXPECT_EQ(plausible.back().name, "h");
+  std::set<std::string> unique;
+  for (const auto& c : plausible) {
+    unique.insert(c.name);
+    EXPECT_LE(c.slots.size(), 3u);
+  }
+  EXPECT_EQ(unique.size(), 24u);
+  EXPECT_EQ(unique.count("lp_rp_h"), 0u);
+  for (const auto& c : default_combos()) EXPECT_EQ(unique.count(c.name), 1u) << c.name;
 }
 
 TEST(ImuInput, ZeroesAbsentSlotsAndUsesTheMethodsLayout) {
