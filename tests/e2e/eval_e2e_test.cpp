@@ -58,6 +58,17 @@ TEST_F(EvalE2E, WritesTablesJsonAndPlots) {
   EXPECT_NE(json.find("\"cumulative_translation_error_cm\": ["), std::string::npos);
 }
 
+TEST_F(EvalE2E, EvaluatesThePhysicsRefinedStreamingOutput) {
+  const auto r = run_cli("eval --weights " + dir_ + "/model.pth --data " + dir_ + "/test.h5 --out " + dir_ +
+                             "/report --combos lw_rp --online --physics --no-mesh --no-progress",
+                         dir_);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("mode: online + physics"), std::string::npos) << r.out;
+  const std::string json = read_text(dir_ + "/report/metrics.json");
+  EXPECT_NE(json.find("\"online\": true"), std::string::npos) << json;
+  EXPECT_NE(json.find("\"physics\": true"), std::string::npos) << json;
+}
+
 TEST_F(EvalE2E, BadInputExitsWithTwoAndWritesNothing) {
   // A folder instead of a dataset file.
   auto r = run_cli("eval --weights " + dir_ + "/model.pth --data " + dir_ + " --out " + dir_ +

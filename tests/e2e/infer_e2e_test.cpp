@@ -137,12 +137,14 @@ TEST_F(InferE2E, ReadsAnImuRecordingAndStreamsIt) {
     csv << "\n";
   }
   csv.close();
+  // With the physics refinement, its parameters from a [physics] section given by --set.
   const auto r = run_cli("stream --weights " + dir_ + "/model.pth --imu " + dir_ + "/rec.csv --every 5 --out " +
-                  dir_ + "/stream.npz --no-progress",
+                  dir_ + "/stream.npz --no-progress --physics --set physics.coeff_jvel=0.5",
               dir_);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("call 0: warm-up"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("(lw_rp, window)"), std::string::npos) << r.out;  // combo from the filled slots
+  // combo from the filled slots
+  EXPECT_NE(r.out.find("(lw_rp, window, physics)"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("25 calls, 20 frames out, latency 5 frames; per call median"), std::string::npos)
       << r.out;
   EXPECT_EQ(io::NpzReader(dir_ + "/stream.npz").float_tensor("pose_local").size(0), 20);
