@@ -118,13 +118,44 @@ TEST(ForwardKinematics, FastKernelMatchesDifferentiablePath) {
   const auto rest = at::randn({24, 3}, at::kDouble);
   const auto tran = at::randn({7, 3}, at::kDouble);
   const auto fast = forward_kinematics(local, rest, tran);
-  const auto slow = forward_kinematics(local.clone().requires_grad_(true), rest, tran);
+  const auto slow = forward_kinematics_reference(local.clone().requires_grad_(true), rest, tran);
   EXPECT_LT((fast.joints - slow.joints).abs().max().item<double>(), 1e-12);
   EXPECT_LT((fast.global_rot - slow.global_rot).abs().max().item<double>(), 1e-12);
   const auto aa = at::randn({50, 3}, at::kDouble);
   EXPECT_LT((core::axis_angle_to_matrix(aa) - core::axis_angle_to_matrix(aa.clone().requires_grad_(true)))
                 .abs().max().item<double>(),
             1e-12);
+}
+
+// The Poser's FK loss differentiates through forward_kinematics: its one-node adjoint must give
+// the gradients autograd gets from the recorded tensor path, for joints and global rotations,
+// through translation too, in double and float.
+TEST(ForwardKinematics, HandWrittenAdjointMatchesAutogradOfTheTensorPath) {
+  at::manual_seed(9);
+  for (const auto dtype : {at::kDouble, at::kFloat}) {
+    const auto local = core::axis_angle_to_matrix(at::randn({5, 24, 3}, at::kDouble)).to(dtype);
+    const auto rest = at::randn({24, 3}, dtype);
+    const auto w_joints = at::randn({5, 24, 3}, dtype), w_global = at::randn({5, 24, 3, 3}, dtype);
+    const double tolerance = dtype == at::kDouble ? 1e-10 : 1e-4;
+    for (const bool with_global : {true, false}) {
+      auto a = local.clone().requires_grad_(true), b = local.clone().requires_grad_(true);
+      auto ta = at::randn({5, 3}, dtype).requires_grad_(true);
+      auto tb = ta.detach().clone().requires_grad_(true);
+      const auto fa = forward_kinematics(a, rest, ta);
+      const auto fb = forward_kinematics_reference(b, rest, tb);
+      EXPECT_LT((fa.joints - fb.joints).abs().max().item<double>(), tolerance);
+      auto la = (fa.joints * w_joints).sum(), lb = (fb.joints * w_joints).sum();
+      if (with_global) {
+        la = la + (fa.global_rot * w_global).sum();
+        lb = lb + (fb.global_rot * w_global).sum();
+      }
+      la.backward();
+      lb.backward();
+      EXPECT_LT((a.grad() - b.grad()).abs().max().item<double>(), tolerance) << with_global;
+      EXPECT_LT((ta.grad() - tb.grad()).abs().max().item<double>(), tolerance);
+      EXPECT_GT(a.grad().abs().max().item<double>(), 0.1);  // a real gradient, not zeros
+    }
+  }
 }
 
 }  // namespace
