@@ -18,11 +18,8 @@ namespace mp::infer {
 namespace {
 
 using testing_inputs::masked_imu;
+using testing_inputs::max_diff;
 using testing_inputs::seeded_model;
-
-double max_diff(const at::Tensor& a, const at::Tensor& b) {
-  return (a.to(at::kDouble) - b.to(at::kDouble)).abs().max().item<double>();
-}
 
 TEST(PredictOffline, MatchesTheModuleForwardToFloatRounding) {
   c10::NoGradGuard no_grad;

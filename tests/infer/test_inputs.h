@@ -1,4 +1,5 @@
-// Shared fixtures of the infer tests: a seeded random network in eval mode and masked IMU input.
+// Shared fixtures of the infer tests: a seeded random network in eval mode, masked IMU input and
+// the max-difference measure.
 #pragma once
 
 #include <ATen/ATen.h>
@@ -12,6 +13,11 @@ namespace mp::infer::testing_inputs {
 inline LoadedModel seeded_model(uint64_t seed = 7) {
   at::manual_seed(seed);
   return random_model();
+}
+
+// Largest absolute difference, in double.
+inline double max_diff(const at::Tensor& a, const at::Tensor& b) {
+  return (a.to(at::kDouble) - b.to(at::kDouble)).abs().max().item<double>();
 }
 
 // imu [T,60] of unit scale with the slots outside lw_rp (0, 3) zeroed, as a masked combo is.
