@@ -35,31 +35,6 @@ INSTANTIATE_TEST_SUITE_P(Levels, KernelPaths,
                          ::testing::Values(KernelLevel::portable, KernelLevel::avx2,
                                            KernelLevel::avx512));
 
-TEST_P(KernelPaths, GemmNtMatchesMatmulWithBiasAddendReluAndOddSizes) {
-  at::manual_seed(3);
-  // k = 61 exercises the vector tail, n = 7 and m = 13 the row/column remainders.
-  const auto x = at::randn({7, 61}), w = at::randn({13, 61}), b = at::randn({13});
-  const auto addend = at::randn({7, 13});
-  auto y = at::empty({7, 13});
-  gemm_nt(x.data_ptr<float>(), 7, 61, 61, w.data_ptr<float>(), 13, 61, b.data_ptr<float>(),
-          addend.data_ptr<float>(), 13, y.data_ptr<float>(), 13, true);
-  EXPECT_LT(max_diff(y, at::relu(x.matmul(w.t()) + b + addend)), 1e-4);
-  // Strided operands: the IMU half of a [H,132] Linear1 weight.
-  const auto wide = at::randn({13, 132});
-  gemm_nt(x.data_ptr<float>(), 7, 60, 61, wide.data_ptr<float>() + 72, 13, 132, nullptr, nullptr,
-          0, y.data_ptr<float>(), 13);
-  EXPECT_LT(max_diff(y, x.narrow(1, 0, 60).matmul(wide.narrow(1, 72, 60).t())), 1e-4);
-}
-
-TEST_P(KernelPaths, GemvMatchesMatrixVectorProduct) {
-  at::manual_seed(4);
-  const auto w = at::randn({1027, 256}), x = at::randn({256}), b = at::randn({1027});
-  auto y = at::empty({1027});
-  gemv(w.data_ptr<float>(), 1027, 256, 256, x.data_ptr<float>(), b.data_ptr<float>(),
-       y.data_ptr<float>());
-  EXPECT_LT(max_diff(y, w.mv(x) + b), 1e-4);
-}
-
 TEST_P(KernelPaths, PackedProductsMatchMatmulAcrossPartialPanels) {
   at::manual_seed(7);
   // m = 37: one full 32-row panel and a partial one; n = 8 exercises the 6- and 3-row tiles and

@@ -22,21 +22,6 @@ namespace {
 
 // ---- portable ----
 
-void gemm_portable(const float* x, int64_t n, int64_t k, int64_t ldx, const float* w, int64_t m,
-                   int64_t ldw, const float* b, const float* addend, int64_t ld_addend, float* y,
-                   int64_t ldy, bool relu) {
-  for (int64_t i = 0; i < n; ++i) {
-    for (int64_t j = 0; j < m; ++j) {
-      const float* xr = x + i * ldx;
-      const float* wr = w + j * ldw;
-      float acc = 0;
-      for (int64_t q = 0; q < k; ++q) acc += xr[q] * wr[q];
-      float v = acc + (b ? b[j] : 0.f) + (addend ? addend[i * ld_addend + j] : 0.f);
-      y[i * ldy + j] = relu ? std::max(v, 0.f) : v;
-    }
-  }
-}
-
 void gemm_packed_portable(const float* x, int64_t n, int64_t ldx, const PackedMatrix& w,
                           const float* b, const float* addend, int64_t ld_addend, float* y,
                           int64_t ldy, bool relu) {
@@ -66,108 +51,6 @@ void cell_portable(float* gates, float* c, float* h, int64_t hidden, bool zero_s
 // ---- AVX2 / FMA ----
 
 #define MP_AVX2 __attribute__((target("avx2,fma")))
-
-MP_AVX2 inline float hsum(__m256 v) {
-  const __m128 lo = _mm256_castps256_ps128(v);
-  const __m128 hi = _mm256_extractf128_ps(v, 1);
-  __m128 s = _mm_add_ps(lo, hi);
-  s = _mm_add_ps(s, _mm_movehl_ps(s, s));
-  s = _mm_add_ss(s, _mm_shuffle_ps(s, s, 1));
-  return _mm_cvtss_f32(s);
-}
-
-// Lanes [0, count) set, for the k tail (count in 1..7).
-MP_AVX2 inline __m256i tail_mask(int64_t count) {
-  alignas(32) static const int kTable[16] = {-1, -1, -1, -1, -1, -1, -1, -1, 0, 0, 0, 0, 0, 0, 0, 0};
-  return _mm256_loadu_si256(reinterpret_cast<const __m256i*>(kTable + 8 - count));
-}
-
-// R rows of x times C rows of w: R·C dot products of length k.
-template <int R, int C>
-MP_AVX2 inline void micro_kernel(const float* x, int64_t ldx, const float* w, int64_t ldw,
-                                 int64_t k, float* out /*[R][C]*/) {
-  __m256 acc[R][C];
-  for (int r = 0; r < R; ++r) {
-    for (int c = 0; c < C; ++c) acc[r][c] = _mm256_setzero_ps();
-  }
-  const int64_t vec_k = k & ~int64_t{7};
-  for (int64_t q = 0; q < vec_k; q += 8) {
-    __m256 wv[C];
-    for (int c = 0; c < C; ++c) wv[c] = _mm256_loadu_ps(w + c * ldw + q);
-    for (int r = 0; r < R; ++r) {
-      const __m256 xv = _mm256_loadu_ps(x + r * ldx + q);
-      for (int c = 0; c < C; ++c) acc[r][c] = _mm256_fmadd_ps(xv, wv[c], acc[r][c]);
-    }
-  }
-  if (vec_k < k) {
-    const __m256i mask = tail_mask(k - vec_k);
-    __m256 wv[C];
-    for (int c = 0; c < C; ++c) wv[c] = _mm256_maskload_ps(w + c * ldw + vec_k, mask);
-    for (int r = 0; r < R; ++r) {
-      const __m256 xv = _mm256_maskload_ps(x + r * ldx + vec_k, mask);
-      for (int c = 0; c < C; ++c) acc[r][c] = _mm256_fmadd_ps(xv, wv[c], acc[r][c]);
-    }
-  }
-  for (int r = 0; r < R; ++r) {
-    for (int c = 0; c < C; ++c) out[r * C + c] = hsum(acc[r][c]);
-  }
-}
-
-// y[i + r, j + c] = relu?(dots[r·C + c] + b[j + c] + addend[i + r, j + c]): the epilogue of both
-// vector paths' blocks (scalar, so it inlines into either target).
-template <int R, int C>
-inline void store_dots(const float* dots, int64_t i, int64_t j, const float* b, const float* addend,
-                       int64_t ld_addend, float* y, int64_t ldy, bool relu) {
-  for (int r = 0; r < R; ++r) {
-    for (int c = 0; c < C; ++c) {
-      float v = dots[r * C + c];
-      if (b) v += b[j + c];
-      if (addend) v += addend[(i + r) * ld_addend + j + c];
-      y[(i + r) * ldy + j + c] = relu ? std::max(v, 0.f) : v;
-    }
-  }
-}
-
-template <int R, int C>
-MP_AVX2 inline void block(const float* x, int64_t i, int64_t k, int64_t ldx, const float* w,
-                          int64_t j, int64_t ldw, const float* b, const float* addend,
-                          int64_t ld_addend, float* y, int64_t ldy, bool relu) {
-  float dots[R * C];
-  micro_kernel<R, C>(x + i * ldx, ldx, w + j * ldw, ldw, k, dots);
-  store_dots<R, C>(dots, i, j, b, addend, ld_addend, y, ldy, relu);
-}
-
-template <int R>
-MP_AVX2 void row_block(const float* x, int64_t i, int64_t k, int64_t ldx, const float* w,
-                       int64_t j_begin, int64_t j_end, int64_t ldw, const float* b,
-                       const float* addend, int64_t ld_addend, float* y, int64_t ldy, bool relu) {
-  int64_t j = j_begin;
-  for (; j + 4 <= j_end; j += 4) block<R, 4>(x, i, k, ldx, w, j, ldw, b, addend, ld_addend, y, ldy, relu);
-  for (; j < j_end; ++j) block<R, 1>(x, i, k, ldx, w, j, ldw, b, addend, ld_addend, y, ldy, relu);
-}
-
-MP_AVX2 void gemm_avx2(const float* x, int64_t n, int64_t k, int64_t ldx, const float* w,
-                       int64_t m, int64_t ldw, const float* b, const float* addend,
-                       int64_t ld_addend, float* y, int64_t ldy, bool relu) {
-  // Blocks of w rows that stay in L2 while all rows of x stream past them.
-  const int64_t block_rows = std::max<int64_t>(4, (int64_t{64} * 1024 / (4 * std::max<int64_t>(k, 1))) & ~int64_t{3});
-  for (int64_t j0 = 0; j0 < m; j0 += block_rows) {
-    const int64_t j1 = std::min(m, j0 + block_rows);
-    int64_t i = 0;
-    for (; i + 3 <= n; i += 3) row_block<3>(x, i, k, ldx, w, j0, j1, ldw, b, addend, ld_addend, y, ldy, relu);
-    for (; i < n; ++i) row_block<1>(x, i, k, ldx, w, j0, j1, ldw, b, addend, ld_addend, y, ldy, relu);
-  }
-}
-
-// Eight rows at a time: eight independent FMA chains hide the FMA latency (four rows left the
-// product latency-bound at half the throughput).
-MP_AVX2 void gemv_avx2(const float* w, int64_t rows, int64_t cols, int64_t ldw, const float* x,
-                       const float* b, float* y) {
-  int64_t r = 0;
-  for (; r + 8 <= rows; r += 8) block<1, 8>(x, 0, cols, 0, w, r, ldw, b, nullptr, 0, y, 0, false);
-  for (; r + 4 <= rows; r += 4) block<1, 4>(x, 0, cols, 0, w, r, ldw, b, nullptr, 0, y, 0, false);
-  for (; r < rows; ++r) block<1, 1>(x, 0, cols, 0, w, r, ldw, b, nullptr, 0, y, 0, false);
-}
 
 // Packed products: R rows of x against one panel (32 outputs = 4 vectors): R·4 accumulators.
 template <int R>
@@ -273,75 +156,6 @@ MP_AVX2 void gemv_packed_avx2(const PackedMatrix& w, const float* x, const float
 
 MP_AVX512 inline __mmask16 tail_mask512(int64_t count) {
   return static_cast<__mmask16>((1u << count) - 1u);
-}
-
-template <int R, int C>
-MP_AVX512 inline void micro_kernel512(const float* x, int64_t ldx, const float* w, int64_t ldw,
-                                      int64_t k, float* out /*[R][C]*/) {
-  __m512 acc[R][C];
-  for (int r = 0; r < R; ++r) {
-    for (int c = 0; c < C; ++c) acc[r][c] = _mm512_setzero_ps();
-  }
-  const int64_t vec_k = k & ~int64_t{15};
-  for (int64_t q = 0; q < vec_k; q += 16) {
-    __m512 wv[C];
-    for (int c = 0; c < C; ++c) wv[c] = _mm512_loadu_ps(w + c * ldw + q);
-    for (int r = 0; r < R; ++r) {
-      const __m512 xv = _mm512_loadu_ps(x + r * ldx + q);
-      for (int c = 0; c < C; ++c) acc[r][c] = _mm512_fmadd_ps(xv, wv[c], acc[r][c]);
-    }
-  }
-  if (vec_k < k) {
-    const __mmask16 mask = tail_mask512(k - vec_k);
-    __m512 wv[C];
-    for (int c = 0; c < C; ++c) wv[c] = _mm512_maskz_loadu_ps(mask, w + c * ldw + vec_k);
-    for (int r = 0; r < R; ++r) {
-      const __m512 xv = _mm512_maskz_loadu_ps(mask, x + r * ldx + vec_k);
-      for (int c = 0; c < C; ++c) acc[r][c] = _mm512_fmadd_ps(xv, wv[c], acc[r][c]);
-    }
-  }
-  for (int r = 0; r < R; ++r) {
-    for (int c = 0; c < C; ++c) out[r * C + c] = _mm512_reduce_add_ps(acc[r][c]);
-  }
-}
-
-template <int R, int C>
-MP_AVX512 inline void block512(const float* x, int64_t i, int64_t k, int64_t ldx, const float* w,
-                               int64_t j, int64_t ldw, const float* b, const float* addend,
-                               int64_t ld_addend, float* y, int64_t ldy, bool relu) {
-  float dots[R * C];
-  micro_kernel512<R, C>(x + i * ldx, ldx, w + j * ldw, ldw, k, dots);
-  store_dots<R, C>(dots, i, j, b, addend, ld_addend, y, ldy, relu);
-}
-
-template <int R>
-MP_AVX512 void row_block512(const float* x, int64_t i, int64_t k, int64_t ldx, const float* w,
-                            int64_t j_begin, int64_t j_end, int64_t ldw, const float* b,
-                            const float* addend, int64_t ld_addend, float* y, int64_t ldy,
-                            bool relu) {
-  int64_t j = j_begin;
-  for (; j + 4 <= j_end; j += 4) block512<R, 4>(x, i, k, ldx, w, j, ldw, b, addend, ld_addend, y, ldy, relu);
-  for (; j < j_end; ++j) block512<R, 1>(x, i, k, ldx, w, j, ldw, b, addend, ld_addend, y, ldy, relu);
-}
-
-MP_AVX512 void gemm_avx512(const float* x, int64_t n, int64_t k, int64_t ldx, const float* w,
-                           int64_t m, int64_t ldw, const float* b, const float* addend,
-                           int64_t ld_addend, float* y, int64_t ldy, bool relu) {
-  const int64_t block_rows = std::max<int64_t>(4, (int64_t{64} * 1024 / (4 * std::max<int64_t>(k, 1))) & ~int64_t{3});
-  for (int64_t j0 = 0; j0 < m; j0 += block_rows) {
-    const int64_t j1 = std::min(m, j0 + block_rows);
-    int64_t i = 0;
-    for (; i + 3 <= n; i += 3) row_block512<3>(x, i, k, ldx, w, j0, j1, ldw, b, addend, ld_addend, y, ldy, relu);
-    for (; i < n; ++i) row_block512<1>(x, i, k, ldx, w, j0, j1, ldw, b, addend, ld_addend, y, ldy, relu);
-  }
-}
-
-MP_AVX512 void gemv_avx512(const float* w, int64_t rows, int64_t cols, int64_t ldw,
-                           const float* x, const float* b, float* y) {
-  int64_t r = 0;
-  for (; r + 8 <= rows; r += 8) block512<1, 8>(x, 0, cols, 0, w, r, ldw, b, nullptr, 0, y, 0, false);
-  for (; r + 4 <= rows; r += 4) block512<1, 4>(x, 0, cols, 0, w, r, ldw, b, nullptr, 0, y, 0, false);
-  for (; r < rows; ++r) block512<1, 1>(x, 0, cols, 0, w, r, ldw, b, nullptr, 0, y, 0, false);
 }
 
 template <int R>
@@ -516,30 +330,6 @@ KernelLevel set_kernel_level(KernelLevel requested) {
 }
 bool uses_avx2() { return level() >= KernelLevel::avx2; }
 bool uses_avx512() { return level() >= KernelLevel::avx512; }
-
-void gemm_nt(const float* x, int64_t n, int64_t k, int64_t ldx, const float* w, int64_t m,
-             int64_t ldw, const float* b, const float* addend, int64_t ld_addend, float* y,
-             int64_t ldy, bool relu) {
-  if (n <= 0 || m <= 0) return;
-  if (uses_avx512()) {
-    gemm_avx512(x, n, k, ldx, w, m, ldw, b, addend, ld_addend, y, ldy, relu);
-  } else if (uses_avx2()) {
-    gemm_avx2(x, n, k, ldx, w, m, ldw, b, addend, ld_addend, y, ldy, relu);
-  } else {
-    gemm_portable(x, n, k, ldx, w, m, ldw, b, addend, ld_addend, y, ldy, relu);
-  }
-}
-
-void gemv(const float* w, int64_t rows, int64_t cols, int64_t ldw, const float* x, const float* b,
-          float* y) {
-  if (uses_avx512()) {
-    gemv_avx512(w, rows, cols, ldw, x, b, y);
-  } else if (uses_avx2()) {
-    gemv_avx2(w, rows, cols, ldw, x, b, y);
-  } else {
-    gemm_portable(x, 1, cols, cols, w, rows, ldw, b, nullptr, 0, y, rows, false);
-  }
-}
 
 PackedMatrix pack_matrix(const float* w, int64_t m, int64_t k, int64_t ldw) {
   PackedMatrix out;

@@ -9,18 +9,6 @@
 
 namespace mp::infer::detail {
 
-// y[rows] = b[rows] + W·x, W [rows×cols] row-major float32 with row stride ldw; b may be null
-// (then y = W·x). y must not alias x.
-void gemv(const float* w, int64_t rows, int64_t cols, int64_t ldw, const float* x, const float* b,
-          float* y);
-
-// y[i·ldy + j] = b[j] + addend[i·ld_addend + j] + x_i·w_j for i < n rows of x [n×k] (row stride
-// ldx) and j < m rows of w [m×k] (row stride ldw): X·Wᵀ, as a Linear layer or an LSTM input
-// projection computes it. b and addend may be null; relu clamps the result at 0 afterwards.
-void gemm_nt(const float* x, int64_t n, int64_t k, int64_t ldx, const float* w, int64_t m,
-             int64_t ldw, const float* b, const float* addend, int64_t ld_addend, float* y,
-             int64_t ldy, bool relu = false);
-
 // A weight matrix W [m×k] repacked for the products below: panels of kPanel consecutive rows
 // (outputs), each stored transposed ([k][kPanel], zero-padded past m), so the products
 // accumulate whole output vectors without horizontal sums.
@@ -34,7 +22,9 @@ struct PackedMatrix {
 // matrix is packed by passing its first column).
 PackedMatrix pack_matrix(const float* w, int64_t m, int64_t k, int64_t ldw);
 
-// As gemm_nt with a packed W: y[i·ldy + j] = relu?(b[j] + addend[i·ld_addend + j] + x_i·w_j).
+// y[i·ldy + j] = relu?(b[j] + addend[i·ld_addend + j] + x_i·w_j) for the n rows x_i of x (row
+// stride ldx, w.cols values each) and the w.rows rows w_j of a packed W: X·Wᵀ, as a Linear layer
+// or an LSTM input projection computes it. b and addend may be null.
 void gemm_packed(const float* x, int64_t n, int64_t ldx, const PackedMatrix& w, const float* b,
                  const float* addend, int64_t ld_addend, float* y, int64_t ldy, bool relu = false);
 // y = b + W·x for a packed W (b may be null); y must not alias x.

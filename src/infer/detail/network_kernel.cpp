@@ -22,7 +22,7 @@ constexpr int64_t kJoints = models::kJointsOutputSize;  // 72
 constexpr int64_t kUnit = models::kJointsImuInputSize;  // 132
 
 // Shares the parameter's storage when it is already a contiguous CPU float32 tensor (the usual
-// case), so building a kernel costs only the bias sums.
+// case); the weights are then packed (pack_matrix) and only the biases kept as tensors.
 at::Tensor kernel_copy(const at::Tensor& t) {
   return t.detach().to(at::kCPU, at::kFloat).contiguous();
 }
@@ -34,7 +34,7 @@ RnnWeights extract(const models::Rnn& rnn) {
   w.hidden = options.hidden;
   w.n_out = options.n_out;
   w.bidirectional = options.bidirectional;
-  w.w1 = kernel_copy(rnn->linear1->weight);
+  const auto w1 = kernel_copy(rnn->linear1->weight);
   w.b1 = kernel_copy(rnn->linear1->bias);
   const auto params = rnn->rnn->named_parameters(/*recurse=*/false);
   auto get = [&](const std::string& name) {
@@ -46,25 +46,24 @@ RnnWeights extract(const models::Rnn& rnn) {
     for (int d = 0; d < w.directions(); ++d) {
       const std::string suffix = "_l" + std::to_string(layer) + (d == 1 ? "_reverse" : "");
       auto& dir = w.lstm[layer][d];
-      dir.w_ih = get("weight_ih" + suffix);
-      dir.w_hh = get("weight_hh" + suffix);
+      const auto w_ih = get("weight_ih" + suffix), w_hh = get("weight_hh" + suffix);
       dir.bias = get("bias_ih" + suffix) + get("bias_hh" + suffix);
-      dir.ih = pack_matrix(dir.w_ih.data_ptr<float>(), dir.w_ih.size(0), dir.w_ih.size(1), dir.w_ih.size(1));
-      dir.hh = pack_matrix(dir.w_hh.data_ptr<float>(), dir.w_hh.size(0), dir.w_hh.size(1), dir.w_hh.size(1));
+      dir.ih = pack_matrix(w_ih.data_ptr<float>(), w_ih.size(0), w_ih.size(1), w_ih.size(1));
+      dir.hh = pack_matrix(w_hh.data_ptr<float>(), w_hh.size(0), w_hh.size(1), w_hh.size(1));
     }
   }
-  w.w2 = kernel_copy(rnn->linear2->weight);
+  const auto w2 = kernel_copy(rnn->linear2->weight);
   w.b2 = kernel_copy(rnn->linear2->bias);
   MP_CHECK(w.n_out <= 128, "Linear2 wider than the per-frame buffers");
-  const float* w1 = w.w1.data_ptr<float>();
-  w.linear1 = pack_matrix(w1, w.hidden, w.n_in, w.n_in);
+  const float* w1_data = w1.data_ptr<float>();
+  w.linear1 = pack_matrix(w1_data, w.hidden, w.n_in, w.n_in);
   if (w.n_in == kUnit) {
-    w.linear1_joints = pack_matrix(w1, w.hidden, kJoints, kUnit);
-    w.linear1_imu = pack_matrix(w1 + kJoints, w.hidden, kImu, kUnit);
+    w.linear1_joints = pack_matrix(w1_data, w.hidden, kJoints, kUnit);
+    w.linear1_imu = pack_matrix(w1_data + kJoints, w.hidden, kImu, kUnit);
   }
   const int64_t width = w.directions() * w.hidden;
   for (int d = 0; d < w.directions(); ++d) {
-    w.linear2_half[d] = pack_matrix(w.w2.data_ptr<float>() + d * w.hidden, w.n_out, w.hidden, width);
+    w.linear2_half[d] = pack_matrix(w2.data_ptr<float>() + d * w.hidden, w.n_out, w.hidden, width);
   }
   return w;
 }
