@@ -78,20 +78,17 @@ void refine_with_physics(const physics::PhysicsOptimizer& optimizer, physics::Ph
   MP_CHECK_SHAPE(prediction.velocity, {frames, 24, 3}, "velocity");
   MP_CHECK_SHAPE(prediction.contact_logits, {frames, 2}, "contact logits");
   auto pose = prediction.pose_local.to(at::kFloat).contiguous().clone();
-  auto joints = prediction.joints.defined()
-                    ? prediction.joints.to(at::kFloat).reshape({frames, 24, 3}).contiguous().clone()
-                    : at::zeros({frames, 24, 3});
   const auto velocity = prediction.velocity.to(at::kFloat).contiguous();
   const auto logits = prediction.contact_logits.to(at::kFloat).contiguous();
   auto tran = prediction.tran.defined() ? prediction.tran.to(at::kFloat).contiguous().clone()
                                         : at::zeros({frames, 3});
   for (int64_t t = 0; t < frames; ++t) {
     refine_frame(optimizer, state, pose.data_ptr<float>() + t * 216,
-                 joints.data_ptr<float>() + t * 72, velocity.data_ptr<float>() + t * 72,
-                 logits.data_ptr<float>() + t * 2, tran.data_ptr<float>() + t * 3);
+                 velocity.data_ptr<float>() + t * 72, logits.data_ptr<float>() + t * 2,
+                 tran.data_ptr<float>() + t * 3);
   }
   prediction.pose_local = pose;
-  prediction.joints = joints;
+  prediction.joints = refined_joints(optimizer, pose);
   prediction.tran = tran;
 }
 

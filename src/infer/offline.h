@@ -55,7 +55,7 @@ Prediction predict_offline(const models::MobilePoserNet& net, const at::Tensor& 
 
 // Physics refinement of a prediction in place (method.md §9): per frame local pose, joint
 // velocities converted by physics::physics_joint_velocity (D18(a)), the contact logits. Replaces
-// pose_local, joints (FK of the refined pose, see refine_frame) and tran when
+// pose_local, joints (FK of the refined pose, refined_joints) and tran when
 // physics_translation = physics. `state` is used as is (caller resets).
 void refine_with_physics(const physics::PhysicsOptimizer& optimizer, physics::PhysicsState& state,
                          Prediction& prediction);

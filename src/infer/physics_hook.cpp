@@ -3,9 +3,8 @@
 
 #include <ATen/ATen.h>
 
-#include <array>
-
 #include "body/body_model.h"
+#include "body/forward_kinematics.h"
 #include "physics/character_model.h"
 
 namespace mp::infer {
@@ -24,8 +23,7 @@ std::unique_ptr<physics::PhysicsOptimizer> make_physics_optimizer(
 }
 
 void refine_frame(const physics::PhysicsOptimizer& optimizer, physics::PhysicsState& state,
-                  float* pose, float* joints, const float* velocity, const float* logits,
-                  float* tran) {
+                  float* pose, const float* velocity, const float* logits, float* tran) {
   physics::PhysicsInput input;
   physics::JointVelocities v_hat;
   for (int j = 0; j < 24; ++j) {
@@ -38,27 +36,24 @@ void refine_frame(const physics::PhysicsOptimizer& optimizer, physics::PhysicsSt
   input.joint_velocity = physics::physics_joint_velocity(v_hat, optimizer.options());
   input.contact_logits = Eigen::Vector2d(logits[0], logits[1]);
   const auto out = optimizer.step(state, input);
-
-  const auto& rest = optimizer.model().rest_joints();
-  std::array<Eigen::Matrix3d, 24> global;
-  std::array<Eigen::Vector3d, 24> position;
   for (int j = 0; j < 24; ++j) {
-    const int parent = physics::kSmplParents[static_cast<size_t>(j)];
-    if (parent < 0) {
-      global[0] = out.pose[0];
-      position[0].setZero();
-    } else {
-      global[j] = global[parent] * out.pose[j];
-      position[j] = position[parent] + global[parent] * (rest.row(j) - rest.row(parent)).transpose();
-    }
     for (int r = 0; r < 3; ++r) {
       for (int c = 0; c < 3; ++c) pose[j * 9 + r * 3 + c] = static_cast<float>(out.pose[j](r, c));
-      joints[j * 3 + r] = static_cast<float>(position[j][r]);
     }
   }
   if (optimizer.options().physics_translation == physics::TranslationSource::kPhysics) {
     for (int k = 0; k < 3; ++k) tran[k] = static_cast<float>(out.translation[k]);
   }
+}
+
+at::Tensor refined_joints(const physics::PhysicsOptimizer& optimizer, const at::Tensor& pose_local) {
+  const auto& rest = optimizer.model().rest_joints();
+  auto rest_joints = at::empty({24, 3}, at::kDouble);
+  double* r = rest_joints.data_ptr<double>();
+  for (int j = 0; j < 24; ++j) {
+    for (int k = 0; k < 3; ++k) r[j * 3 + k] = rest(j, k);
+  }
+  return body::forward_kinematics(pose_local, rest_joints).joints;
 }
 
 }  // namespace mp::infer

@@ -2,6 +2,8 @@
 // itself is physics'). Used by offline.h / streaming.h through PhysicsHook.
 #pragma once
 
+#include <ATen/core/Tensor.h>
+
 #include <memory>
 
 #include "physics/optimizer.h"
@@ -18,13 +20,14 @@ std::unique_ptr<physics::PhysicsOptimizer> make_physics_optimizer(
     const body::BodyModel& model, const physics::OptimizerOptions& options);
 
 // One network frame through the optimizer (method.md §9), on the float buffers the pipelines
-// hold. pose [24·9] local rotations (row-major, joint 0 global) is replaced by the refined pose,
-// and joints [24·3] by that pose's joint positions (the character's rest joints, root at the
-// origin), so that joints keep describing the emitted pose. velocity [24·3] is the Velocity
-// output (network units), logits [2] the contact logits. tran [3] becomes the physics
-// translation when the options keep it (D18(d)), else it is left alone.
+// hold. pose [24·9] local rotations (row-major, joint 0 global) is replaced by the refined pose.
+// velocity [24·3] is the Velocity output (network units), logits [2] the contact logits. tran [3]
+// becomes the physics translation when the options keep it (D18(d)), else it is left alone.
 void refine_frame(const physics::PhysicsOptimizer& optimizer, physics::PhysicsState& state,
-                  float* pose, float* joints, const float* velocity, const float* logits,
-                  float* tran);
+                  float* pose, const float* velocity, const float* logits, float* tran);
+
+// Joint positions of refined poses [N,24,3,3] on the optimizer's rest joints (the body model's
+// mean shape, root at the origin), [N,24,3]: what `joints` reports once physics changed the pose.
+at::Tensor refined_joints(const physics::PhysicsOptimizer& optimizer, const at::Tensor& pose_local);
 
 }  // namespace mp::infer

@@ -187,8 +187,9 @@ std::optional<FrameOutput> step(const StreamingPipeline& pipeline, StreamState& 
     // with physics_translation = physics (D18(d)).
     const auto& optimizer = *options.physics.optimizer;
     float* tran = out.tran.data_ptr<float>();
-    refine_frame(optimizer, *b.physics, out.pose_local.data_ptr<float>(),
-                 out.joints.data_ptr<float>(), values.velocity.data(), values.contact.data(), tran);
+    refine_frame(optimizer, *b.physics, out.pose_local.data_ptr<float>(), values.velocity.data(),
+                 values.contact.data(), tran);
+    out.joints = refined_joints(optimizer, out.pose_local.unsqueeze(0))[0];
   }
   return out;
 }
