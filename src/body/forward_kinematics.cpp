@@ -123,16 +123,20 @@ class FkFunction : public torch::autograd::Function<FkFunction> {
   }
 };
 
-bool use_autograd_kernel(const at::Tensor& local_rot, const at::Tensor& rest_joints,
-                         const std::array<int, kNumJoints>& parents) {
-  return local_rot.requires_grad() && !rest_joints.requires_grad() && local_rot.device().is_cpu() &&
-         (local_rot.scalar_type() == at::kFloat || local_rot.scalar_type() == at::kDouble) &&
-         parents == smpl_parents();
+// The kernels run CPU float/double rotations with constant rest joints.
+bool kernel_applies(const at::Tensor& local_rot, const at::Tensor& rest_joints) {
+  return !rest_joints.requires_grad() && local_rot.device().is_cpu() &&
+         (local_rot.scalar_type() == at::kFloat || local_rot.scalar_type() == at::kDouble);
 }
 
 bool use_kernel(const at::Tensor& local_rot, const at::Tensor& rest_joints) {
-  return !local_rot.requires_grad() && !rest_joints.requires_grad() && local_rot.device().is_cpu() &&
-         (local_rot.scalar_type() == at::kFloat || local_rot.scalar_type() == at::kDouble);
+  return !local_rot.requires_grad() && kernel_applies(local_rot, rest_joints);
+}
+
+// FkFunction hard-codes the SMPL tree.
+bool use_autograd_kernel(const at::Tensor& local_rot, const at::Tensor& rest_joints,
+                         const std::array<int, kNumJoints>& parents) {
+  return local_rot.requires_grad() && kernel_applies(local_rot, rest_joints) && parents == smpl_parents();
 }
 
 }  // namespace
