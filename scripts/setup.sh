@@ -11,6 +11,7 @@ PACKAGES=(
   libeigen3-dev libhdf5-dev libzip-dev zlib1g-dev
   libcxxopts-dev libtomlplusplus-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  libonnx-dev nlohmann-json3-dev libgloo-dev   # ONNX export, JSON, c10d Gloo headers
   python3-numpy                        # scripts/convert_pickle.py only
 )
 

@@ -26,7 +26,9 @@ const std::map<std::string, std::set<std::string>>& arrows() {
       {"infer", {"models", "physics"}},
       {"eval", {"infer"}},
       {"export", {"models"}},
-      {"cli", {"train", "eval", "export", "infer", "physics", "data"}},
+      {"live", {"infer"}},
+      {"view", {"eval"}},
+      {"cli", {"train", "eval", "export", "infer", "physics", "data", "live", "view"}},
   };
   return direct;
 }
