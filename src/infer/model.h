@@ -26,7 +26,7 @@ struct LoadedModel {
 LoadedModel load_model(const std::string& weights_path, c10::Device device = c10::kCPU);
 
 // A randomly initialised network in eval() mode (LibTorch's default init, seeded by the caller's
-// torch seed), for benchmarks and tests where values do not matter.
-LoadedModel random_model();
+// torch seed), for benchmarks and tests where values do not matter; published sizes unless given.
+LoadedModel random_model(const models::NetworkHiddenSizes& hidden = {});
 
 }  // namespace mp::infer

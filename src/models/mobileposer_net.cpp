@@ -9,11 +9,11 @@
 
 namespace mp::models {
 
-MobilePoserNetImpl::MobilePoserNetImpl() {
-  pose = register_module("pose", Poser());
-  joints = register_module("joints", Joints());
-  foot_contact = register_module("foot_contact", FootContact());
-  velocity = register_module("velocity", Velocity());
+MobilePoserNetImpl::MobilePoserNetImpl(const NetworkHiddenSizes& hidden) {
+  pose = register_module("pose", Poser(kRnnDropout, hidden.pose));
+  joints = register_module("joints", Joints(kRnnDropout, hidden.joints));
+  foot_contact = register_module("foot_contact", FootContact(kRnnDropout, hidden.foot_contact));
+  velocity = register_module("velocity", Velocity(kRnnDropout, hidden.velocity));
 }
 
 MobilePoserOutput MobilePoserNetImpl::forward(const at::Tensor& imu, const at::Tensor& lengths,

@@ -8,6 +8,7 @@
 #include <torch/nn/pimpl.h>
 
 #include "models/modules.h"
+#include "models/network_sizes.h"
 #include "models/rnn.h"
 
 namespace mp::models {
@@ -21,9 +22,17 @@ struct MobilePoserOutput {
   LstmState velocity_state;  // Velocity LSTM state after the last valid frame
 };
 
+// LSTM hidden size of each module; the defaults are the published network's (method.md §5.2).
+struct NetworkHiddenSizes {
+  int64_t joints = kJointsHidden;
+  int64_t pose = kPoserHidden;
+  int64_t foot_contact = kFootContactHidden;
+  int64_t velocity = kVelocityHidden;
+};
+
 class MobilePoserNetImpl : public torch::nn::Module {
  public:
-  MobilePoserNetImpl();
+  explicit MobilePoserNetImpl(const NetworkHiddenSizes& hidden = {});
 
   // imu [B,T,60]; lengths [B] or undefined; velocity_state: initial Velocity state (zero when
   // undefined; compat offline evaluation carries it across items, method.md D1).

@@ -20,45 +20,45 @@ RnnOptions block(int64_t n_in, int64_t n_out, int64_t hidden, bool bidirectional
 
 }  // namespace
 
-RnnOptions joints_options(double dropout) {
-  return block(kImuInputSize, kJointsOutputSize, 256, true, dropout);
+RnnOptions joints_options(double dropout, int64_t hidden) {
+  return block(kImuInputSize, kJointsOutputSize, hidden, true, dropout);
 }
-RnnOptions poser_options(double dropout) {
-  return block(kJointsImuInputSize, kPoseOutputSize, 256, true, dropout);
+RnnOptions poser_options(double dropout, int64_t hidden) {
+  return block(kJointsImuInputSize, kPoseOutputSize, hidden, true, dropout);
 }
-RnnOptions foot_contact_options(double dropout) {
-  return block(kJointsImuInputSize, kContactOutputSize, 64, true, dropout);
+RnnOptions foot_contact_options(double dropout, int64_t hidden) {
+  return block(kJointsImuInputSize, kContactOutputSize, hidden, true, dropout);
 }
-RnnOptions velocity_options(double dropout) {
-  return block(kJointsImuInputSize, kVelocityOutputSize, 256, false, dropout);
+RnnOptions velocity_options(double dropout, int64_t hidden) {
+  return block(kJointsImuInputSize, kVelocityOutputSize, hidden, false, dropout);
 }
 
-JointsImpl::JointsImpl(double dropout) {
-  joints = register_module("joints", Rnn(joints_options(dropout)));
+JointsImpl::JointsImpl(double dropout, int64_t hidden) {
+  joints = register_module("joints", Rnn(joints_options(dropout, hidden)));
 }
 RnnOutput JointsImpl::forward(const at::Tensor& imu, const at::Tensor& lengths,
                               const LstmState& state) {
   return joints(imu, lengths, state);
 }
 
-PoserImpl::PoserImpl(double dropout) {
-  pose = register_module("pose", Rnn(poser_options(dropout)));
+PoserImpl::PoserImpl(double dropout, int64_t hidden) {
+  pose = register_module("pose", Rnn(poser_options(dropout, hidden)));
 }
 RnnOutput PoserImpl::forward(const at::Tensor& joints_imu, const at::Tensor& lengths,
                              const LstmState& state) {
   return pose(joints_imu, lengths, state);
 }
 
-FootContactImpl::FootContactImpl(double dropout) {
-  footcontact = register_module("footcontact", Rnn(foot_contact_options(dropout)));
+FootContactImpl::FootContactImpl(double dropout, int64_t hidden) {
+  footcontact = register_module("footcontact", Rnn(foot_contact_options(dropout, hidden)));
 }
 RnnOutput FootContactImpl::forward(const at::Tensor& joints_imu, const at::Tensor& lengths,
                                    const LstmState& state) {
   return footcontact(joints_imu, lengths, state);
 }
 
-VelocityImpl::VelocityImpl(double dropout) {
-  vel = register_module("vel", Rnn(velocity_options(dropout)));
+VelocityImpl::VelocityImpl(double dropout, int64_t hidden) {
+  vel = register_module("vel", Rnn(velocity_options(dropout, hidden)));
 }
 RnnOutput VelocityImpl::forward(const at::Tensor& joints_imu, const at::Tensor& lengths,
                                 const LstmState& state) {

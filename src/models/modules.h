@@ -7,20 +7,24 @@
 #include <torch/nn/module.h>
 #include <torch/nn/pimpl.h>
 
+#include "models/network_sizes.h"
 #include "models/rnn.h"
 
 namespace mp::models {
 
-// Block sizes of each network (method.md §5.2); dropout as given.
-RnnOptions joints_options(double dropout = kRnnDropout);        // 60 -> 72, H 256, bi
-RnnOptions poser_options(double dropout = kRnnDropout);         // 132 -> 96, H 256, bi
-RnnOptions foot_contact_options(double dropout = kRnnDropout);  // 132 -> 2, H 64, bi
-RnnOptions velocity_options(double dropout = kRnnDropout);      // 132 -> 72, H 256, uni
+// Block sizes of each network (method.md §5.2); dropout as given. The hidden size is the
+// published one unless given (other sizes serve tests of code that must not assume them).
+RnnOptions joints_options(double dropout = kRnnDropout, int64_t hidden = kJointsHidden);  // 60 -> 72, bi
+RnnOptions poser_options(double dropout = kRnnDropout, int64_t hidden = kPoserHidden);  // 132 -> 96, bi
+RnnOptions foot_contact_options(double dropout = kRnnDropout,
+                                int64_t hidden = kFootContactHidden);  // 132 -> 2, bi
+RnnOptions velocity_options(double dropout = kRnnDropout,
+                            int64_t hidden = kVelocityHidden);  // 132 -> 72, uni
 
 // imu [B,T,60] (masked, acc / 30) -> joint positions [B,T,72] (root at origin, world axes).
 class JointsImpl : public torch::nn::Module {
  public:
-  explicit JointsImpl(double dropout = kRnnDropout);
+  explicit JointsImpl(double dropout = kRnnDropout, int64_t hidden = kJointsHidden);
   RnnOutput forward(const at::Tensor& imu, const at::Tensor& lengths = {},
                     const LstmState& state = {});
   Rnn joints{nullptr};
@@ -30,7 +34,7 @@ TORCH_MODULE(Joints);
 // [joints 72, imu 60] [B,T,132] -> global r6d of the reduced joints [B,T,96] (joint_sets.h order).
 class PoserImpl : public torch::nn::Module {
  public:
-  explicit PoserImpl(double dropout = kRnnDropout);
+  explicit PoserImpl(double dropout = kRnnDropout, int64_t hidden = kPoserHidden);
   RnnOutput forward(const at::Tensor& joints_imu, const at::Tensor& lengths = {},
                     const LstmState& state = {});
   Rnn pose{nullptr};
@@ -40,7 +44,7 @@ TORCH_MODULE(Poser);
 // [joints 72, imu 60] [B,T,132] -> foot-contact logits [B,T,2] (left, right).
 class FootContactImpl : public torch::nn::Module {
  public:
-  explicit FootContactImpl(double dropout = kRnnDropout);
+  explicit FootContactImpl(double dropout = kRnnDropout, int64_t hidden = kFootContactHidden);
   RnnOutput forward(const at::Tensor& joints_imu, const at::Tensor& lengths = {},
                     const LstmState& state = {});
   Rnn footcontact{nullptr};
@@ -51,7 +55,7 @@ TORCH_MODULE(FootContact);
 // Unidirectional, so it can also run one frame at a time with carried state (step()).
 class VelocityImpl : public torch::nn::Module {
  public:
-  explicit VelocityImpl(double dropout = kRnnDropout);
+  explicit VelocityImpl(double dropout = kRnnDropout, int64_t hidden = kVelocityHidden);
   RnnOutput forward(const at::Tensor& joints_imu, const at::Tensor& lengths = {},
                     const LstmState& state = {});
   // frame [B,132] -> velocity [B,72] and the state after it (method.md §8.2, D1).

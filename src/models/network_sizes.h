@@ -15,5 +15,10 @@ constexpr int64_t kContactOutputSize = 2;    // left/right foot logits
 constexpr int64_t kVelocityOutputSize = 72;  // 24 joints × xyz, velocity × 15
 // Input of Poser, FootContact and Velocity: [joints 72, imu 60] (joints first, method.md §5.2).
 constexpr int64_t kJointsImuInputSize = kJointsOutputSize + kImuInputSize;
+// LSTM hidden sizes of the published networks (method.md §5.2).
+constexpr int64_t kJointsHidden = 256;
+constexpr int64_t kPoserHidden = 256;
+constexpr int64_t kFootContactHidden = 64;
+constexpr int64_t kVelocityHidden = 256;
 
 }  // namespace mp::models

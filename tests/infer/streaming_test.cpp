@@ -72,6 +72,20 @@ TEST(Streaming, OptimizedWindowEqualsTheFullForwardOfEveryWindow) {
   for (size_t i = 0; i < x.size(); ++i) expect_close(x[i], y[i], 1e-5);
 }
 
+TEST(Streaming, OptimizedWindowHandlesModulesOfDifferentHiddenSizes) {
+  // Each module's buffers must use its own hidden size (the published net has three 256s).
+  const auto model = seeded_model(7, testing_inputs::distinct_hidden_sizes());
+  const auto imu = masked_imu(20);
+  const StreamingPipeline fast(model, -0.9, small_window(6, 2));
+  auto slow_options = small_window(6, 2);
+  slow_options.optimized = false;
+  const StreamingPipeline slow(model, -0.9, slow_options);
+  StreamState a(fast), b(slow);
+  const auto x = run_stream(fast, a, imu), y = run_stream(slow, b, imu);
+  ASSERT_EQ(x.size(), y.size());
+  for (size_t i = 0; i < x.size(); ++i) expect_close(x[i], y[i], 1e-5);
+}
+
 TEST(Streaming, OptimizedDefaultWindowEqualsTheFullForward) {
   // The real 46-frame window for a few frames (each straightforward call runs the whole net).
   const auto model = seeded_model();
@@ -240,9 +254,8 @@ at::Tensor reference_step(const models::Rnn& rnn, const at::Tensor& x, std::vect
   return at::linear(y, rnn->linear2->weight, rnn->linear2->bias);
 }
 
-TEST(Streaming, LowLatencyCarriesForwardStatesAndRestartsReverseDirections) {
+void expect_low_latency_matches_reference_steps(const LoadedModel& model) {
   c10::NoGradGuard no_grad;
-  const auto model = seeded_model();
   StreamingOptions options;
   options.low_latency = true;
   const StreamingPipeline pipeline(model, -0.9, options);
@@ -275,6 +288,14 @@ TEST(Streaming, LowLatencyCarriesForwardStatesAndRestartsReverseDirections) {
   const auto first = step(pipeline, state, imu[0]);
   const auto offline = model.net.ptr()->forward(imu.narrow(0, 0, 1).unsqueeze(0));
   EXPECT_LT(max_diff(first->joints.reshape({72}), offline.joints[0][0]), 1e-5);
+}
+
+TEST(Streaming, LowLatencyCarriesForwardStatesAndRestartsReverseDirections) {
+  expect_low_latency_matches_reference_steps(seeded_model());
+}
+
+TEST(Streaming, LowLatencyHandlesModulesOfDifferentHiddenSizes) {
+  expect_low_latency_matches_reference_steps(seeded_model(7, testing_inputs::distinct_hidden_sizes()));
 }
 
 TEST(Streaming, RejectsAFrameOfTheWrongSize) {

@@ -10,9 +10,20 @@
 
 namespace mp::infer::testing_inputs {
 
-inline LoadedModel seeded_model(uint64_t seed = 7) {
+inline LoadedModel seeded_model(uint64_t seed = 7, const models::NetworkHiddenSizes& hidden = {}) {
   at::manual_seed(seed);
-  return random_model();
+  return random_model(hidden);
+}
+
+// Four different hidden sizes, none the published one, so code that uses one module's size for
+// another's buffers fails.
+inline models::NetworkHiddenSizes distinct_hidden_sizes() {
+  models::NetworkHiddenSizes h;
+  h.joints = 40;
+  h.pose = 24;
+  h.foot_contact = 12;
+  h.velocity = 32;
+  return h;
 }
 
 // Largest absolute difference, in double.

@@ -172,7 +172,17 @@ bool kernel_supports(const models::MobilePoserNet& net) {
   for (const auto& p : net->parameters()) {
     if (!p.device().is_cpu() || p.scalar_type() != at::kFloat) return false;
   }
-  return true;
+  // The kernels hard-wire the module graph (method.md §5.2): Joints reads the IMU frame, the
+  // others [joints, IMU]; Velocity alone is unidirectional; the per-frame output buffers
+  // (FrameValues) have the published output widths. Hidden sizes are free.
+  auto is = [](const models::Rnn& rnn, int64_t n_in, int64_t n_out, bool bidirectional) {
+    const auto& o = rnn->options();
+    return o.n_in == n_in && o.n_out == n_out && o.bidirectional == bidirectional && o.hidden > 0;
+  };
+  return is(net->joints->joints, kImu, kJoints, true) &&
+         is(net->pose->pose, kUnit, models::kPoseOutputSize, true) &&
+         is(net->foot_contact->footcontact, kUnit, models::kContactOutputSize, true) &&
+         is(net->velocity->vel, kUnit, models::kVelocityOutputSize, false);
 }
 
 VelocityState to_velocity_state(const models::LstmState& state, int64_t hidden) {
@@ -333,7 +343,7 @@ WindowBuffers::WindowBuffers(const NetworkKernel& kernel, int64_t window_frames)
 
 void push_frame(const NetworkKernel& kernel, WindowBuffers& b, const float* frame) {
   const auto& J = kernel.joints;
-  const int64_t W = b.window, H = J.hidden, Hc = kernel.contact.hidden,
+  const int64_t W = b.window, H = J.hidden, Hp = kernel.pose.hidden, Hc = kernel.contact.hidden,
                 Hv = kernel.velocity.hidden;
   // Terms of one frame that every window containing it shares: the Joints Linear1 and layer-0
   // input projections, and the IMU half of the downstream Linear1 layers (their joint half
@@ -346,7 +356,7 @@ void push_frame(const NetworkKernel& kernel, WindowBuffers& b, const float* fram
   for (int d = 0; d < 2; ++d) {
     gemv_packed(J.lstm[0][d].ih, a, ptr(J.lstm[0][d].bias), row_gates + d * 4 * H);
   }
-  float* row_pose = b.pose_imu.data() + slot * H;
+  float* row_pose = b.pose_imu.data() + slot * Hp;
   float* row_contact = b.contact_imu.data() + slot * Hc;
   float* row_velocity = b.velocity_imu.data() + slot * Hv;
   gemv_packed(kernel.pose.linear1_imu, frame, ptr(kernel.pose.b1), row_pose);
@@ -360,7 +370,7 @@ void push_frame(const NetworkKernel& kernel, WindowBuffers& b, const float* fram
   auto copy_slot = [&](int64_t from, int64_t to) {
     replicate(b.imu, kImu, from, to);
     replicate(b.joints_gates, 8 * H, from, to);
-    replicate(b.pose_imu, H, from, to);
+    replicate(b.pose_imu, Hp, from, to);
     replicate(b.contact_imu, Hc, from, to);
     replicate(b.velocity_imu, Hv, from, to);
   };
