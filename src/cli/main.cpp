@@ -6,6 +6,8 @@
 #include <iostream>
 #include <string>
 
+#include <c10/util/Exception.h>
+
 #include "cli/commands.h"
 #include "core/error.h"
 #include "core/interrupt.h"
@@ -40,6 +42,16 @@ void print_usage() {
   for (const auto& c : kCommands) std::printf("  %-9s %s\n", c.name, c.summary);
 }
 
+// Errors print as one line whatever their source: LibTorch's what() carries a multi-line C++
+// backtrace, and messages passed through from other libraries may hold newlines.
+std::string one_line(std::string message) {
+  for (char& ch : message) {
+    if (ch == '\n' || ch == '\r') ch = ' ';
+  }
+  while (!message.empty() && message.back() == ' ') message.pop_back();
+  return message;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -61,10 +73,13 @@ int main(int argc, char** argv) {
         mp::core::write_stderr_line("error: interrupted");
         return 130;
       }
-      mp::core::write_stderr_line(std::string("error: ") + e.what());
+      mp::core::write_stderr_line(one_line(std::string("error: ") + e.what()));
       return e.kind() == mp::Error::Kind::kBadInput ? 2 : 1;
+    } catch (const c10::Error& e) {
+      mp::core::write_stderr_line(one_line(std::string("error: internal: ") + e.what_without_backtrace()));
+      return 1;
     } catch (const std::exception& e) {
-      mp::core::write_stderr_line(std::string("error: internal: ") + e.what());
+      mp::core::write_stderr_line(one_line(std::string("error: internal: ") + e.what()));
       return 1;
     }
   }
