@@ -102,8 +102,6 @@ int run_import(int argc, char** argv) {
        cxxopts::value<std::string>())
       ("sensor-order", "totalcapture: file sensor index for lw,rw,left leg,right leg,head,pelvis "
                        "(default: 2,3,0,1,4,5; compat: no reordering)", cxxopts::value<std::string>())
-      ("pose-list", "totalcapture: the original's AMASS-derived pose list (not implemented; GT pose comes from "
-                    "the pickles)", cxxopts::value<std::string>())
       ("source-fps", "imuposer: the files' native rate, Hz (default: 25, believed, unverified)",
        cxxopts::value<double>())
       ("imu-frame", "imuposer: IMU world frame: auto (consistency check, D11), stored, rotated (default: auto)",
@@ -125,7 +123,7 @@ int run_import(int argc, char** argv) {
   const auto out = result["out"].as<std::string>();
   const auto body_model = result.count("body-model") ? result["body-model"].as<std::string>() : std::string();
   const bool tc = dataset == "totalcapture", imuposer = dataset == "imuposer";
-  for (const char* flag : {"vicon", "sensor-order", "pose-list"}) reject_unless(tc, result, flag, dataset);
+  for (const char* flag : {"vicon", "sensor-order"}) reject_unless(tc, result, flag, dataset);
   for (const char* flag : {"source-fps", "imu-frame"}) reject_unless(imuposer, result, flag, dataset);
 
   data::ImportSummary summary;
@@ -144,7 +142,6 @@ int run_import(int argc, char** argv) {
     o.compat = common.compat;
     if (result.count("vicon")) o.vicon_dir = result["vicon"].as<std::string>();
     if (result.count("sensor-order")) o.sensor_order = parse_sensor_order(result["sensor-order"].as<std::string>());
-    if (result.count("pose-list")) o.pose_list = result["pose-list"].as<std::string>();
     summary = data::import_totalcapture(o);
   } else {
     data::ImuPoserImportOptions o;

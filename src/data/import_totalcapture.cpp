@@ -76,11 +76,6 @@ void TotalCaptureImportOptions::validate() const {
                                        std::to_string(sensor_order[2]) + "," + std::to_string(sensor_order[3]) + "," +
                                        std::to_string(sensor_order[4]) + "," + std::to_string(sensor_order[5]));
   }
-  // D10 (e) and its name-paired alternative: not implemented; the pose comes from the pickles.
-  MP_CHECK_INPUT(pose_list.empty(),
-                 "import totalcapture: --pose-list " + pose_list +
-                     ": the AMASS-derived TotalCapture pose list (the original's GT source, matched by frame "
-                     "count, method.md D10 (e)) is not implemented; the GT pose is taken from the pickles' gt field");
 }
 
 at::Tensor ViconPositions::joint(const std::string& name, const std::string& where) const {

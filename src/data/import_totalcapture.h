@@ -27,7 +27,6 @@ struct TotalCaptureImportOptions {
   // DIP-format order is [left lower leg, right lower leg, left forearm, right forearm, head,
   // pelvis], hence [2, 3, 0, 1, 4, 5]. Compat: [0, 1, 2, 3, 4, 5] (no reordering).
   std::array<int64_t, 6> sensor_order = {2, 3, 0, 1, 4, 5};
-  std::string pose_list;  // the original's AMASS-derived pose list (compat (e)): not implemented
   // D10 (a)–(d), (f) as the original: 60 fps stored, no reordering, bias with s = 900 and thigh
   // vertices, pickles and Vicon folders paired by list position.
   bool compat = false;

@@ -101,20 +101,17 @@ TEST(TotalCaptureSequenceId, ParsesSubjectAndMotion) {
   EXPECT_EQ(totalcapture_sequence_id("notes.pkl").first, 0);
 }
 
-TEST(TotalCaptureImportOptions, RejectsNonPermutationsAndThePoseList) {
+TEST(TotalCaptureImportOptions, RejectsNonPermutations) {
   TotalCaptureImportOptions o;
   o.source_dir = "tc";
   o.out_prefix = "out";
   o.validate();
   o.sensor_order = {0, 1, 2, 3, 4, 4};
-  EXPECT_THROW(o.validate(), Error);
-  o.sensor_order = {2, 3, 0, 1, 4, 5};
-  o.pose_list = "tc_poses.pt";
   try {
     o.validate();
     FAIL();
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("not implemented"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("permutation of 0..5, found 0,1,2,3,4,4"), std::string::npos) << e.what();
   }
 }
 
