@@ -6,6 +6,8 @@
 #include <numeric>
 #include <sstream>
 
+#include "core/json.h"
+
 namespace mp::core {
 namespace {
 std::string number(double v) {
@@ -18,18 +20,6 @@ std::string number(double v) {
     std::snprintf(buffer, sizeof buffer, "%.4f", v);
   }
   return buffer;
-}
-std::string escape(const std::string& s) {
-  std::string out;
-  for (char c : s) {
-    if (c == '"' || c == '\\') out += '\\';
-    if (c == '\n') {
-      out += "\\n";
-      continue;
-    }
-    out += c;
-  }
-  return out;
 }
 }  // namespace
 
@@ -57,14 +47,15 @@ std::string BenchmarkReport::markdown() const {
 }
 
 std::string BenchmarkReport::json() const {
-  std::ostringstream out;
-  out.precision(10);
-  out << "{\"title\": \"" << escape(title) << "\", \"machine\": \"" << escape(machine) << "\"";
+  Json out;
+  out["title"] = title;
+  out["machine"] = machine;
+  // A figure without samples has a NaN mean, written as null.
   for (const auto& f : figures) {
-    out << ", \"" << escape(f.key) << "\": " << f.mean() << ", \"" << escape(f.key) << "_sd\": " << f.sd();
+    out[f.key] = f.mean();
+    out[f.key + "_sd"] = f.sd();
   }
-  out << "}\n";
-  return out.str();
+  return json_text(out) + "\n";
 }
 
 }  // namespace mp::core

@@ -4,10 +4,9 @@
 #include <ATen/ATen.h>
 
 #include <fstream>
-#include <regex>
-#include <sstream>
 
 #include "core/error.h"
+#include "core/json.h"
 #include "io/state_dict.h"
 #include "models/weights.h"
 
@@ -15,27 +14,17 @@ namespace mp::infer {
 
 namespace {
 
-// The sidecar is JSON written by train; only two scalar keys are needed here, so a full JSON
-// parser is not pulled in: a key that is present but not a number / string is an error.
+// The sidecar is JSON written by train; fps and sensor_set are read when present, other keys
+// belong to train. A key that is present but of the wrong type is an error.
 void read_sidecar(const std::string& path, LoadedModel& model) {
-  std::ifstream in(path);
-  if (!in) return;
-  std::stringstream text;
-  text << in.rdbuf();
-  const std::string s = text.str();
-  if (s.find("\"fps\"") != std::string::npos) {
-    std::smatch m;
-    MP_CHECK_INPUT(std::regex_search(s, m, std::regex(R"re("fps"\s*:\s*([-+0-9.eE]+))re")),
-                   path + ": fps: expected a number");
-    model.fps = std::stod(m[1].str());
-    MP_CHECK_INPUT(model.fps > 0, path + ": fps: expected > 0, found " + m[1].str());
+  if (!std::ifstream(path)) return;
+  const auto sidecar = core::read_json_file(path);
+  MP_CHECK_INPUT(sidecar.is_object(), path + ": expected a JSON object, found " + sidecar.type_name());
+  if (sidecar.contains("fps")) {
+    model.fps = core::json_number(sidecar, "fps", path);
+    MP_CHECK_INPUT(model.fps > 0, path + ": fps: expected > 0, found " + std::to_string(model.fps));
   }
-  if (s.find("\"sensor_set\"") != std::string::npos) {
-    std::smatch m;
-    MP_CHECK_INPUT(std::regex_search(s, m, std::regex(R"re("sensor_set"\s*:\s*"([^"]*)")re")),
-                   path + ": sensor_set: expected a string");
-    model.sensor_set = m[1].str();
-  }
+  if (sidecar.contains("sensor_set")) model.sensor_set = core::json_string(sidecar, "sensor_set", path);
 }
 
 }  // namespace
@@ -61,10 +50,10 @@ LoadedModel load_model(const std::string& weights_path, c10::Device device) {
   return model;
 }
 
-LoadedModel random_model() {
+LoadedModel random_model(const models::NetworkHiddenSizes& hidden) {
   LoadedModel model;
   model.path = "random";
-  model.net = models::MobilePoserNet();
+  model.net = models::MobilePoserNet(hidden);
   model.net->eval();
   return model;
 }

@@ -49,6 +49,24 @@ TEST(LoadModel, ReadsSaveWeightsFilesAndTheSidecar) {
   EXPECT_DOUBLE_EQ(load_model(path).fps, 30.0);  // no sidecar: the method's 30 fps
 }
 
+TEST(LoadModel, RejectsASidecarThatIsNotJsonOrHasWrongTypes) {
+  at::manual_seed(3);
+  models::MobilePoserNet saved;
+  const auto path = temp("sidecar_net.pth");
+  models::save_weights(*saved, path);
+  std::ofstream(path + ".json") << "{\"fps\": \"thirty\"}";
+  EXPECT_NE(error_of([&] { load_model(path); }).find(path + ".json: fps: expected a number, found string"),
+            std::string::npos);
+  std::ofstream(path + ".json") << "{\"fps\": 30, \"sensor_set\": 5}";
+  EXPECT_NE(error_of([&] { load_model(path); }).find(path + ".json: sensor_set: expected a string, found number"),
+            std::string::npos);
+  std::ofstream(path + ".json") << "{\"fps\": 30,";
+  EXPECT_NE(error_of([&] { load_model(path); }).find(path + ".json: invalid JSON"), std::string::npos);
+  std::ofstream(path + ".json") << "{\"fps\": -2}";
+  EXPECT_NE(error_of([&] { load_model(path); }).find(path + ".json: fps: expected > 0"), std::string::npos);
+  std::filesystem::remove(path + ".json");
+}
+
 TEST(LoadModel, NamesFileAndKeyOnBadInput) {
   EXPECT_NE(error_of([] { load_model(temp("missing.pth")); }).find(temp("missing.pth")), std::string::npos);
   at::manual_seed(3);

@@ -1,0 +1,72 @@
+// JSON unit: non-finite numbers become null, parse errors name where, typed member access.
+#include "core/json.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <functional>
+#include <limits>
+#include <string>
+
+#include "core/benchmark.h"
+#include "core/error.h"
+
+namespace mp::core {
+namespace {
+
+std::string error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    EXPECT_EQ(e.kind(), Error::Kind::kBadInput);
+    return e.what();
+  }
+  return "";
+}
+
+TEST(JsonText, WritesNonFiniteNumbersAsNullAndKeepsOrder) {
+  Json j;
+  j["b"] = 1.5;
+  j["a"] = std::nan("");
+  j["c"] = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(json_text(j), R"({"b":1.5,"a":null,"c":null})");
+  const auto back = parse_json(json_text(j), "test");
+  EXPECT_TRUE(back["a"].is_null());
+  EXPECT_DOUBLE_EQ(back["b"].get<double>(), 1.5);
+}
+
+TEST(ParseJson, NamesWhereAndWhyOnBadText) {
+  const auto message = error_of([] { parse_json("{\"a\": }", "report.json"); });
+  EXPECT_EQ(message.rfind("report.json: invalid JSON: parse error at line 1, column 7", 0), 0u)
+      << message;
+  EXPECT_NE(error_of([] {
+              read_json_file("/nonexistent/x.json");
+            }).find("/nonexistent/x.json: cannot open"),
+            std::string::npos);
+}
+
+TEST(JsonMembers, CheckPresenceAndType) {
+  const auto j = parse_json(R"({"fps": 30, "name": "lw_rp"})", "model.json");
+  EXPECT_DOUBLE_EQ(json_number(j, "fps", "model.json"), 30.0);
+  EXPECT_EQ(json_string(j, "name", "model.json"), "lw_rp");
+  EXPECT_EQ(error_of([&] { json_number(j, "name", "model.json"); }),
+            "model.json: name: expected a number, found string");
+  EXPECT_EQ(error_of([&] { json_string(j, "seed", "model.json"); }), "model.json: seed: missing");
+}
+
+TEST(BenchmarkReport, JsonParsesWithUnitKeysAndNullForAFigureWithoutSamples) {
+  BenchmarkReport r;
+  r.title = "bench \"x\"";
+  r.machine = "cpu\nline";
+  r.figures.push_back({"offline", "offline_frames_per_s", "frames/s", {100, 110, 120}, ""});
+  r.figures.push_back({"never ran", "missing_ms_median", "ms", {}, ""});
+  const auto j = parse_json(r.json(), "bench");
+  EXPECT_EQ(j["title"], "bench \"x\"");
+  EXPECT_EQ(j["machine"], "cpu\nline");
+  EXPECT_DOUBLE_EQ(j["offline_frames_per_s"].get<double>(), 110.0);
+  EXPECT_DOUBLE_EQ(j["offline_frames_per_s_sd"].get<double>(), 10.0);
+  EXPECT_TRUE(j["missing_ms_median"].is_null());
+}
+
+}  // namespace
+}  // namespace mp::core
