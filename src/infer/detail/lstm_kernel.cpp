@@ -3,13 +3,21 @@
 // variants give the same results up to float rounding.
 #include "infer/detail/lstm_kernel.h"
 
-// GCC 12's AVX-512 headers use _mm256_undefined_pd() and similar inside intrinsics such as
-// _mm512_reduce_add_ps, which -Wuninitialized reports once the intrinsic is inlined here (GCC bug
-// 105593, fixed in GCC 13). The values are never read; the warning is a false positive.
+// GCC 12's AVX-512 intrinsics pass _mm512_undefined_ps() as the unused merge source of their
+// masked builtins (e.g. _mm512_max_ps, the relu epilogue of the products), which
+// -Wmaybe-uninitialized reports once they are inlined here (GCC bug 105593, fixed in GCC 13).
+// Those values are never read; the warning is a false positive.
 #pragma GCC diagnostic ignored "-Wuninitialized"
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 
+// The vector variants exist on x86 only; elsewhere (ARM64: a Mac, a Graviton node) the portable
+// kernels run, which the compiler auto-vectorises for that target.
+#if defined(__x86_64__) || defined(__i386__)
+#define MP_X86_KERNELS 1
 #include <immintrin.h>
+#else
+#define MP_X86_KERNELS 0
+#endif
 
 #include <algorithm>
 #include <atomic>
@@ -47,6 +55,8 @@ void cell_portable(float* gates, float* c, float* h, int64_t hidden, bool zero_s
     h[q] = sigmoid_scalar(gates[3 * hidden + q]) * std::tanh(cn);
   }
 }
+
+#if MP_X86_KERNELS
 
 // ---- AVX2 / FMA ----
 
@@ -309,6 +319,13 @@ bool detect_avx512() {
   return detect_avx2() && __builtin_cpu_supports("avx512f");
 }
 
+#else
+
+bool detect_avx2() { return false; }
+bool detect_avx512() { return false; }
+
+#endif  // MP_X86_KERNELS
+
 KernelLevel supported_level() {
   if (detect_avx512()) return KernelLevel::avx512;
   return detect_avx2() ? KernelLevel::avx2 : KernelLevel::portable;
@@ -347,39 +364,33 @@ PackedMatrix pack_matrix(const float* w, int64_t m, int64_t k, int64_t ldw) {
 void gemm_packed(const float* x, int64_t n, int64_t ldx, const PackedMatrix& w, const float* b,
                  const float* addend, int64_t ld_addend, float* y, int64_t ldy, bool relu) {
   if (n <= 0 || w.rows <= 0) return;
-  if (uses_avx512()) {
-    gemm_packed_avx512(x, n, ldx, w, b, addend, ld_addend, y, ldy, relu);
-  } else if (uses_avx2()) {
-    gemm_packed_avx2(x, n, ldx, w, b, addend, ld_addend, y, ldy, relu);
-  } else {
-    gemm_packed_portable(x, n, ldx, w, b, addend, ld_addend, y, ldy, relu);
-  }
+#if MP_X86_KERNELS
+  if (uses_avx512()) return gemm_packed_avx512(x, n, ldx, w, b, addend, ld_addend, y, ldy, relu);
+  if (uses_avx2()) return gemm_packed_avx2(x, n, ldx, w, b, addend, ld_addend, y, ldy, relu);
+#endif
+  gemm_packed_portable(x, n, ldx, w, b, addend, ld_addend, y, ldy, relu);
 }
 
 void gemv_packed(const PackedMatrix& w, const float* x, const float* b, float* y) {
-  if (uses_avx512()) {
-    gemv_packed_avx512(w, x, b, y);
-  } else if (uses_avx2()) {
-    gemv_packed_avx2(w, x, b, y);
-  } else {
-    gemm_packed_portable(x, 1, w.cols, w, b, nullptr, 0, y, w.rows, false);
-  }
+#if MP_X86_KERNELS
+  if (uses_avx512()) return gemv_packed_avx512(w, x, b, y);
+  if (uses_avx2()) return gemv_packed_avx2(w, x, b, y);
+#endif
+  gemm_packed_portable(x, 1, w.cols, w, b, nullptr, 0, y, w.rows, false);
 }
 
 void lstm_cell(float* gates, float* c, float* h, int64_t hidden) {
-  if (uses_avx2()) {
-    cell_avx2(gates, c, h, hidden, false);
-  } else {
-    cell_portable(gates, c, h, hidden, false);
-  }
+#if MP_X86_KERNELS
+  if (uses_avx2()) return cell_avx2(gates, c, h, hidden, false);
+#endif
+  cell_portable(gates, c, h, hidden, false);
 }
 
 void lstm_cell_from_zero(float* gates, float* c, float* h, int64_t hidden) {
-  if (uses_avx2()) {
-    cell_avx2(gates, c, h, hidden, true);
-  } else {
-    cell_portable(gates, c, h, hidden, true);
-  }
+#if MP_X86_KERNELS
+  if (uses_avx2()) return cell_avx2(gates, c, h, hidden, true);
+#endif
+  cell_portable(gates, c, h, hidden, true);
 }
 
 void lstm_direction(const PackedMatrix& w_hh, int64_t hidden, const float* input_gates,
