@@ -4,6 +4,6 @@
 # demo/ (or $1); a few minutes on a laptop CPU.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-scripts/setup.sh
+BUILD_TARGETS=mobileposer scripts/setup.sh  # the binary only; scripts/test.sh builds the rest
 OUT=${1:-demo}
 build/mobileposer demo --out "$OUT"

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Installs the system packages MobilePoser C++ needs (Debian 12) and builds the project.
 # Idempotent: packages already installed are not fetched again; the build is incremental.
-# Usage: scripts/setup.sh [extra cmake arguments]   (BUILD_DIR=build by default)
+# Usage: scripts/setup.sh [extra cmake arguments]   (BUILD_DIR=build, BUILD_TARGETS=all by default)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -28,6 +28,9 @@ if [ ${#missing[@]} -gt 0 ]; then
 fi
 
 BUILD_DIR=${BUILD_DIR:-build}
+# BUILD_TARGETS: what to build (default: everything, tests and benchmarks included). The demo
+# builds only the binary; the test script builds the rest into the same folder, reusing it.
+read -r -a targets <<<"${BUILD_TARGETS:-all}"
 cmake -S . -B "$BUILD_DIR" -G Ninja -DCMAKE_BUILD_TYPE=Release "$@" >/dev/null
-cmake --build "$BUILD_DIR" -j"$(nproc)"
-echo "setup: built $BUILD_DIR/mobileposer"
+cmake --build "$BUILD_DIR" -j"$(nproc)" --target "${targets[@]}"
+echo "setup: built ${targets[*]} in $BUILD_DIR"

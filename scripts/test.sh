@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Installs what is missing, builds with warnings as errors, and runs the whole test suite.
-# Usage: scripts/test.sh   (BUILD_DIR=build by default)
+# Installs what is missing, builds everything and runs the whole test suite.
+# Usage: scripts/test.sh   (BUILD_DIR=build by default; MP_WERROR=ON, as CI sets it, makes
+# warnings errors; without it the build shares its objects with scripts/demo.sh's)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export BUILD_DIR=${BUILD_DIR:-build}
@@ -29,6 +30,6 @@ if command -v npm >/dev/null 2>&1; then
   (cd web && ONNXRUNTIME_NODE_INSTALL=skip npm ci --ignore-scripts --no-audit --no-fund --loglevel=error >/dev/null) ||
     echo "test: npm ci in web/ failed; ONNX Runtime and browser tests will be skipped"
 fi
-scripts/setup.sh -DMP_WERROR=ON
+scripts/setup.sh -DMP_WERROR="${MP_WERROR:-OFF}"
 cd "$BUILD_DIR"
 ctest -j"$(nproc)" --output-on-failure --timeout 600
