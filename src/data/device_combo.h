@@ -23,7 +23,7 @@ const std::vector<DeviceCombo>& default_combos();
 // size, then slot ids.
 std::vector<DeviceCombo> up_to_three_device_combos();
 // IMUPoser's 24 location combos (its amass_combos without "global", in its order): every set of
-// 1 to 3 devices except lp_rp_h. The "24 plausible location combos".
+// 1 to 3 devices except lp_rp_h (IMUPoser's "24 plausible location combos").
 std::vector<DeviceCombo> plausible_combos();
 // "lw_rp" -> slots {0, 3}; kBadInput for unknown slot names or repeats.
 DeviceCombo parse_combo(const std::string& name);

@@ -1,6 +1,6 @@
 // `mobileposer bench infer`: offline throughput and streaming per-frame latency (window mode and
 // low-latency mode) for 1 and 2 threads, on a randomly initialised network (timing does not
-// depend on the weights). Targets (issue 4): offline >= 3,000 frames/s, window mode <= 16.7 ms
+// depend on the weights). Targets: offline >= 3,000 frames/s, window mode <= 16.7 ms
 // per frame with 2 threads, low latency <= 3 ms per frame; the original's online call takes about
 // 52 ms median (73 ms p99) on one core of the development machine.
 #pragma once

@@ -23,7 +23,7 @@ core::BenchmarkReport benchmark_physics(const PhysicsBenchmarkOptions& options) 
   motion_options.kind = SyntheticMotionKind::kStepping;
   motion_options.frames = options.frames;
   const auto motion = synthetic_motion(optimizer.model(), motion_options);
-  core::BenchmarkFigure median{"optimizer step, median frame", "step_ms_median", "ms", {}, "<= 0.5 (issue 5)"};
+  core::BenchmarkFigure median{"optimizer step, median frame", "step_ms_median", "ms", {}, "<= 0.5"};
   core::BenchmarkFigure p99{"optimizer step, p99 frame", "step_ms_p99", "ms", {}, ""};
   core::BenchmarkFigure rate{"frames per second", "frames_per_s", "frames/s", {}, ""};
   for (int rep = 0; rep <= options.repetitions; ++rep) {

@@ -1,5 +1,5 @@
 // `mobileposer bench physics`: per-frame optimizer time (median, p99) on a generated stepping
-// motion with noisy inputs, one thread. Target: ≤ 0.5 ms median (issue 5).
+// motion with noisy inputs, one thread. Target: ≤ 0.5 ms median.
 #pragma once
 
 #include "core/benchmark.h"

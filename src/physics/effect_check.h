@@ -1,5 +1,5 @@
 // Effect of the physics refinement on a motion: jitter and foot-floor penetration before and after,
-// and how much the pose changes (issue "effect check"; the PIP paper reports about −30% jitter for
+// and how much the pose changes (the PIP paper reports about −30% jitter for
 // a small pose-error change). Metrics are computed by FK on the character model itself.
 #pragma once
 

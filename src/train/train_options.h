@@ -42,7 +42,7 @@ struct ModuleTrainOptions {
   double lr = 1e-3;          // step size; > 0 (§6.5: 1e-3, fine-tuning 5e-5); no schedule
   OptimizerKind optimizer = OptimizerKind::kAdam;  // Joints: AdamW (§6.1), others Adam
   double weight_decay = 0;  // Adam: L2 added to the gradient; AdamW: decoupled; >= 0
-  // Max global L2 norm of the gradient, 0 = off. The issue asks for 1.0 as the paper reportedly
+  // Max global L2 norm of the gradient, 0 = off. 1.0 as the paper reportedly
   // says; the original code does not clip (§6.5), so compat forces 0.
   double grad_clip_norm = 1.0;
   int64_t keep_best = 3;  // best-k checkpoints kept by validation loss; >= 1 (§6.7)

@@ -1,4 +1,4 @@
-// Effect check (issue "effect check"): on generated motions with noise on the network outputs the
+// Effect check: on generated motions with noise on the network outputs the
 // refinement lowers jitter and does not raise foot-floor penetration; golden values of the metrics.
 #include "physics/effect_check.h"
 
