@@ -1,4 +1,5 @@
 // `mobileposer bench <what>`: performance figures as a table (or --json).
+#include <cstdlib>
 #include <iostream>
 
 #include "cli/commands.h"
@@ -24,6 +25,8 @@ int run_bench(int argc, char** argv) {
       ("module", "train: modules to time (all, poser, joints, foot_contact, velocity)", cxxopts::value<std::vector<std::string>>()->default_value("all"))
       ("reference", "train: also time the original's PackedSequence LSTM path once in PyTorch (minutes on CPU)")
       ("device", "train: cpu, cuda or cuda:N (default: cuda when available)", cxxopts::value<std::string>()->default_value("auto"))
+      ("nproc", "train: data-parallel step with these process counts, e.g. 1,2 (global batch "
+                "--batch-size split over them; default: off)", cxxopts::value<std::vector<int>>())
       ("duration-scale", "synth: scale of the generated motion library", cxxopts::value<double>()->default_value("1"));
   options.parse_positional({"what"});
   options.positional_help("WHAT");
@@ -51,7 +54,19 @@ int run_bench(int argc, char** argv) {
     opts.device = result["device"].as<std::string>();
     opts.modules = result["module"].as<std::vector<std::string>>();
     if (result.count("reference")) opts.reference_script = source_file("bench/reference/original_lstm_step.py");
-    report = train::benchmark_train(opts);
+    if (result.count("nproc")) {
+      train::DistributedOptions dist;
+      dist.apply_environment();
+      const char* result_path = std::getenv("MP_BENCH_RESULT");
+      if (dist.worker && result_path) {  // one of the processes started below
+        train::run_train_benchmark_worker(opts, dist, result_path);
+        return 0;
+      }
+      report = train::benchmark_train_distributed(opts, result["nproc"].as<std::vector<int>>(),
+                                                  std::vector<std::string>(argv, argv + argc));
+    } else {
+      report = train::benchmark_train(opts);
+    }
   } else if (what == "infer") {
     infer::InferBenchmarkOptions opts;
     opts.repetitions = result["repetitions"].as<int>();

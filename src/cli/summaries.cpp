@@ -86,6 +86,7 @@ void print_train_summary(const train::TrainSummary& summary, std::ostream& out) 
   out << "train: " << summary.sequences << " sequences, " << summary.frames << " frames, "
       << summary.train_windows << " training / " << summary.val_windows
       << " validation windows, device " << summary.device << ", "
+      << (summary.world_size > 1 ? std::to_string(summary.world_size) + " processes, " : "")
       << core::format_duration(summary.seconds) << "\n\n"
       << table.markdown() << "\n";
   for (const auto& m : summary.modules) {

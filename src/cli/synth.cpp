@@ -5,6 +5,7 @@
 #include "cli/commands.h"
 #include "cli/common.h"
 #include "cli/summaries.h"
+#include "core/error.h"
 #include "data/synthesize_dataset.h"
 
 namespace mp::cli {
@@ -22,7 +23,10 @@ int run_synth(int argc, char** argv) {
       ("sensors", "sensor set: mobileposer (thigh pockets) or transpose (lower legs)",
        cxxopts::value<std::string>()->default_value("mobileposer"))
       ("jobs", "files processed in parallel (0 = one per core)", cxxopts::value<int>()->default_value("0"))
-      ("resume", "continue an interrupted run; files already in the output are skipped");
+      ("resume", "continue an interrupted run; files already in the output are skipped")
+      ("shard", "I/N: only part I (0-based) of N contiguous parts of the sorted file list, so N machines "
+                "share the job; train --data reads the parts as one (default: 0/1, all files)",
+       cxxopts::value<std::string>());
   cxxopts::ParseResult result;
   if (!parse(options, argc, argv, "mobileposer synth --amass ~/AMASS --body-model smpl_male.npz --out train.h5",
              result)) {
@@ -37,6 +41,16 @@ int run_synth(int argc, char** argv) {
   if (result.count("sensors")) opts.sensors = result["sensors"].as<std::string>();
   if (result.count("jobs")) opts.jobs = result["jobs"].as<int>();
   if (result.count("resume")) opts.resume = true;
+  if (result.count("shard")) {
+    const auto text = result["shard"].as<std::string>();
+    const auto slash = text.find('/');
+    const bool digits = slash != std::string::npos && slash > 0 && slash + 1 < text.size() &&
+                        text.find_first_not_of("0123456789/") == std::string::npos &&
+                        text.find('/', slash + 1) == std::string::npos && text.size() <= 12;
+    if (!digits) throw Error::bad_input("synth: --shard " + text + ": expected I/N, e.g. 0/4");
+    opts.shard_index = std::stoi(text.substr(0, slash));
+    opts.shard_count = std::stoi(text.substr(slash + 1));
+  }
   if (common.compat) opts.compat = true;
   if (opts.jobs == 0) opts.jobs = common.threads;
   const auto summary = data::synthesize_dataset(opts);

@@ -6,6 +6,8 @@
 #include "cli/commands.h"
 #include "cli/common.h"
 #include "cli/summaries.h"
+#include "core/runtime.h"
+#include "train/distributed.h"
 #include "train/train_options.h"
 #include "train/trainer.h"
 
@@ -32,12 +34,28 @@ int run_train(int argc, char** argv) {
       ("device", "cpu, cuda or cuda:N (default: train.device, auto = cuda when available)",
        cxxopts::value<std::string>())
       ("body-model", "SMPL-layout .npz for the Poser's FK loss (default: the built-in body)",
-       cxxopts::value<std::string>());
+       cxxopts::value<std::string>())
+      ("nproc", "worker processes on this machine, data-parallel; train.<module>.batch_size is "
+                "per process (default: 1)", cxxopts::value<int>())
+      ("nnodes", "machines taking part, each running this command (default: 1)",
+       cxxopts::value<int>())
+      ("node-rank", "this machine, 0 .. nnodes-1; node 0 hosts the rendezvous store (default: 0)",
+       cxxopts::value<int>())
+      ("master", "ADDR:PORT of node 0's rendezvous store (default: 127.0.0.1 and a free port; "
+                 "required with --nnodes > 1). Workers started by another launcher read RANK, "
+                 "WORLD_SIZE, LOCAL_RANK, LOCAL_WORLD_SIZE, MASTER_ADDR, MASTER_PORT instead",
+       cxxopts::value<std::string>())
+      ("backend", "gloo (CPU); nccl needs a CUDA build of LibTorch (default: gloo)",
+       cxxopts::value<std::string>())
+      ("timeout", "seconds to wait for the other processes to join and at each exchange before "
+                  "stopping with an error (default: 300)", cxxopts::value<double>())
+      ("bucket-mb", "MiB of gradients per all-reduce message (default: 4)",
+       cxxopts::value<double>());
   // clang-format on
   cxxopts::ParseResult result;
   if (!parse(options, argc, argv,
              "mobileposer train --config configs/base.toml --data train.h5 --module all --out "
-             "runs/base",
+             "runs/base --nproc 2",
              result)) {
     return 0;
   }
@@ -54,9 +72,25 @@ int run_train(int argc, char** argv) {
   if (result.count("body-model")) opts.body_model = result["body-model"].as<std::string>();
   if (result.count("seed")) opts.seed = common.seed;
   if (common.compat) opts.compat = true;
+  auto& dist = opts.distributed;
+  dist.apply_environment();
+  if (result.count("nproc")) dist.nproc = result["nproc"].as<int>();
+  if (result.count("nnodes")) dist.nnodes = result["nnodes"].as<int>();
+  if (result.count("node-rank")) dist.node_rank = result["node-rank"].as<int>();
+  if (result.count("master") && !dist.worker) dist.set_master(result["master"].as<std::string>());
+  if (result.count("backend")) dist.backend = result["backend"].as<std::string>();
+  if (result.count("timeout")) dist.timeout_s = result["timeout"].as<double>();
+  if (result.count("bucket-mb")) dist.bucket_mb = result["bucket-mb"].as<double>();
   opts.validate();
+  if (!dist.worker && dist.launch_size() > 1) {
+    // This process only starts the workers (each runs this same command line) and waits.
+    return train::launch_workers(dist, std::vector<std::string>(argv, argv + argc));
+  }
+  if (dist.worker && !result.count("threads")) {
+    core::configure_threads(train::default_worker_threads(dist));
+  }
   const auto summary = train::train(opts);
-  print_train_summary(summary, std::cout);
+  if (summary.rank == 0) print_train_summary(summary, std::cout);
   return 0;
 }
 

@@ -38,6 +38,15 @@ void SynthOptions::validate() const {
                  "synth.compression_level = " + std::to_string(compression_level) + ": must be in 0..9");
   MP_CHECK_INPUT(!patterns.empty(), "synth.patterns: must not be empty");
   sensor_set(sensors);
+  MP_CHECK_INPUT(shard_count >= 1 && shard_index >= 0 && shard_index < shard_count,
+                 "synth: --shard " + std::to_string(shard_index) + "/" + std::to_string(shard_count) +
+                     ": expected I/N with 0 <= I < N");
+}
+
+std::vector<std::string> shard_files(const std::vector<std::string>& files, int index, int count) {
+  const auto n = static_cast<int64_t>(files.size());
+  const int64_t begin = n * index / count, end = n * (index + 1) / count;
+  return {files.begin() + begin, files.begin() + end};
 }
 
 SynthOptions SynthOptions::from_config(const core::Config& config) {
@@ -159,6 +168,15 @@ SynthSummary synthesize_dataset(const SynthOptions& options) {
   if (summary.excluded > 0) {
     core::log_info("synth: left out " + std::to_string(summary.excluded) +
                    " files of excluded sub-datasets (test sets; use --compat or synth.exclude = [] to include)");
+  }
+  if (options.shard_count > 1) {
+    const auto all = files.size();
+    files = shard_files(files, options.shard_index, options.shard_count);
+    core::log_info("synth: part " + std::to_string(options.shard_index) + "/" + std::to_string(options.shard_count) +
+                   ": " + std::to_string(files.size()) + " of " + std::to_string(all) + " files");
+    MP_CHECK_INPUT(!files.empty(), options.amass_dir + ": --shard " + std::to_string(options.shard_index) + "/" +
+                                       std::to_string(options.shard_count) + ": this part has no files (only " +
+                                       std::to_string(all) + " in all)");
   }
   if (files.empty()) {
     std::string patterns;

@@ -27,6 +27,10 @@ struct SynthOptions {
   std::vector<std::string> exclude = {"TotalCapture"};
   std::vector<std::string> patterns = {"_poses.npz", "_stageii.npz"};  // file name endings
   int compression_level = 1;  // HDF5 deflate level 0..9
+  // Part shard_index of shard_count (synth --shard I/N): the sorted file list (after exclusion)
+  // cut into N contiguous runs of ⌊F/N⌋ or ⌈F/N⌉ files, so parts 0..N-1 read in order equal the
+  // whole run. 0 <= shard_index < shard_count.
+  int shard_index = 0, shard_count = 1;
 
   void validate() const;
   // Reads section [synth] (keys = field names); unknown keys are errors.
@@ -48,6 +52,9 @@ struct SynthSummary {
 // Runs the job; kBadInput if the folder has no matching files or nothing usable was found (then
 // no output is written). Bad files are skipped with a warning and counted.
 SynthSummary synthesize_dataset(const SynthOptions& options);
+
+// Files [⌊I·F/N⌋, ⌊(I+1)·F/N⌋) of `files`: part I of N contiguous, disjoint parts.
+std::vector<std::string> shard_files(const std::vector<std::string>& files, int index, int count);
 
 // Matching files under `root`, sorted, as paths relative to root.
 std::vector<std::string> find_motion_files(const std::string& root, const std::vector<std::string>& patterns);

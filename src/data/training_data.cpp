@@ -4,7 +4,9 @@
 #include <ATen/ATen.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
+#include <filesystem>
 #include <numeric>
 #include <random>
 
@@ -24,6 +26,54 @@ void TrainingDataOptions::validate() const {
   MP_CHECK_INPUT(val_fraction >= 0 && val_fraction <= 0.5,
                  "data.val_fraction = " + std::to_string(val_fraction) + ": must be in [0, 0.5]");
   combos_from_names(combos);
+}
+
+namespace {
+
+// a < b with digit runs compared by value.
+bool natural_less(const std::string& a, const std::string& b) {
+  size_t i = 0, j = 0;
+  while (i < a.size() && j < b.size()) {
+    if (std::isdigit(static_cast<unsigned char>(a[i])) && std::isdigit(static_cast<unsigned char>(b[j]))) {
+      size_t ie = i, je = j;
+      while (ie < a.size() && std::isdigit(static_cast<unsigned char>(a[ie]))) ++ie;
+      while (je < b.size() && std::isdigit(static_cast<unsigned char>(b[je]))) ++je;
+      std::string x = a.substr(i, ie - i), y = b.substr(j, je - j);
+      x.erase(0, std::min(x.find_first_not_of('0'), x.size() - 1));
+      y.erase(0, std::min(y.find_first_not_of('0'), y.size() - 1));
+      if (x.size() != y.size()) return x.size() < y.size();
+      if (x != y) return x < y;
+      i = ie;
+      j = je;
+    } else {
+      if (a[i] != b[j]) return a[i] < b[j];
+      ++i;
+      ++j;
+    }
+  }
+  return a.size() - i < b.size() - j || (a.size() - i == b.size() - j && a < b);
+}
+
+}  // namespace
+
+std::vector<std::string> expand_dataset_paths(const std::vector<std::string>& paths) {
+  namespace fs = std::filesystem;
+  std::vector<std::string> out;
+  for (const auto& path : paths) {
+    std::error_code ec;
+    if (!fs::is_directory(path, ec)) {
+      out.push_back(path);
+      continue;
+    }
+    std::vector<std::string> files;
+    for (const auto& entry : fs::directory_iterator(path, ec)) {
+      if (entry.is_regular_file(ec) && entry.path().extension() == ".h5") files.push_back(entry.path().string());
+    }
+    MP_CHECK_INPUT(!files.empty(), path + ": a folder without dataset files (*.h5)");
+    std::sort(files.begin(), files.end(), natural_less);
+    out.insert(out.end(), files.begin(), files.end());
+  }
+  return out;
 }
 
 at::Tensor velocity_targets(const at::Tensor& joints, const at::Tensor& tran, double fps, double vel_scale) {
@@ -156,19 +206,29 @@ Batch TrainingData::make_batch(const std::vector<WindowItem>& items) const {
   return batch;
 }
 
-BatchLoader::BatchLoader(const TrainingData& data, std::vector<WindowItem> items, int64_t batch_size, bool shuffle,
-                         bool drop_last, uint64_t seed)
-    : data_(data) {
+std::vector<std::vector<WindowItem>> batch_groups(std::vector<WindowItem> items, int64_t batch_size,
+                                                  bool shuffle, bool drop_last, uint64_t seed) {
   MP_CHECK_INPUT(batch_size > 0, "batch_size must be > 0");
   if (shuffle) {
     std::mt19937_64 rng(seed);
     std::shuffle(items.begin(), items.end(), rng);
   }
+  std::vector<std::vector<WindowItem>> groups;
   for (size_t i = 0; i < items.size(); i += static_cast<size_t>(batch_size)) {
     const size_t end = std::min(items.size(), i + static_cast<size_t>(batch_size));
     if (drop_last && end - i < static_cast<size_t>(batch_size)) break;
-    groups_.emplace_back(items.begin() + static_cast<std::ptrdiff_t>(i), items.begin() + static_cast<std::ptrdiff_t>(end));
+    groups.emplace_back(items.begin() + static_cast<std::ptrdiff_t>(i), items.begin() + static_cast<std::ptrdiff_t>(end));
   }
+  return groups;
+}
+
+BatchLoader::BatchLoader(const TrainingData& data, std::vector<WindowItem> items, int64_t batch_size, bool shuffle,
+                         bool drop_last, uint64_t seed)
+    : BatchLoader(data, batch_groups(std::move(items), batch_size, shuffle, drop_last, seed)) {}
+
+BatchLoader::BatchLoader(const TrainingData& data, std::vector<std::vector<WindowItem>> groups)
+    : data_(data), groups_(std::move(groups)) {
+  for (const auto& group : groups_) MP_CHECK(!group.empty(), "empty batch group");
   thread_ = std::thread([this] { produce(); });
 }
 

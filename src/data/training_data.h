@@ -52,6 +52,12 @@ struct Batch {
   int64_t size() const { return lengths.defined() ? lengths.size(0) : 0; }
 };
 
+// --data as given: files stay, a folder becomes its *.h5 files (not recursive) in natural order
+// (digit runs compare as numbers: part-2.h5 before part-10.h5), so the shards of
+// `synth --shard I/N` written as part-<I>.h5 read back in synthesis order. kBadInput for a
+// missing path or a folder without .h5 files.
+std::vector<std::string> expand_dataset_paths(const std::vector<std::string>& paths);
+
 class TrainingData {
  public:
   // Reads every sequence of every file (kBadInput naming the file if fields are missing).
@@ -97,12 +103,19 @@ at::Tensor velocity_targets(const at::Tensor& joints, const at::Tensor& tran, do
 // mask [N,5] bool (slots outside it become zeros, the whole 3×3 included).
 at::Tensor imu_input(const at::Tensor& acc, const at::Tensor& ori, const at::Tensor& slot_mask);
 
+// The batches of one epoch: `items` shuffled with mt19937_64(seed) when `shuffle`, cut into
+// groups of batch_size in that order; the last, smaller one is dropped when `drop_last`.
+std::vector<std::vector<WindowItem>> batch_groups(std::vector<WindowItem> items, int64_t batch_size,
+                                                  bool shuffle, bool drop_last, uint64_t seed);
+
 // Iterates batches of `items` in a seeded order, built on a background thread so the trainer
 // never waits on data (queue depth 2).
 class BatchLoader {
  public:
   BatchLoader(const TrainingData& data, std::vector<WindowItem> items, int64_t batch_size, bool shuffle,
               bool drop_last, uint64_t seed);
+  // The given batches in order (each non-empty), e.g. one rank's share of batch_groups().
+  BatchLoader(const TrainingData& data, std::vector<std::vector<WindowItem>> groups);
   ~BatchLoader();
   BatchLoader(const BatchLoader&) = delete;
   BatchLoader& operator=(const BatchLoader&) = delete;

@@ -4,13 +4,16 @@
 #include <torch/torch.h>
 #include <unistd.h>
 
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <map>
 #include <memory>
+#include <sstream>
 
 #include "body/body_model.h"
 #include "body/forward_kinematics.h"
@@ -22,6 +25,7 @@
 #include "models/mobileposer_net.h"
 #include "models/weights.h"
 #include "train/detail/module_step.h"
+#include "train/distributed.h"
 #include "train/train_options.h"
 
 namespace mp::train {
@@ -51,6 +55,54 @@ c10::Device bench_device(const std::string& name) {
   }
   return c10::Device(name);
 }
+
+// Two sequences × 12 combos × m windows of exactly `frames` frames, repeated to `count` items:
+// every batch is full and has equal lengths (the Rnn fast path, as real 125-frame windows are
+// except the last).
+struct BenchData {
+  BenchData(const std::string& path, const data::TrainingDataOptions& options)
+      : data({path}, options) {}
+  data::TrainingData data;
+  std::vector<data::WindowItem> items;
+};
+std::unique_ptr<BenchData> bench_dataset(const TrainBenchmarkOptions& options,
+                                         const std::string& dir, int64_t count) {
+  const int64_t combos = 12;
+  const int64_t windows = (options.batch_size + 2 * combos - 1) / (2 * combos);
+  write_synthetic_training_dataset(dir + "/bench.h5", 2, windows * options.frames, options.seed);
+  data::TrainingDataOptions data_options;
+  data_options.window = options.frames;
+  data_options.val_fraction = 0;
+  auto out = std::make_unique<BenchData>(dir + "/bench.h5", data_options);
+  while (static_cast<int64_t>(out->items.size()) < count) {
+    out->items.insert(out->items.end(), out->data.train_items().begin(),
+                      out->data.train_items().end());
+  }
+  return out;
+}
+
+std::unique_ptr<torch::optim::Optimizer> bench_optimizer(torch::nn::Module& module,
+                                                         const ModuleTrainOptions& defaults) {
+  if (defaults.optimizer == OptimizerKind::kAdamW) {
+    return std::make_unique<torch::optim::AdamW>(
+        module.parameters(),
+        torch::optim::AdamWOptions(defaults.lr).weight_decay(defaults.weight_decay));
+  }
+  return std::make_unique<torch::optim::Adam>(module.parameters(),
+                                              torch::optim::AdamOptions(defaults.lr));
+}
+
+struct TempDir {
+  std::string dir;
+  explicit TempDir(const std::string& name)
+      : dir((fs::temp_directory_path() / (name + std::to_string(::getpid()))).string()) {
+    fs::create_directories(dir);
+  }
+  ~TempDir() {
+    std::error_code ec;
+    fs::remove_all(dir, ec);
+  }
+};
 
 }  // namespace
 
@@ -109,32 +161,10 @@ core::BenchmarkReport benchmark_train(const TrainBenchmarkOptions& options) {
   core::keep_freed_memory();
   const core::TrainingThreads training_threads;
   const auto modules = parse_modules(options.modules);
-  const std::string dir =
-      (fs::temp_directory_path() / ("mobileposer-bench-train-" + std::to_string(::getpid())))
-          .string();
-  fs::create_directories(dir);
-  struct Cleanup {
-    std::string dir;
-    ~Cleanup() {
-      std::error_code ec;
-      fs::remove_all(dir, ec);
-    }
-  } cleanup{dir};
-
-  // Two sequences × 12 combos × m windows of exactly `frames` frames: every batch is full and
-  // has equal lengths (the Rnn fast path, as real 125-frame windows are except the last).
-  const int64_t combos = 12;
-  const int64_t windows = (options.batch_size + 2 * combos - 1) / (2 * combos);
-  write_synthetic_training_dataset(dir + "/bench.h5", 2, windows * options.frames, options.seed);
-  data::TrainingDataOptions data_options;
-  data_options.window = options.frames;
-  data_options.val_fraction = 0;
-  const data::TrainingData data({dir + "/bench.h5"}, data_options);
-  std::vector<data::WindowItem> items;
-  while (static_cast<int64_t>(items.size()) < options.batch_size * (options.repetitions + 1)) {
-    items.insert(items.end(), data.train_items().begin(), data.train_items().end());
-  }
-
+  const TempDir temp("mobileposer-bench-train-");
+  const std::string& dir = temp.dir;
+  const auto data = bench_dataset(options, dir, options.batch_size * (options.repetitions + 1));
+  const auto& items = data->items;
   torch::manual_seed(options.seed);
   models::MobilePoserNet net;
   net->to(device);
@@ -153,18 +183,10 @@ core::BenchmarkReport benchmark_train(const TrainBenchmarkOptions& options) {
     settings.noise_std = defaults.noise_std;
     auto& module = detail::module_of(*net, m);
     module.train();
-    std::unique_ptr<torch::optim::Optimizer> optimizer;
-    if (defaults.optimizer == OptimizerKind::kAdamW) {
-      optimizer = std::make_unique<torch::optim::AdamW>(
-          module.parameters(),
-          torch::optim::AdamWOptions(defaults.lr).weight_decay(defaults.weight_decay));
-    } else {
-      optimizer = std::make_unique<torch::optim::Adam>(module.parameters(),
-                                                       torch::optim::AdamOptions(defaults.lr));
-    }
+    auto optimizer = bench_optimizer(module, defaults);
     // The trainer's step: prefetched batch, copy to the device, forward, loss, backward,
     // clipping, optimizer step.
-    data::BatchLoader loader(data, items, options.batch_size, /*shuffle=*/true, /*drop_last=*/true,
+    data::BatchLoader loader(data->data, items, options.batch_size, /*shuffle=*/true, /*drop_last=*/true,
                              options.seed);
     core::BenchmarkFigure figure{std::string(module_name(m)) + " training step, " + shape,
                                  std::string(module_name(m)) + "_samples_per_s",
@@ -269,6 +291,153 @@ core::BenchmarkReport benchmark_train(const TrainBenchmarkOptions& options) {
       std::to_string(options.repetitions) +
       " timed steps per module; each step = prefetched batch, forward, loss, backward, gradient "
       "clipping (norm 1), Adam/AdamW step; " + reference_note;
+  return report;
+}
+
+void run_train_benchmark_worker(const TrainBenchmarkOptions& options,
+                                const DistributedOptions& distributed,
+                                const std::string& result_path) {
+  options.validate();
+  core::keep_freed_memory();
+  const core::TrainingThreads training_threads;
+  ProcessGroup group(distributed);
+  const int rank = group.rank(), world = group.size();
+  const TempDir temp("mobileposer-bench-train-rank" + std::to_string(rank) + "-");
+  const auto data = bench_dataset(options, temp.dir, options.batch_size * (options.repetitions + 1));
+  torch::manual_seed(options.seed);
+  models::MobilePoserNet net;
+  const auto rest = body::rest_shape(*body::BodyModel::builtin(), at::Tensor()).joints;
+  std::ostringstream out;
+  for (const auto m : parse_modules(options.modules)) {
+    const auto defaults = default_module_options(m);
+    detail::StepSettings settings;
+    settings.module = m;
+    settings.rest_joints = rest;
+    settings.noise_std = defaults.noise_std;
+    auto& module = detail::module_of(*net, m);
+    module.train();
+    auto optimizer = bench_optimizer(module, defaults);
+    GradientReducer reducer(group, module.parameters(), distributed.bucket_mb);
+    // The trainer's split: each global batch of batch_size windows cut into the ranks' slices.
+    std::vector<std::vector<data::WindowItem>> local;
+    for (const auto& global : data::batch_groups(data->items, options.batch_size, true, true,
+                                                 options.seed)) {
+      local.push_back(rank_slice(global, rank, world));
+    }
+    local.resize(static_cast<size_t>(options.repetitions) + 1);
+    data::BatchLoader loader(data->data, local);
+    for (int rep = 0; rep <= options.repetitions; ++rep) {
+      group.barrier("the step start");  // all ranks start the timed step together
+      const auto start = Clock::now();
+      const auto batch = *loader.next();
+      optimizer->zero_grad();
+      reducer.begin_step();
+      const auto loss = detail::module_loss(*net, settings, batch, /*add_noise=*/true);
+      (loss.total * (static_cast<double>(batch.size()) / static_cast<double>(options.batch_size)))
+          .backward();
+      reducer.finish_step();
+      torch::nn::utils::clip_grad_norm_(module.parameters(), defaults.grad_clip_norm);
+      optimizer->step();
+      const double ms = elapsed_ms(start);
+      if (rep > 0) {
+        out << module_name(m) << " " << ms << " " << reducer.last_wait_s() * 1000 << " "
+            << reducer.num_buckets() << "\n";
+      }
+    }
+  }
+  // The whole net's gradient as one blocking all-reduce: the communication volume of a step
+  // when nothing overlaps.
+  int64_t parameters = 0;
+  for (const auto& p : net->parameters()) parameters += p.numel();
+  std::vector<at::Tensor> flat{torch::zeros({parameters})};
+  for (int rep = 0; rep <= options.repetitions; ++rep) {
+    group.barrier("the all-reduce start");
+    const auto start = Clock::now();
+    group.all_reduce_sum(flat, "the all-reduce benchmark");
+    const double ms = elapsed_ms(start);
+    if (rep > 0) out << "allreduce " << ms << " " << parameters << "\n";
+  }
+  group.barrier("the end of the benchmark");
+  if (rank == 0) {
+    std::ofstream file(result_path);
+    file << out.str();
+  }
+}
+
+core::BenchmarkReport benchmark_train_distributed(const TrainBenchmarkOptions& options,
+                                                  const std::vector<int>& nprocs,
+                                                  const std::vector<std::string>& arguments) {
+  options.validate();
+  MP_CHECK_INPUT(!nprocs.empty(), "bench: --nproc: no process count given");
+  for (const int n : nprocs) {
+    MP_CHECK_INPUT(n >= 1 && options.batch_size >= n,
+                   "bench: --nproc " + std::to_string(n) + ": must be in [1, --batch-size]");
+  }
+  const TempDir temp("mobileposer-bench-nproc-");
+  core::BenchmarkReport report;
+  report.title = "bench train --nproc";
+  const std::string shape =
+      std::to_string(options.batch_size) + "×" + std::to_string(options.frames);
+  int64_t parameters = 0;
+  for (const int n : nprocs) {
+    const std::string result = temp.dir + "/result-" + std::to_string(n) + ".txt";
+    DistributedOptions launch;
+    launch.nproc = n;
+    const int threads = std::max(1, core::configured_threads() / n);
+    std::vector<std::string> args = arguments;
+    args.push_back("--threads");
+    args.push_back(std::to_string(threads));
+    const int code = launch_workers(launch, args, {"MP_BENCH_RESULT=" + result});
+    MP_CHECK(code == 0, "bench: the workers of --nproc " + std::to_string(n) + " failed (exit " +
+                            std::to_string(code) + ")");
+    std::map<std::string, std::array<core::BenchmarkFigure, 3>> rows;
+    std::vector<std::string> order;
+    core::BenchmarkFigure allreduce;
+    std::ifstream in(result);
+    for (std::string line; std::getline(in, line);) {
+      std::istringstream fields(line);
+      std::string name;
+      double a = 0, b = 0;
+      fields >> name >> a >> b;
+      const std::string tag = std::to_string(n) + " proc × " + std::to_string(threads) + " thr";
+      const std::string key = "nproc" + std::to_string(n) + "_";
+      if (name == "allreduce") {
+        parameters = static_cast<int64_t>(b);
+        allreduce.name = tag + ": all-reduce of the whole net's gradient (" +
+                         std::to_string(parameters) + " float32, blocking)";
+        allreduce.key = key + "allreduce_ms";
+        allreduce.unit = "ms";
+        allreduce.samples.push_back(a);
+        continue;
+      }
+      if (!rows.count(name)) {
+        order.push_back(name);
+        auto& r = rows[name];
+        r[0] = {tag + ": " + name + " step, " + shape + " global", key + name + "_samples_per_s",
+                "samples/s", {}, ""};
+        r[1] = {tag + ": " + name + " all-reduce wait after backward", key + name +
+                "_allreduce_wait_ms", "ms", {}, ""};
+        r[2] = {tag + ": " + name + " all-reduce wait share of the step", key + name +
+                "_allreduce_share_percent", "%", {}, ""};
+      }
+      auto& r = rows[name];
+      r[0].samples.push_back(static_cast<double>(options.batch_size) / (a / 1000));
+      r[1].samples.push_back(b);
+      r[2].samples.push_back(100 * b / a);
+    }
+    MP_CHECK(!order.empty(), "bench: no results from the workers of --nproc " + std::to_string(n));
+    for (const auto& name : order) {
+      for (auto& f : rows[name]) report.figures.push_back(f);
+    }
+    if (n > 1) report.figures.push_back(allreduce);
+  }
+  report.machine = core::machine_description();
+  report.notes = "global batch of " + shape +
+                 " equal-length windows split over the processes (threads = cores / processes), "
+                 "one warm-up step, " + std::to_string(options.repetitions) +
+                 " timed steps; a step = forward, loss, backward with the bucketed gradient "
+                 "all-reduce (Gloo over 127.0.0.1) overlapping it, clipping, Adam; the wait is "
+                 "the communication left after backward";
   return report;
 }
 

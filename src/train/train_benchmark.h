@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "core/benchmark.h"
+#include "train/distributed.h"
 
 namespace mp::train {
 
@@ -28,6 +29,18 @@ struct TrainBenchmarkOptions {
 };
 
 core::BenchmarkReport benchmark_train(const TrainBenchmarkOptions& options);
+
+// `bench train --nproc 1,2`: for each count N, N worker processes on this machine (launch_workers
+// with `arguments`, this command line, plus --threads cores/N) time the data-parallel step of
+// each module on one global batch split over them: samples/s, the all-reduce wait left after
+// backward and its share of the step, and one blocking all-reduce of the whole net's gradient.
+core::BenchmarkReport benchmark_train_distributed(const TrainBenchmarkOptions& options,
+                                                  const std::vector<int>& nprocs,
+                                                  const std::vector<std::string>& arguments);
+// The workers' side (RANK set): rank 0 writes the timings to `result_path`.
+void run_train_benchmark_worker(const TrainBenchmarkOptions& options,
+                                const DistributedOptions& distributed,
+                                const std::string& result_path);
 
 // A consistent synthetic dataset file for benchmarks and tests: `sequences` sequences of
 // `frames` frames of smooth sinusoidal joint rotations, joints = FK of them on the built-in

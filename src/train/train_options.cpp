@@ -64,7 +64,7 @@ std::vector<std::string> module_keys(ModuleKind module) {
 
 const std::vector<std::string>& shared_keys() {
   static const std::vector<std::string> keys = {
-      "modules",    "epochs",        "batch_size",      "lr",   "grad_clip_norm",
+      "modules",    "epochs",        "batch_size",      "lr",   "grad_clip_norm", "dropout",
       "keep_best",  "drop_last",     "device",          "seed", "compat",
       "body_model", "velocity_loss", "velocity_windows"};
   return keys;
@@ -235,6 +235,9 @@ void TrainOptions::validate() const {
   data_options.validate();
   velocity_loss.validate();
   check_device_syntax(device);
+  MP_CHECK_INPUT(std::isfinite(dropout) && dropout >= 0 && dropout < 1,
+                 "train.dropout = " + format_double(dropout) + ": must be in [0, 1)");
+  distributed.validate();
   MP_CHECK_INPUT(!(resume && overwrite), "train: --resume and --overwrite exclude each other");
 }
 
@@ -271,6 +274,7 @@ TrainOptions TrainOptions::from_config(const core::Config& config) {
     mo.noise_std = config.get_double(section + "noise_std", mo.noise_std);
   }
   o.drop_last = config.get_bool("train.drop_last", o.drop_last);
+  o.dropout = config.get_double("train.dropout", o.dropout);
   o.device = config.get_string("train.device", o.device);
   const int64_t seed = config.get_int("train.seed", static_cast<int64_t>(o.seed));
   MP_CHECK_INPUT(seed >= 0, "train.seed = " + std::to_string(seed) + ": must be >= 0");
@@ -311,6 +315,7 @@ std::string TrainOptions::to_toml() const {
   text << "[train]\n"
        << "modules = " << string_list(names) << "\n"
        << "drop_last = " << (drop_last ? "true" : "false") << "\n"
+       << "dropout = " << format_double(dropout) << "\n"
        << "device = " << quote(device) << "\n"
        << "seed = " << seed << "\n"
        << "compat = " << (compat ? "true" : "false") << "\n"
@@ -326,7 +331,8 @@ std::string TrainOptions::module_fingerprint(ModuleKind m) const {
   std::ostringstream text;
   text << module_section_toml(module(m), m, /*with_epochs=*/false) << "seed = " << seed << "\n"
        << "compat = " << (compat ? "true" : "false") << "\n"
-       << "drop_last = " << (drop_last ? "true" : "false") << "\n";
+       << "drop_last = " << (drop_last ? "true" : "false") << "\n"
+       << "dropout = " << format_double(dropout) << "\n";
   if (m == ModuleKind::kPoser) text << "body_model = " << quote(body_model) << "\n";
   if (m == ModuleKind::kVelocity) {
     text << "velocity_loss = " << quote(velocity_form_name(velocity_loss.form)) << "\n"

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "data/training_data.h"
+#include "train/distributed.h"
 #include "train/losses.h"
 
 namespace mp::core {
@@ -75,6 +76,10 @@ struct TrainOptions {
   std::string body_model;  // SMPL-layout .npz for the FK loss's rest joints; "" = built-in body
   std::string device = "auto";  // "auto" (cuda when the LibTorch build has it), "cpu", "cuda[:N]"
   uint64_t seed = 42;           // weights, shuffling, dropout and noise, per (module, epoch)
+  // Dropout after the ReLU of every block while training (method.md §5.1: 0.4); in [0, 1).
+  double dropout = 0.4;
+  // Processes training together (flags and environment, not TOML; distributed.h).
+  DistributedOptions distributed;
   // The original's behaviour (method.md §12.0): unmasked losses (D13), windowed velocity MSE
   // (D14), window-level split (D15), validation with noise, shuffling and drop-last (D16),
   // training drop-last (§4.9), no gradient clipping (§6.5).

@@ -11,8 +11,10 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <optional>
 #include <set>
 #include <sstream>
+#include <unistd.h>
 
 #include "body/body_model.h"
 #include "core/atomic_file.h"
@@ -27,6 +29,7 @@
 #include "models/weights.h"
 #include "train/detail/checkpoint.h"
 #include "train/detail/module_step.h"
+#include "train/distributed.h"
 
 namespace mp::train {
 namespace {
@@ -53,6 +56,12 @@ uint64_t epoch_seed(uint64_t seed, int module, int64_t epoch) {
   return mix(mix(mix(seed) ^ static_cast<uint64_t>(module + 1)) ^
              static_cast<uint64_t>(epoch + 2)) >>
          1;
+}
+
+// The random draws of rank r > 0 (dropout, noise) follow their own stream, so the ranks do not
+// repeat each other's masks on different windows; rank 0 keeps the single-process stream.
+uint64_t rank_seed(uint64_t seed, int rank) {
+  return rank == 0 ? seed : mix(seed ^ mix(static_cast<uint64_t>(rank))) >> 1;
 }
 
 c10::Device resolve_device(const std::string& name) {
@@ -115,6 +124,28 @@ struct EpochLoss {
     }
     samples += batch;
   }
+  void add_sums(const EpochLoss& other) {
+    if (names.empty()) names = other.names;
+    if (terms.empty()) terms.assign(other.terms.size(), 0.0);
+    total += other.total;
+    for (size_t k = 0; k < terms.size() && k < other.terms.size(); ++k) terms[k] += other.terms[k];
+    samples += other.samples;
+  }
+  // Sums over the ranks (total and terms weighted by samples, as add() keeps them); `term_count`
+  // sizes a rank that saw no batch.
+  void all_reduce(ProcessGroup& group, size_t term_count, const std::string& what) {
+    if (terms.empty()) terms.assign(term_count, 0.0);
+    MP_CHECK(terms.size() == term_count, "loss term count");
+    std::vector<at::Tensor> sums{torch::empty({static_cast<int64_t>(term_count) + 2}, torch::kDouble)};
+    auto a = sums[0].accessor<double, 1>();
+    a[0] = static_cast<double>(samples);
+    a[1] = total;
+    for (size_t k = 0; k < term_count; ++k) a[static_cast<int64_t>(k) + 2] = terms[k];
+    group.all_reduce_sum(sums, what);
+    samples = static_cast<int64_t>(std::llround(a[0]));
+    total = a[1];
+    for (size_t k = 0; k < term_count; ++k) terms[k] = a[static_cast<int64_t>(k) + 2];
+  }
   double mean() const { return samples > 0 ? total / static_cast<double>(samples) : std::nan(""); }
   std::vector<double> term_means() const {
     std::vector<double> out;
@@ -132,7 +163,45 @@ struct Context {
   models::MobilePoserNet net{nullptr};
   at::Tensor rest_joints;                                    // [24,3] on the device
   const std::vector<data::WindowItem>* val_items = nullptr;  // the training items if no validation
+  ProcessGroup* group = nullptr;  // null: one process
+  double bucket_mb = 4;
+  int rank() const { return group ? group->rank() : 0; }
+  int world() const { return group ? group->size() : 1; }
+  bool writer() const { return rank() == 0; }  // rank 0 alone writes files
 };
+
+// Loss terms of a module's loss (losses.h), known before any batch ran.
+size_t term_count(const Context& ctx, ModuleKind m) {
+  switch (m) {
+    case ModuleKind::kPoser:
+      return 3;
+    case ModuleKind::kJoints:
+      return 2;
+    case ModuleKind::kFootContact:
+      return 1;
+    case ModuleKind::kVelocity:
+      return ctx.options->compat ? 3 : ctx.options->velocity_loss.windows.size();
+  }
+  return 0;
+}
+
+// This rank's share of each batch of the epoch (rank_slice()); one process: the batches.
+struct RankBatches {
+  std::vector<std::vector<data::WindowItem>> local;  // the non-empty slices, in order
+  std::vector<int64_t> local_sizes, global_sizes;     // per step
+};
+RankBatches rank_batches(const Context& ctx, const std::vector<data::WindowItem>& items,
+                         int64_t batch_size, bool shuffle, bool drop_last, uint64_t seed) {
+  RankBatches out;
+  for (auto& global :
+       data::batch_groups(items, batch_size * ctx.world(), shuffle, drop_last, seed)) {
+    out.global_sizes.push_back(static_cast<int64_t>(global.size()));
+    auto slice = ctx.group ? rank_slice(global, ctx.rank(), ctx.world()) : std::move(global);
+    out.local_sizes.push_back(static_cast<int64_t>(slice.size()));
+    if (!slice.empty()) out.local.push_back(std::move(slice));
+  }
+  return out;
+}
 
 // Validation (or initial) loss in eval mode: no dropout, no gradient. Noise, shuffling and
 // drop-last only under compat (D16).
@@ -140,17 +209,21 @@ EpochLoss evaluate(Context& ctx, const detail::StepSettings& settings, int64_t b
                    uint64_t seed) {
   const bool compat = ctx.options->compat;
   const auto& items = *ctx.val_items;
-  const bool drop_last = compat && static_cast<int64_t>(items.size()) >= batch_size;
+  const bool drop_last = compat && static_cast<int64_t>(items.size()) >= batch_size * ctx.world();
   auto& module = detail::module_of(*ctx.net, settings.module);
   module.eval();
   torch::NoGradGuard no_grad;
-  data::BatchLoader loader(*ctx.data, items, batch_size, /*shuffle=*/compat, drop_last, seed);
+  auto batches = rank_batches(ctx, items, batch_size, /*shuffle=*/compat, drop_last, seed);
+  data::BatchLoader loader(*ctx.data, std::move(batches.local));
   EpochLoss loss;
   while (auto batch = loader.next()) {
     core::throw_if_interrupted();
     const auto b = detail::batch_to_device(*batch, ctx.device);
     const auto terms = detail::module_loss(*ctx.net, settings, b, /*add_noise=*/compat);
     loss.add(terms, terms.total.item<double>(), batch->size());
+  }
+  if (ctx.group) {
+    loss.all_reduce(*ctx.group, term_count(ctx, settings.module), "the validation loss reduction");
   }
   return loss;
 }
@@ -213,6 +286,55 @@ ModuleSummary summary_from_state(ModuleKind m, const detail::TrainState& state,
   return s;
 }
 
+// Parameters and buffers of `module` as rank 0 has them, on every rank.
+void broadcast_weights(Context& ctx, torch::nn::Module& module, const std::string& what) {
+  if (!ctx.group) return;
+  std::vector<at::Tensor> tensors;
+  for (const auto& p : module.parameters()) tensors.push_back(p.detach());
+  for (const auto& b : module.buffers()) tensors.push_back(b.detach());
+  ctx.group->broadcast(tensors, 0, what);
+}
+
+// Rank 0's flag on every rank: decisions (resume, best-k) are taken there and followed everywhere.
+bool rank0_decides(Context& ctx, bool flag, const std::string& what) {
+  if (!ctx.group) return flag;
+  std::vector<at::Tensor> value{torch::full({1}, flag ? 1 : 0, torch::kInt)};
+  ctx.group->broadcast(value, 0, what);
+  return value[0].item<int>() != 0;
+}
+
+// Rank 0's last.pt into every rank's module and optimizer (other machines need not see <out>).
+detail::TrainState load_state_everywhere(Context& ctx, const std::string& last,
+                                         torch::nn::Module& module,
+                                         torch::optim::Optimizer& optimizer) {
+  if (!ctx.group) return detail::load_train_state(last, module, optimizer, ctx.device);
+  std::string bytes;
+  if (ctx.writer()) {
+    std::ifstream in(last, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
+  bytes = ctx.group->broadcast_bytes(bytes, 0, "sending " + last + " to the ranks");
+  if (ctx.writer()) return detail::load_train_state(last, module, optimizer, ctx.device);
+  const auto copy = (fs::temp_directory_path() /
+                     ("mobileposer-resume-" + std::to_string(::getpid()) + "-rank" +
+                      std::to_string(ctx.rank()) + ".pt"))
+                        .string();
+  {
+    std::ofstream out(copy, std::ios::binary);
+    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  }
+  try {
+    auto state = detail::load_train_state(copy, module, optimizer, ctx.device);
+    std::error_code ec;
+    fs::remove(copy, ec);
+    return state;
+  } catch (...) {
+    std::error_code ec;
+    fs::remove(copy, ec);
+    throw;
+  }
+}
+
 ModuleSummary train_module(Context& ctx, ModuleKind m) {
   const auto& options = *ctx.options;
   const auto& mo = options.module(m);
@@ -228,26 +350,38 @@ ModuleSummary train_module(Context& ctx, ModuleKind m) {
   // Differs from the original (§6.5): gradient clipping on by default; compat turns it off.
   const double clip = compat ? 0.0 : mo.grad_clip_norm;
   const auto& train_items = ctx.data->train_items();
+  const int rank = ctx.rank(), world = ctx.world();
 
   detail::TrainState state;
   state.module = name;
   state.optimizer = optimizer_name(mo.optimizer);
   state.fingerprint = options.module_fingerprint(m);
-  if (options.resume && fs::exists(last)) {
+  state.world_size = world;
+  if (rank0_decides(ctx, options.resume && ctx.writer() && fs::exists(last),
+                    "deciding whether to resume " + name)) {
     const std::string fingerprint = state.fingerprint;
-    state = detail::load_train_state(last, module, *optimizer, ctx.device);
+    state = load_state_everywhere(ctx, last, module, *optimizer);
     const std::string changed = changed_lines(state.fingerprint, fingerprint);
     if (!changed.empty()) {
       core::log_warning(name +
                         ": resuming with options that differ from the interrupted run: " + changed);
     }
+    if (state.world_size != world) {
+      core::log_warning(name + ": " + last + " was written by a run of " +
+                        std::to_string(state.world_size) + " process(es); resuming with " +
+                        std::to_string(world) + ", so a step now averages " +
+                        std::to_string(world) + " × " + std::to_string(mo.batch_size) +
+                        " windows");
+    }
     state.fingerprint = fingerprint;
-    remove_stray_best_files(dir, state);
+    state.world_size = world;
+    if (ctx.writer()) remove_stray_best_files(dir, state);
+    broadcast_weights(ctx, module, "broadcasting the resumed " + name + " weights");
     core::log_info(name + ": resuming after epoch " + std::to_string(state.epochs_done) + " from " +
                    last);
   } else {
-    core::create_directories(dir);
-    torch::manual_seed(epoch_seed(options.seed, static_cast<int>(m), 0));
+    if (ctx.writer()) core::create_directories(dir);
+    torch::manual_seed(rank_seed(epoch_seed(options.seed, static_cast<int>(m), 0), rank));
     const auto initial =
         evaluate(ctx, settings, mo.batch_size, epoch_seed(options.seed, static_cast<int>(m), 0));
     state.initial_val_loss = initial.mean();
@@ -264,30 +398,55 @@ ModuleSummary train_module(Context& ctx, ModuleKind m) {
     return summary;
   }
 
+  std::unique_ptr<GradientReducer> reducer;
+  if (ctx.group) reducer = std::make_unique<GradientReducer>(*ctx.group, module.parameters(), ctx.bucket_mb);
+  const size_t terms_per_step = term_count(ctx, m);
+
   double train_seconds_total = 0;
   int64_t samples_total = 0;
   for (int64_t epoch = state.epochs_done + 1; epoch <= mo.epochs; ++epoch) {
     const auto epoch_start = Clock::now();
     const uint64_t seed = epoch_seed(options.seed, static_cast<int>(m), epoch);
-    torch::manual_seed(seed);
+    torch::manual_seed(rank_seed(seed, rank));
     module.train();
-    data::BatchLoader loader(*ctx.data, train_items, mo.batch_size, /*shuffle=*/true, drop_last,
-                             seed);
+    // Same seed on every rank: one shuffle, each rank its slice of every batch (rank_slice()).
+    auto batches = rank_batches(ctx, train_items, mo.batch_size, /*shuffle=*/true, drop_last, seed);
+    const auto steps = static_cast<int64_t>(batches.global_sizes.size());
+    data::BatchLoader loader(*ctx.data, std::move(batches.local));
     const std::string epoch_label = std::to_string(epoch) + "/" + std::to_string(mo.epochs);
     EpochLoss train_loss;
     {
-      core::Progress progress(name + " epoch " + epoch_label, loader.num_batches(), "steps");
-      int64_t step = 0;
-      while (auto batch = loader.next()) {
-        ++step;
-        const auto b = detail::batch_to_device(*batch, ctx.device);
+      core::Progress progress(name + " epoch " + epoch_label, steps, "steps");
+      for (int64_t step = 1; step <= steps; ++step) {
+        const int64_t local_size = batches.local_sizes[static_cast<size_t>(step - 1)];
+        const int64_t global_size = batches.global_sizes[static_cast<size_t>(step - 1)];
+        std::optional<data::Batch> batch;
+        if (local_size > 0) batch = loader.next();
         optimizer->zero_grad();
-        const auto loss = detail::module_loss(*ctx.net, settings, b, /*add_noise=*/true);
-        const double value = loss.total.item<double>();
+        if (reducer) reducer->begin_step();
+        EpochLoss step_loss;
+        if (batch) {
+          const auto b = detail::batch_to_device(*batch, ctx.device);
+          const auto loss = detail::module_loss(*ctx.net, settings, b, /*add_noise=*/true);
+          const double value = loss.total.item<double>();
+          step_loss.add(loss, value, batch->size());
+          if (!reducer) {
+            if (std::isfinite(value)) loss.total.backward();
+          } else {
+            // Every rank runs backward (a non-finite loss included) so all issue the same
+            // all-reduces; the gradients summed over ranks are then the window-weighted mean.
+            (loss.total * (static_cast<double>(local_size) / static_cast<double>(global_size)))
+                .backward();
+          }
+        }
+        if (reducer) {
+          reducer->finish_step();
+          step_loss.all_reduce(*ctx.group, terms_per_step, "the step loss reduction");
+        }
+        const double value = step_loss.mean();
         double grad_norm = 0;
-        if (std::isfinite(value)) {
-          loss.total.backward();
-          if (clip > 0) grad_norm = torch::nn::utils::clip_grad_norm_(module.parameters(), clip);
+        if (std::isfinite(value) && clip > 0) {
+          grad_norm = torch::nn::utils::clip_grad_norm_(module.parameters(), clip);
         }
         if (!std::isfinite(value) || !std::isfinite(grad_norm)) {
           const std::string what = std::isfinite(value)
@@ -302,11 +461,10 @@ ModuleSummary train_module(Context& ctx, ModuleKind m) {
                         ".lr";
           throw Error::bad_input("train: " + name + ": " + what + " at epoch " +
                                  std::to_string(epoch) + ", step " + std::to_string(step) + " of " +
-                                 std::to_string(loader.num_batches()) +
-                                 "; training stopped: " + kept);
+                                 std::to_string(steps) + "; training stopped: " + kept);
         }
         optimizer->step();
-        train_loss.add(loss, value, batch->size());
+        train_loss.add_sums(step_loss);
         const double elapsed = progress.elapsed_s();
         char note[96];
         std::snprintf(note, sizeof note, "%.1f samples/s, loss %.5g",
@@ -333,13 +491,18 @@ ModuleSummary train_module(Context& ctx, ModuleKind m) {
         train_seconds > 0 ? static_cast<double>(train_loss.samples) / train_seconds : 0;
     state.history.push_back(record);
 
-    // Best-k by validation loss (§6.7): the new checkpoint is written before last.pt lists it,
-    // and an evicted one removed only after, so a crash never leaves last.pt naming a missing file.
+    // Best-k by validation loss (§6.7), decided on rank 0 (which alone writes): the new
+    // checkpoint is written before last.pt lists it, and an evicted one removed only after, so
+    // a crash never leaves last.pt naming a missing file.
     std::vector<std::string> evicted;
     bool is_best = false;
-    if (std::isfinite(record.val_loss) && (static_cast<int64_t>(state.best.size()) < mo.keep_best ||
-                                           record.val_loss < state.best.back().second)) {
-      models::save_weights(module, best_path(dir, epoch), module_prefix(m));
+    const bool selected = rank0_decides(
+        ctx,
+        std::isfinite(record.val_loss) && (static_cast<int64_t>(state.best.size()) < mo.keep_best ||
+                                           record.val_loss < state.best.back().second),
+        "the best-k decision");
+    if (selected) {
+      if (ctx.writer()) models::save_weights(module, best_path(dir, epoch), module_prefix(m));
       is_best = state.best.empty() || record.val_loss < state.best.front().second;
       state.best.emplace_back(epoch, record.val_loss);
       std::stable_sort(state.best.begin(), state.best.end(),
@@ -350,11 +513,13 @@ ModuleSummary train_module(Context& ctx, ModuleKind m) {
       }
     }
     state.epochs_done = epoch;
-    detail::write_logs(dir, state);
-    detail::save_train_state(last, module, *optimizer, state);
-    for (const auto& path : evicted) {
-      std::error_code ec;
-      fs::remove(path, ec);
+    if (ctx.writer()) {
+      detail::write_logs(dir, state);
+      detail::save_train_state(last, module, *optimizer, state);
+      for (const auto& path : evicted) {
+        std::error_code ec;
+        fs::remove(path, ec);
+      }
     }
     core::log_info(name + " epoch " + epoch_label + ": train " + format_loss(record.train_loss) +
                    ", val " + format_loss(record.val_loss) + (is_best ? " (best)" : "") + ", " +
@@ -383,6 +548,16 @@ std::string json_string_list(const std::vector<std::string>& items) {
   return out + "]";
 }
 
+// {"poser": B, ...}: the batch each process ran per step (× world_size windows per step).
+std::string batch_sizes_json(const TrainOptions& options) {
+  std::string out = "{";
+  for (const auto m : training_order()) {
+    out += std::string(m == ModuleKind::kPoser ? "" : ", ") + detail::json_string(module_name(m)) +
+           ": " + std::to_string(options.module(m).batch_size);
+  }
+  return out + "}";
+}
+
 struct ModelSource {
   std::string path;  // checkpoint or init file; empty = missing
   bool trained = false;
@@ -394,7 +569,7 @@ void write_model_json(const std::string& path, const TrainOptions& options,
                       const data::TrainingData& data,
                       const std::vector<io::DatasetAttributes>& attributes,
                       const body::BodyModel& body,
-                      const std::array<ModelSource, kNumModules>& sources) {
+                      const std::array<ModelSource, kNumModules>& sources, int world_size) {
   std::ostringstream out;
   std::vector<std::string> trained, sets, kinds;
   for (const auto m : options.modules) trained.emplace_back(module_name(m));
@@ -437,39 +612,43 @@ void write_model_json(const std::string& path, const TrainOptions& options,
       << "  \"body_model_sha256\": " << detail::json_string(body.sha256()) << ",\n"
       << "  \"compat\": " << (options.compat ? "true" : "false") << ",\n"
       << "  \"seed\": " << options.seed << ",\n"
+      << "  \"world_size\": " << world_size << ",\n"
+      << "  \"batch_size_per_process\": " << batch_sizes_json(options) << ",\n"
       << "  \"config\": " << detail::json_string(options.to_toml()) << "\n}\n";
   core::write_file_atomically(path, out.str());
 }
 
 }  // namespace
 
-TrainSummary train(const TrainOptions& options_in) {
-  const auto start = Clock::now();
-  TrainOptions options = options_in;
-  options.validate();
-  core::keep_freed_memory();
-  const core::TrainingThreads training_threads;
-  // Only the Velocity module needs translation targets (§4.5); compat splits by window (D15).
-  options.data_options.with_velocity = options.trains(ModuleKind::kVelocity);
-  if (options.compat) options.data_options.by_sequence = false;
+namespace {
 
-  // Preflight: every input is read and checked before anything is written.
-  Context ctx;
-  ctx.options = &options;
+// What the preflight reads, before anything is written.
+struct Prepared {
+  std::shared_ptr<const body::BodyModel> body_model;
+  std::vector<io::DatasetAttributes> attributes;
+  std::unique_ptr<data::TrainingData> data;
+  std::array<ModelSource, kNumModules> sources;
+};
+
+// Every input is read and checked; on rank 0 also the run folder (the other ranks never
+// touch it).
+Prepared prepare(TrainOptions& options, Context& ctx) {
+  Prepared p;
+  options.data = data::expand_dataset_paths(options.data);
   ctx.device = resolve_device(options.device);
   if (ctx.device.is_cuda()) {
     // The original trained with TF32 matmuls allowed (§6.5).
     at::globalContext().setAllowTF32CuBLAS(true);
     at::globalContext().setAllowTF32CuDNN(true);
   }
-  const auto body_model = body::BodyModel::load(options.body_model);
+  p.body_model = body::BodyModel::load(options.body_model);
+  const auto& body_model = p.body_model;
   ctx.rest_joints =
       body::rest_shape(*body_model, at::Tensor()).joints.to(ctx.device, torch::kFloat);
 
-  std::vector<io::DatasetAttributes> attributes;
   for (const auto& path : options.data) {
     const io::DatasetReader reader(path);
-    attributes.push_back(reader.attributes());
+    p.attributes.push_back(reader.attributes());
     const auto& sha = reader.attributes().body_model_sha256;
     if (!sha.empty() && sha != body_model->sha256()) {
       core::log_warning(path + ": synthesized with body model " + reader.attributes().body_model +
@@ -478,8 +657,9 @@ TrainSummary train(const TrainOptions& options_in) {
                         "…); pass the same --body-model");
     }
   }
-  const data::TrainingData data(options.data, options.data_options);
-  ctx.data = &data;
+  p.data = std::make_unique<data::TrainingData>(options.data, options.data_options);
+  const auto& data = *p.data;
+  ctx.data = p.data.get();
   MP_CHECK_INPUT(!data.train_items().empty(), options.data.front() + ": no training windows");
   ctx.val_items = &data.val_items();
   if (data.val_items().empty()) {
@@ -491,16 +671,29 @@ TrainSummary train(const TrainOptions& options_in) {
   for (const auto m : options.modules) {
     const auto& mo = options.module(m);
     MP_CHECK_INPUT(!(options.compat || options.drop_last) ||
-                       static_cast<int64_t>(data.train_items().size()) >= mo.batch_size,
+                       static_cast<int64_t>(data.train_items().size()) >=
+                           mo.batch_size * ctx.world(),
                    std::string("train.") + module_name(m) +
-                       ".batch_size = " + std::to_string(mo.batch_size) + ": more than the " +
-                       std::to_string(data.train_items().size()) +
+                       ".batch_size = " + std::to_string(mo.batch_size) +
+                       (ctx.world() > 1 ? " × " + std::to_string(ctx.world()) + " ranks" : "") +
+                       ": more than the " + std::to_string(data.train_items().size()) +
                        " training windows, so drop-last leaves no step per epoch");
   }
 
   torch::manual_seed(epoch_seed(options.seed, 0, kInitEpoch));
   ctx.net = models::MobilePoserNet();
-  std::array<ModelSource, kNumModules> sources;
+  if (options.dropout != models::kRnnDropout) {
+    // The same draws in the same order as the composite's constructor, so only dropout differs.
+    torch::manual_seed(epoch_seed(options.seed, 0, kInitEpoch));
+    auto& net = *ctx.net;
+    net.pose = models::Poser(net.replace_module("pose", models::Poser(options.dropout)));
+    net.joints = models::Joints(net.replace_module("joints", models::Joints(options.dropout)));
+    net.foot_contact = models::FootContact(
+        net.replace_module("foot_contact", models::FootContact(options.dropout)));
+    net.velocity =
+        models::Velocity(net.replace_module("velocity", models::Velocity(options.dropout)));
+  }
+  auto& sources = p.sources;
   if (!options.init.empty()) {
     const auto tensors = io::load_state_dict(options.init);
     bool any = false;
@@ -522,6 +715,7 @@ TrainSummary train(const TrainOptions& options_in) {
     }
   }
   ctx.net->to(ctx.device);
+  if (!ctx.writer()) return p;
 
   for (const auto m : options.modules) {
     const std::string last = options.out + "/" + module_name(m) + "/last.pt";
@@ -541,15 +735,67 @@ TrainSummary train(const TrainOptions& options_in) {
                                                     wanted + "; they must match to resume");
     }
   }
-  if (options.overwrite) {
+  return p;
+}
+
+}  // namespace
+
+TrainSummary train(const TrainOptions& options_in) {
+  const auto start = Clock::now();
+  TrainOptions options = options_in;
+  options.validate();
+  core::keep_freed_memory();
+  const core::TrainingThreads training_threads;
+  // Only the Velocity module needs translation targets (§4.5); compat splits by window (D15).
+  options.data_options.with_velocity = options.trains(ModuleKind::kVelocity);
+  if (options.compat) options.data_options.by_sequence = false;
+
+  Context ctx;
+  ctx.options = &options;
+  ctx.bucket_mb = options.distributed.bucket_mb;
+  std::unique_ptr<ProcessGroup> group;
+  if (options.distributed.worker && options.distributed.world_size > 1) {
+    if (options.distributed.rank > 0) {
+      // Rank 0 alone reports; the others still print their errors (cli/main.cpp).
+      core::set_log_level(core::LogLevel::kQuiet);
+      core::set_progress_mode(core::ProgressMode::kNever);
+    }
+    group = std::make_unique<ProcessGroup>(options.distributed);
+    ctx.group = group.get();
+  }
+
+  // Preflight: every input is read and checked before anything is written; with several ranks
+  // all stop when one finds bad input.
+  Prepared prepared;
+  std::exception_ptr failure;
+  try {
+    prepared = prepare(options, ctx);
+  } catch (...) {
+    failure = std::current_exception();
+  }
+  if (ctx.group) {
+    ctx.group->agree(failure, "its input checks");
+  } else if (failure) {
+    std::rethrow_exception(failure);
+  }
+  const auto& data = *prepared.data;
+  const auto& body_model = prepared.body_model;
+  const auto& attributes = prepared.attributes;
+  auto& sources = prepared.sources;
+  // One set of weights: rank 0's (random with the same seed everywhere, or its --init).
+  broadcast_weights(ctx, *ctx.net, "broadcasting the initial weights");
+
+  if (options.overwrite && ctx.writer()) {
     for (const auto m : options.modules) {
       std::error_code ec;
       fs::remove_all(options.out + "/" + module_name(m), ec);
     }
   }
 
-  core::create_directories(options.out);
+  if (ctx.writer()) core::create_directories(options.out);
   TrainSummary summary;
+  summary.world_size = ctx.world();
+  summary.rank = ctx.rank();
   summary.out = options.out;
   summary.device = ctx.device.str();
   summary.sequences = data.num_sequences();
@@ -569,6 +815,11 @@ TrainSummary train(const TrainOptions& options_in) {
     source = {s.best_checkpoint, true, s.epochs, s.best_epoch, s.best_val_loss};
   }
 
+  if (!ctx.writer()) {
+    ctx.group->barrier("waiting for rank 0 to write the model");
+    summary.seconds = seconds_since(start);
+    return summary;
+  }
   // Assembly (§6.7): the best checkpoint of each module trained now; otherwise one from an
   // earlier run in the same folder; otherwise the --init weights.
   for (const auto m : training_order()) {
@@ -595,7 +846,8 @@ TrainSummary train(const TrainOptions& options_in) {
     summary.model_path = options.out + "/model.pth";
     summary.model_json = options.out + "/model.json";
     models::save_weights(*ctx.net, summary.model_path);
-    write_model_json(summary.model_json, options, data, attributes, *body_model, sources);
+    write_model_json(summary.model_json, options, data, attributes, *body_model, sources,
+                     ctx.world());
     for (const auto m : training_order()) {
       summary.model_sources.emplace_back(module_name(m), sources[static_cast<int>(m)].path);
     }
@@ -605,6 +857,7 @@ TrainSummary train(const TrainOptions& options_in) {
     core::log_warning("train: " + options.out + "/model.pth not written: no weights for " + list +
                       " (train them into the same --out or pass --init)");
   }
+  if (ctx.group) ctx.group->barrier("waiting for rank 0 to write the model");
   summary.seconds = seconds_since(start);
   return summary;
 }

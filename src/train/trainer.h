@@ -48,6 +48,8 @@ struct TrainSummary {
   // Where each module of model.pth came from (checkpoint or --init file), in training order.
   std::vector<std::pair<std::string, std::string>> model_sources;
   std::vector<std::string> missing_modules;  // why model.pth was not written
+  int world_size = 1;  // processes that trained together (model.json "world_size")
+  int rank = 0;        // this process; only rank 0 writes files and holds the paths above
   int64_t sequences = 0, frames = 0, train_windows = 0, val_windows = 0;
   double seconds = 0;
 };
@@ -62,6 +64,10 @@ struct TrainSummary {
 // combined net's keys), log.jsonl, log.csv.
 // A non-finite loss or gradient stops with kBadInput naming module, epoch and step; the files
 // of the last completed epoch stay, so --resume (e.g. with a lower lr) continues from there.
+// Data-parallel (options.distributed.worker with world_size > 1, see distributed.h): every rank
+// calls train() with the same options; rank r trains on its slice of every batch (rank_slice),
+// gradients are summed over the ranks weighted by windows, validation losses are reduced, and
+// rank 0 alone writes; a step of W ranks × batch B equals one process with batch W·B.
 TrainSummary train(const TrainOptions& options);
 
 }  // namespace mp::train

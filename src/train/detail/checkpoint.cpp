@@ -66,6 +66,7 @@ TrainState read_state_fields(torch::serialize::InputArchive& archive, const std:
   state.fingerprint = value.toStringRef();
   archive.read("epochs_done", value);
   state.epochs_done = value.toInt();
+  if (archive.try_read("world_size", value)) state.world_size = value.toInt();
   archive.read("initial_val_loss", value);
   state.initial_val_loss = value.toDouble();
   archive.read("term_names", value);
@@ -154,6 +155,7 @@ void save_train_state(const std::string& path, const torch::nn::Module& module,
   archive.write("optimizer_kind", c10::IValue(state.optimizer));
   archive.write("fingerprint", c10::IValue(state.fingerprint));
   archive.write("epochs_done", c10::IValue(state.epochs_done));
+  archive.write("world_size", c10::IValue(state.world_size));
   archive.write("initial_val_loss", c10::IValue(state.initial_val_loss));
   archive.write("term_names", c10::IValue(join(state.term_names)));
 

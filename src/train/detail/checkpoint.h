@@ -27,6 +27,7 @@ struct TrainState {
   std::string optimizer;    // "adam" / "adamw"
   std::string fingerprint;  // TrainOptions::module_fingerprint() of the run
   int64_t epochs_done = 0;
+  int64_t world_size = 1;  // processes of the run that wrote it (files before it: 1)
   double initial_val_loss = std::numeric_limits<double>::quiet_NaN();
   std::vector<std::pair<int64_t, double>> best;  // (epoch, validation loss), best first
   std::vector<std::string> term_names;
