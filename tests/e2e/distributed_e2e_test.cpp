@@ -12,6 +12,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -143,7 +144,7 @@ class DistributedE2E : public ::testing::Test {
            " --set train.foot_contact.batch_size=" + std::to_string(batch) +
            " --set train.foot_contact.noise_std=0.0 --set train.dropout=0.0"
            " --set train.keep_best=5 --set data.window=10 --set data.val_fraction=0.0"
-           " '--set data.combos=[\"lw_rp\"]'";
+           " --set 'data.combos=[\"lw_rp\"]'";
   }
 
   std::string dir_;
@@ -188,6 +189,9 @@ TEST_F(DistributedE2E, TwoProcessesReproduceOneProcessWithDoubleBatch) {
     max_diff = std::max(max_diff, (wa[i].second - wb[i].second).abs().max().item<double>());
     max_moved = std::max(max_moved, (wa[i].second - init[i].second).abs().max().item<double>());
   }
+  char diff_text[32];
+  std::snprintf(diff_text, sizeof diff_text, "%.3g", max_diff);
+  RecordProperty("max_weight_difference", diff_text);
   EXPECT_LT(max_diff, 1e-5);
   EXPECT_GT(max_moved, 1e-4);  // the comparison means something: epoch 2 moved the weights
 
