@@ -92,6 +92,15 @@ std::unique_ptr<torch::optim::Optimizer> bench_optimizer(torch::nn::Module& modu
                                               torch::optim::AdamOptions(defaults.lr));
 }
 
+// The method's step settings of module m (noise as trained), FK loss on `rest` joints.
+detail::StepSettings bench_settings(ModuleKind m, const at::Tensor& rest) {
+  detail::StepSettings settings;
+  settings.module = m;
+  settings.rest_joints = rest;
+  settings.noise_std = default_module_options(m).noise_std;
+  return settings;
+}
+
 struct TempDir {
   std::string dir;
   explicit TempDir(const std::string& name)
@@ -177,10 +186,7 @@ core::BenchmarkReport benchmark_train(const TrainBenchmarkOptions& options) {
   std::vector<double> poser_ms;
   for (const auto m : modules) {
     const auto defaults = default_module_options(m);
-    detail::StepSettings settings;
-    settings.module = m;
-    settings.rest_joints = rest;
-    settings.noise_std = defaults.noise_std;
+    const auto settings = bench_settings(m, rest);
     auto& module = detail::module_of(*net, m);
     module.train();
     auto optimizer = bench_optimizer(module, defaults);
@@ -310,10 +316,7 @@ void run_train_benchmark_worker(const TrainBenchmarkOptions& options,
   std::ostringstream out;
   for (const auto m : parse_modules(options.modules)) {
     const auto defaults = default_module_options(m);
-    detail::StepSettings settings;
-    settings.module = m;
-    settings.rest_joints = rest;
-    settings.noise_std = defaults.noise_std;
+    const auto settings = bench_settings(m, rest);
     auto& module = detail::module_of(*net, m);
     module.train();
     auto optimizer = bench_optimizer(module, defaults);

@@ -4,6 +4,8 @@
 #include <ATen/ATen.h>
 #include <gtest/gtest.h>
 
+#include <filesystem>
+#include <fstream>
 #include <set>
 
 #include "core/error.h"
@@ -157,6 +159,24 @@ TEST(BatchLoader, YieldsEveryItemOnceInASeededOrder) {
   EXPECT_TRUE(at::equal(a.second, b.second));
   EXPECT_FALSE(at::equal(a.second, c.second));
   EXPECT_EQ(count(7, true).first, static_cast<int64_t>(items.size() / 16 * 16));
+}
+
+TEST(ExpandDatasetPaths, FolderBecomesItsH5FilesInNaturalOrder) {
+  const std::string dir = testing::TempDir() + "/expand_dataset_paths";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir + "/parts");
+  std::filesystem::create_directories(dir + "/empty");
+  for (const char* name : {"part-10.h5", "part-2.h5", "part-1.h5", "notes.txt"})
+    std::ofstream(dir + "/parts/" + name) << "x";
+  EXPECT_EQ(expand_dataset_paths({dir + "/parts", "a.h5"}),
+            (std::vector<std::string>{dir + "/parts/part-1.h5", dir + "/parts/part-2.h5",
+                                      dir + "/parts/part-10.h5", "a.h5"}));
+  try {
+    expand_dataset_paths({dir + "/empty"});
+    FAIL() << "accepted an empty folder";
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()), dir + "/empty: a folder without dataset files (*.h5)");
+  }
 }
 
 TEST(TrainingData, RejectsDatasetsWithoutTranslationForVelocity) {

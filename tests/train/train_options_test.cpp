@@ -147,6 +147,22 @@ TEST(TrainOptions, FingerprintIgnoresEpochsOnly) {
   EXPECT_NE(a.module_fingerprint(ModuleKind::kPoser), b.module_fingerprint(ModuleKind::kPoser));
 }
 
+TEST(TrainOptions, ReadsDropoutAndRejectsItOutsideUnitInterval) {
+  auto o = TrainOptions::from_config(core::Config::parse("[train]\ndropout = 0.0\n", "d.toml"));
+  EXPECT_EQ(o.dropout, 0.0);
+  EXPECT_NE(o.module_fingerprint(ModuleKind::kJoints), TrainOptions().module_fingerprint(ModuleKind::kJoints));
+  o.data = {"x.h5"};
+  o.out = "run";
+  EXPECT_NO_THROW(o.validate());
+  o.dropout = 1.0;
+  try {
+    o.validate();
+    FAIL() << "accepted dropout 1";
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()), "train.dropout = 1.0: must be in [0, 1)");
+  }
+}
+
 std::string config_path(const std::string& name) {
   return std::string(MP_SOURCE_DIR) + "/configs/" + name;
 }
