@@ -9,14 +9,15 @@
 #include "train/train_benchmark.h"
 #include "physics/benchmark.h"
 #include "infer/benchmark.h"
+#include "live/benchmark.h"
 
 namespace mp::cli {
 
 int run_bench(int argc, char** argv) {
   auto options = make_options("bench", "Print performance figures: mean ± sd over repetitions after a warm-up,\n"
-                                       "with the machine and thread count. WHAT: synth, train, infer, physics.");
+                                       "with the machine and thread count. WHAT: synth, train, infer, physics, live.");
   options.add_options()
-      ("what", "what to measure: synth, train, infer, physics", cxxopts::value<std::string>())
+      ("what", "what to measure: synth, train, infer, physics, live", cxxopts::value<std::string>())
       ("json", "print one JSON object whose keys carry their units")
       ("repetitions", "timed repetitions per figure", cxxopts::value<int>()->default_value("5"))
       ("batch-size", "train: windows per step", cxxopts::value<int64_t>()->default_value("256"))
@@ -56,8 +57,12 @@ int run_bench(int argc, char** argv) {
     infer::InferBenchmarkOptions opts;
     opts.repetitions = result["repetitions"].as<int>();
     report = infer::benchmark_infer(opts);
+  } else if (what == "live") {
+    live::LiveBenchmarkOptions opts;
+    opts.repetitions = result["repetitions"].as<int>();
+    report = live::benchmark_live(opts);
   } else {
-    throw Error::bad_input("bench: unknown benchmark '" + what + "' (known: synth, train, infer, physics)");
+    throw Error::bad_input("bench: unknown benchmark '" + what + "' (known: synth, train, infer, physics, live)");
   }
   std::cout << (result.count("json") ? report.json() : report.markdown());
   return 0;

@@ -14,5 +14,7 @@ int run_train(int argc, char** argv);
 int run_eval(int argc, char** argv);
 int run_infer(int argc, char** argv);
 int run_stream(int argc, char** argv);
+int run_live(int argc, char** argv);
+int run_replay(int argc, char** argv);
 
 }  // namespace mp::cli

@@ -27,6 +27,8 @@ const Command kCommands[] = {
     {"eval", mp::cli::run_eval, "evaluate weights on a dataset: metrics per device combo, tables and plots"},
     {"infer", mp::cli::run_infer, "run weights on a dataset or IMU recording; write npz, BVH or AMASS npz"},
     {"stream", mp::cli::run_stream, "replay a recording through the streaming pipeline with per-frame latency"},
+    {"live", mp::cli::run_live, "calibrate and stream poses from the phone app's UDP packets (phone, watch, earbuds)"},
+    {"replay", mp::cli::run_replay, "send a live recording, or a dataset sequence as app packets, to `live`"},
     {"inspect", mp::cli::run_inspect, "print a summary of a dataset file"},
     {"body", mp::cli::run_body, "describe a body model (or the built-in body) and optionally export it"},
     {"bench", mp::cli::run_bench, "print performance figures (synth, train, infer, physics)"},
