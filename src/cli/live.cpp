@@ -33,7 +33,7 @@ int run_live(int argc, char** argv) {
       ("out", "write every emitted frame at the end (npz: infer's keys plus time and combo)", cxxopts::value<std::string>())
       ("record", "record the raw packets with receive times (CSV that `replay` plays)", cxxopts::value<std::string>())
       ("duration", "stop after S seconds (0 = until Ctrl-C)", cxxopts::value<double>()->default_value("0"))
-      ("idle-exit", "stop after S seconds without a packet (0 = never)", cxxopts::value<double>()->default_value("0"));
+      ("idle-exit", "stop after S seconds without a packet, counted once packets arrived (0 = never)", cxxopts::value<double>()->default_value("0"));
   cxxopts::ParseResult result;
   if (!parse(options, argc, argv,
              "mobileposer live --weights model.pth --out session/pred.npz --record session/packets.csv --unity 0.0.0.0:8889",

@@ -43,7 +43,7 @@ LiveSummary run_once(const infer::StreamingPipeline& pipeline, bool low_latency,
   LiveOptions options;
   options.listen = "127.0.0.1:0";
   options.low_latency = low_latency;
-  options.idle_exit_s = 0.3;
+  options.idle_exit_s = 1;
   options.duration_s = frames / 30.0 + 10;
   options.session.calibration = Calibration{};
   for (Device d : {Device::kLeftWatch, Device::kRightPhone}) options.session.calibration->devices[static_cast<int>(d)] = DeviceCalibration{};

@@ -125,7 +125,8 @@ LiveSummary run_live(const LiveOptions& options, const infer::StreamingPipeline&
       summary.stop_reason = "--duration";
       break;
     }
-    if (options.idle_exit_s > 0 && now - last_packet >= options.idle_exit_s) {
+    // Counted from the first packet: waiting for the app to start is not idling.
+    if (options.idle_exit_s > 0 && session.counters().datagrams > 0 && now - last_packet >= options.idle_exit_s) {
       summary.stop_reason = "--idle-exit";
       break;
     }

@@ -32,7 +32,7 @@ struct LiveOptions {
   std::string out;    // npz of every emitted frame, written at the end; "" = none
   std::string record; // CSV of the raw packets; "" = none
   double duration_s = 0;   // stop after this many s (0 = until Ctrl-C); >= 0
-  double idle_exit_s = 0;  // stop after this many s without a packet (0 = never); >= 0
+  double idle_exit_s = 0;  // stop after this many s without a packet, from the first (0 = never); >= 0
   // Called once the sockets are bound, with the UDP ports (tests and benchmarks).
   std::function<void(const std::vector<int>&)> on_listening;
   void validate() const;

@@ -157,6 +157,9 @@ bool LiveSession::run_tick(bool finishing) {
     if (!s->empty()) now = std::max(now, s->last_t());
   }
   if (t > now + kTimeEpsilon) return false;  // no device has reached this tick yet
+  // The first tick waits max_wait_s for the devices that start together to be heard, so the
+  // session does not open with a partial combo.
+  if (next_tick_ == 0 && !finishing && now - t < options_.max_wait_s) return false;
   std::array<bool, kNumDevices> present{};
   bool any = false;
   for (int d = 0; d < kNumDevices; ++d) {

@@ -3,6 +3,8 @@
 #pragma once
 
 #include <ATen/ATen.h>
+#include <Eigen/Core>
+#include <Eigen/Geometry>
 
 #include <cmath>
 #include <string>

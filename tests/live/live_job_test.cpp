@@ -17,6 +17,7 @@
 #include <random>
 #include <thread>
 
+#include "core/error.h"
 #include "e2e/cli_runner.h"
 #include "infer/stream_replay.h"
 #include "io/dataset_file.h"
@@ -88,7 +89,7 @@ TEST_F(LiveLoopback, ReplayIntoLiveReproducesStreamOnThe30HzGrid) {
     const std::string script =
         "cd " + dir_ + " && rm -f live.err live.rc && mkdir -p out\n"
         "(" + bin + " live --weights model.pth --listen " + to +
-        " --calibrate-seconds 0.5 --idle-exit 1.5 --out out/pred.npz --record out/packets.csv"
+        " --calibrate-seconds 0.5 --idle-exit 3 --out out/pred.npz --record out/packets.csv"
         " --send 127.0.0.1:9 >live.out 2>live.err; echo $? >live.rc) &\n"
         "for i in $(seq 400); do grep -q \"listening on\" live.err 2>/dev/null && break; "
         "test -s live.rc && break; sleep 0.05; done\n"
@@ -126,7 +127,7 @@ TEST_F(LiveLoopback, InProcessAt60And25HzStaysClose) {
   options.weights = dir_ + "/model.pth";
   options.listen = "127.0.0.1:0";  // ephemeral: no collision with parallel runs
   options.session.calibrate_seconds = 0.5;
-  options.idle_exit_s = 1;
+  options.idle_exit_s = 3;
   options.out = dir_ + "/pred_60_25.npz";
   std::promise<int> port;
   options.on_listening = [&](const std::vector<int>& ports) { port.set_value(ports.front()); };

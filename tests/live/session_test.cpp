@@ -21,7 +21,7 @@ using testing_fixtures::smooth_sequence;
 
 constexpr int64_t kFrames = 30;
 
-struct Run {
+struct SessionRun {
   std::vector<LiveFrame> frames;
   SessionCounters counters;
   Calibration calibration;
@@ -56,10 +56,10 @@ class LiveSessionTest : public ::testing::Test {
   }
 
   // Feeds datagrams in order, processing after each, as the socket loop does.
-  static Run run(const std::vector<RecordedPacket>& datagrams, SessionOptions options = {},
+  static SessionRun run(const std::vector<RecordedPacket>& datagrams, SessionOptions options = {},
                  const infer::StreamingPipeline* pipeline = nullptr) {
     if (options.calibrate_seconds == 3) options.calibrate_seconds = 0.5;
-    Run r;
+    SessionRun r;
     LiveSession session(pipeline ? *pipeline : *pipeline_, options, [&](const LiveFrame& f) { r.frames.push_back(f); },
                         [] { return 0.0; });
     session.on_message = [&](const std::string& m) { r.messages.push_back(m); };
