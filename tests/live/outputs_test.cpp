@@ -63,6 +63,7 @@ TEST(UnityText, IsSeventyTwoAxisAnglesThenTheRoot) {
 
 TEST(FrameCollector, WritesInfersKeysPlusTimeAndCombo) {
   const std::string path = testing::TempDir() + "/collector_test.npz";
+  std::filesystem::remove(path);
   FrameCollector c;
   EXPECT_FALSE(c.write(path, 30));
   EXPECT_FALSE(std::filesystem::exists(path));
