@@ -343,7 +343,8 @@ void LiveSession::call_step(const at::Tensor& frame, int64_t k, double trigger_s
   last_tran_ = {tr[0], tr[1], tr[2]};
   live.output = std::move(*out);
   live.latency_ms = (clock_() - trigger_s) * 1e3;
-  counters_.latency_ms.push_back(live.latency_ms);
+  // The padding calls at a segment's end answer no packet: kept out of the latency figures.
+  if (k >= 0) counters_.latency_ms.push_back(live.latency_ms);
   if (sink_) sink_(live);
 }
 

@@ -62,7 +62,7 @@ struct SessionCounters {
   std::array<int64_t, kNumDevices> samples{};  // accepted per device
   std::array<double, kNumDevices> first_t{}, last_t{};  // session time, s
   int64_t calibration_ticks = 0, ticks = 0, paused_ticks = 0, emitted = 0, combo_switches = 0;
-  std::vector<double> latency_ms;  // one per emitted frame
+  std::vector<double> latency_ms;  // one per frame emitted by a tick (not by end-of-segment padding)
   int64_t max_buffered = 0;        // most samples held by one device buffer at once
 };
 
