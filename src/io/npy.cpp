@@ -8,6 +8,9 @@
 #include <algorithm>
 #include <cctype>
 #include <charconv>
+#include <climits>
+#include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -38,18 +41,54 @@ struct NumericType {
   char kind;
   int64_t size;
   const char* descr;
-  at::ScalarType scalar_type;
+  at::ScalarType scalar_type;  // what to_tensor() returns
+  bool writable;               // encode_npy writes this LibTorch dtype as `descr`
 };
+// LibTorch 1.13 has no uint16/32/64: those widen to the next signed type.
 constexpr NumericType kNumericTypes[] = {
-    {DType::kFloat32, 'f', 4, "<f4", at::kFloat}, {DType::kFloat64, 'f', 8, "<f8", at::kDouble},
-    {DType::kInt32, 'i', 4, "<i4", at::kInt},     {DType::kInt64, 'i', 8, "<i8", at::kLong},
-    {DType::kUInt8, 'u', 1, "|u1", at::kByte},    {DType::kBool, 'b', 1, "|b1", at::kBool}};
+    {DType::kFloat16, 'f', 2, "<f2", at::kHalf, false},
+    {DType::kFloat32, 'f', 4, "<f4", at::kFloat, true},
+    {DType::kFloat64, 'f', 8, "<f8", at::kDouble, true},
+    {DType::kInt8, 'i', 1, "|i1", at::kChar, false},
+    {DType::kInt16, 'i', 2, "<i2", at::kShort, false},
+    {DType::kInt32, 'i', 4, "<i4", at::kInt, true},
+    {DType::kInt64, 'i', 8, "<i8", at::kLong, true},
+    {DType::kUInt8, 'u', 1, "|u1", at::kByte, true},
+    {DType::kUInt16, 'u', 2, "<u2", at::kInt, false},
+    {DType::kUInt32, 'u', 4, "<u4", at::kLong, false},
+    {DType::kUInt64, 'u', 8, "<u8", at::kLong, false},
+    {DType::kBool, 'b', 1, "|b1", at::kBool, true}};
 
 const NumericType& numeric_type(DType dtype) {
   for (const NumericType& type : kNumericTypes) {
     if (type.dtype == dtype) return type;
   }
   throw Error::internal("numeric_type: not a numeric dtype");
+}
+
+template <typename T>
+T load(const uint8_t* bytes) {
+  T value;
+  std::memcpy(&value, bytes, sizeof(T));
+  return value;
+}
+
+// Inclusive range of an integer or bool LibTorch dtype.
+struct IntegerRange {
+  int64_t low, high;
+  const char* name;
+};
+IntegerRange integer_range(at::ScalarType type) {
+  switch (type) {
+    case at::kBool: return {0, 1, "bool"};
+    case at::kByte: return {0, 255, "uint8"};
+    case at::kChar: return {-128, 127, "int8"};
+    case at::kShort: return {INT16_MIN, INT16_MAX, "int16"};
+    case at::kInt: return {INT32_MIN, INT32_MAX, "int32"};
+    case at::kLong: return {INT64_MIN, INT64_MAX, "int64"};
+    default: throw Error::internal(std::string("NpyArray::to_tensor: unsupported target dtype ") +
+                                   c10::toString(type));
+  }
 }
 
 // Printable excerpt of header text for error messages.
@@ -180,7 +219,8 @@ struct DTypeInfo {
 DTypeInfo parse_descr(const std::string& descr, const std::string& where) {
   const auto unsupported = [&]() -> DTypeInfo {
     fail(where, "unsupported dtype '" + excerpt(descr) + "'" +
-                    "; expected <f4, <f8, <i4, <i8, |u1, |b1, <U<n> or |S<n>");
+                    "; expected b1, i1, i2, i4, i8, u1, u2, u4, u8, f2, f4, f8 (any byte order), "
+                    "U<n> or S<n>");
   };
   std::string rest = descr;
   char order = '=';
@@ -317,18 +357,87 @@ at::Tensor NpyArray::to_tensor() const {
   }
   MP_CHECK(static_cast<int64_t>(data.size()) == numel() * item_size, "NpyArray data size");
   at::Tensor tensor = at::empty(shape, at::TensorOptions().dtype(numeric_type(dtype).scalar_type));
-  if (!data.empty()) std::memcpy(tensor.data_ptr(), data.data(), data.size());
+  const int64_t n = numel();
+  if (dtype == DType::kUInt16) {
+    auto* out = tensor.data_ptr<int32_t>();
+    for (int64_t i = 0; i < n; ++i) out[i] = load<uint16_t>(&data[2 * i]);
+  } else if (dtype == DType::kUInt32) {
+    auto* out = tensor.data_ptr<int64_t>();
+    for (int64_t i = 0; i < n; ++i) out[i] = load<uint32_t>(&data[4 * i]);
+  } else {
+    if (dtype == DType::kUInt64) {
+      for (int64_t i = 0; i < n; ++i) {
+        const uint64_t value = load<uint64_t>(&data[8 * i]);
+        if (value > static_cast<uint64_t>(INT64_MAX)) {
+          fail(where, "value " + std::to_string(value) + " at index " + std::to_string(i) +
+                          " does not fit int64 (found <u8)");
+        }
+      }
+    }
+    if (!data.empty()) std::memcpy(tensor.data_ptr(), data.data(), data.size());
+  }
   return tensor;
 }
 
-at::Tensor NpyArray::to_float() const { return to_tensor().to(at::kFloat); }
+at::Tensor NpyArray::to_tensor(at::ScalarType type) const {
+  if (!is_numeric(dtype)) {
+    fail(where, "expected a numeric array, found " + descr_string(dtype, item_size) + " strings");
+  }
+  const NumericType& source = numeric_type(dtype);
+  if (at::isFloatingType(type)) {
+    if (dtype != DType::kUInt64) return to_tensor().to(type);
+    at::Tensor wide = at::empty(shape, at::TensorOptions().dtype(at::kDouble));
+    auto* out = wide.data_ptr<double>();
+    for (int64_t i = 0, n = numel(); i < n; ++i)
+      out[i] = static_cast<double>(load<uint64_t>(&data[8 * i]));
+    return wide.to(type);
+  }
+  const IntegerRange range = integer_range(type);
+  const auto out_of_range = [&](int64_t index, const std::string& value) {
+    fail(where, "value " + value + " at index " + std::to_string(index) + " does not fit " +
+                    range.name + " (found " + source.descr + ")");
+  };
+  const int64_t n = numel();
+  if (source.kind == 'f') {
+    const at::Tensor values = to_tensor().to(at::kDouble).contiguous();
+    const double* v = values.data_ptr<double>();
+    // 2^63 is exact as a double; int64 holds [-2^63, 2^63).
+    const double high = range.high == INT64_MAX ? 9223372036854775808.0
+                                                : static_cast<double>(range.high) + 1;
+    for (int64_t i = 0; i < n; ++i) {
+      if (!(v[i] >= static_cast<double>(range.low) && v[i] < high && v[i] == std::trunc(v[i]))) {
+        out_of_range(i, std::to_string(v[i]));
+      }
+    }
+    return values.to(type);
+  }
+  for (int64_t i = 0; i < n; ++i) {
+    const uint8_t* item = &data[i * item_size];
+    if (source.kind == 'u') {
+      const uint64_t value = item_size == 1   ? item[0]
+                             : item_size == 2 ? load<uint16_t>(item)
+                             : item_size == 4 ? load<uint32_t>(item)
+                                              : load<uint64_t>(item);
+      if (value > static_cast<uint64_t>(range.high)) out_of_range(i, std::to_string(value));
+    } else if (source.kind == 'i') {
+      const int64_t value = item_size == 1   ? static_cast<int8_t>(item[0])
+                            : item_size == 2 ? load<int16_t>(item)
+                            : item_size == 4 ? load<int32_t>(item)
+                                             : load<int64_t>(item);
+      if (value < range.low || value > range.high) out_of_range(i, std::to_string(value));
+    }  // b1: 0 or 1, fits every target
+  }
+  return to_tensor().to(type);
+}
+
+at::Tensor NpyArray::to_float() const { return to_tensor(at::kFloat); }
 
 double NpyArray::scalar() const {
   if (!is_numeric(dtype) || numel() != 1) {
     fail(where, "expected one number, found " + descr_string(dtype, item_size) + " of shape " +
                     core::shape_string(shape));
   }
-  return to_tensor().item().toDouble();
+  return to_tensor(at::kDouble).item<double>();
 }
 
 std::string NpyArray::to_string() const {
@@ -431,7 +540,7 @@ NpyArray read_npy_file(const std::string& path) {
 std::vector<uint8_t> encode_npy(const at::Tensor& tensor) {
   const at::Tensor t = tensor.cpu().contiguous();
   for (const NumericType& type : kNumericTypes) {
-    if (type.scalar_type == t.scalar_type()) {
+    if (type.writable && type.scalar_type == t.scalar_type()) {
       return encode_raw(type.descr, t.sizes().vec(), t.data_ptr(), t.numel() * t.element_size());
     }
   }

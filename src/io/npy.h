@@ -11,7 +11,13 @@
 
 namespace mp::io {
 
-enum class DType { kFloat32, kFloat64, kInt32, kInt64, kUInt8, kBool, kUnicode, kBytes };
+// Every dtype numpy writes for numbers, bools and fixed-width strings (formats.md §7).
+enum class DType {
+  kFloat16, kFloat32, kFloat64,
+  kInt8, kInt16, kInt32, kInt64,
+  kUInt8, kUInt16, kUInt32, kUInt64,
+  kBool, kUnicode, kBytes
+};
 
 // One array as stored in a .npy file, converted to C order and little-endian.
 struct NpyArray {
@@ -22,9 +28,16 @@ struct NpyArray {
   std::string where;           // names the source in errors, e.g. "file.npz: poses"
 
   int64_t numel() const;
-  // Numeric dtypes only; a copy with the dtype kept (b1 -> kBool, u1 -> kByte). kBadInput else.
+  // Numeric dtypes only; a copy in the nearest LibTorch dtype: f2/f4/f8, i1/i2/i4/i8, u1 and b1
+  // keep theirs (b1 -> kBool, u1 -> kByte); LibTorch has no u2/u4/u8, so u2 -> int32 and
+  // u4 -> int64 (exact), u8 -> int64 (kBadInput for values above 2^63-1). kBadInput for strings.
   at::Tensor to_tensor() const;
-  // Numeric dtypes only; a float32 copy.
+  // Numeric dtypes only, converted to `type` (float16/32/64, int8/16/32/64, uint8 or bool).
+  // Integer and bool targets are range-checked: every value must be representable (floats:
+  // integral and in range), else kBadInput "<where>: value <v> at index <i> does not fit
+  // <type>". Float targets take any numeric source (float64 -> float32 rounds).
+  at::Tensor to_tensor(at::ScalarType type) const;
+  // to_tensor(at::kFloat).
   at::Tensor to_float() const;
   // Exactly one numeric element (0-d or size 1), as double; kBadInput otherwise.
   double scalar() const;
@@ -34,12 +47,14 @@ struct NpyArray {
   std::vector<std::string> to_strings() const;
 };
 
-// "<f8", "<U4", "|S6", ... as numpy spells the dtype.
+// "<f8", "|i1", "<U4", "|S6", ... as numpy spells the dtype.
 std::string descr_string(DType dtype, int64_t item_size);
 
-// Parses a whole .npy buffer (header versions 1-3; descr <f4 <f8 <i4 <i8 |u1 |b1 <U<n> |S<n>,
-// also with '=' or '|'; big-endian '>' is byte-swapped; Fortran order is reordered). `where`
-// names the source in kBadInput errors ("file.npz: poses"). Never reads outside the buffer.
+// Parses a whole .npy buffer (header versions 1-3; descr b1, i1 i2 i4 i8, u1 u2 u4 u8, f2 f4 f8,
+// U<n>, S<n> with any byte order '<' '>' '|' '=' or none; big-endian data is byte-swapped;
+// Fortran order is reordered). Object (|O), complex, datetime and structured dtypes are
+// kBadInput. `where` names the source in errors ("file.npz: poses"). Never reads outside the
+// buffer.
 NpyArray parse_npy(const uint8_t* bytes, size_t size, const std::string& where);
 NpyArray read_npy_file(const std::string& path);
 

@@ -8,9 +8,12 @@
 #include <ATen/ops/zeros.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/error.h"
@@ -247,8 +250,8 @@ TEST(ParseNpy, RejectsMalformedInputWithClearErrors) {
   expect_error(
       make_npy("{'descr': '<f8', 'fortran_order': False, 'shape': (1152921504606846976,)}", two),
       "too large");  // 2^60 elements of 8 bytes overflow int64
-  expect_error(make_npy("{'descr': '<f2', 'fortran_order': False, 'shape': (2,)}", two),
-               "unsupported dtype '<f2'");
+  expect_error(make_npy("{'descr': '<c8', 'fortran_order': False, 'shape': (2,)}", two),
+               "unsupported dtype '<c8'; expected b1, i1, i2, i4, i8, u1, u2, u4, u8, f2, f4, f8");
   expect_error(make_npy("{'descr': '<U0', 'fortran_order': False, 'shape': (2,)}", two),
                "unsupported dtype");
   expect_error(make_npy("{'descr': '<f8', 'shape': (2,)}", two), "missing key");
@@ -267,6 +270,119 @@ TEST(ParseNpy, RejectsMalformedInputWithClearErrors) {
   for (size_t n = 0; n < valid.size(); ++n) {
     EXPECT_THROW(parse_npy(valid.data(), n, "prefix"), Error) << n;
   }
+}
+
+// The header as numpy's np.save writes it: the dict, spaces, '\n', data at a multiple of 64.
+std::vector<uint8_t> numpy_layout(const std::string& descr, const std::string& shape,
+                                  const std::vector<uint8_t>& data) {
+  std::string header = "{'descr': '" + descr + "', 'fortran_order': False, 'shape': " + shape + ", }";
+  header.resize((10 + header.size() + 1 + 63) / 64 * 64 - 10 - 1, ' ');
+  return make_npy(header + "\n", data);
+}
+
+// Little-endian bytes of `value` in `size` bytes (two's complement for negatives), reversed
+// for big-endian.
+std::vector<uint8_t> int_bytes(int64_t value, int size, bool big) {
+  std::vector<uint8_t> out;
+  for (int b = 0; b < size; ++b) out.push_back(static_cast<uint8_t>(static_cast<uint64_t>(value) >> (8 * b)));
+  if (big) std::reverse(out.begin(), out.end());
+  return out;
+}
+
+TEST(ParseNpy, ReadsEveryIntegerDtypeInEveryByteOrder) {
+  struct Case {
+    char kind;
+    int size;
+    std::vector<int64_t> values;
+    at::ScalarType natural;
+  };
+  const std::vector<Case> cases = {
+      {'i', 1, {-128, 0, 127}, at::kChar},           {'i', 2, {-32768, 1, 32767}, at::kShort},
+      {'i', 4, {INT32_MIN, 2, INT32_MAX}, at::kInt}, {'i', 8, {INT64_MIN, 3, INT64_MAX}, at::kLong},
+      {'u', 1, {0, 1, 255}, at::kByte},              {'u', 2, {0, 2, 65535}, at::kInt},
+      {'u', 4, {0, 3, 4294967295}, at::kLong},       {'u', 8, {0, 4, INT64_MAX}, at::kLong},
+      {'b', 1, {0, 1, 1}, at::kBool}};
+  for (const Case& c : cases) {
+    for (const char order : {'<', '>', '|', '='}) {
+      const bool big = order == '>' && c.size > 1;
+      std::vector<uint8_t> data;
+      for (int64_t v : c.values) {
+        const auto bytes = int_bytes(v, c.size, big);
+        data.insert(data.end(), bytes.begin(), bytes.end());
+      }
+      const std::string descr = std::string(1, order) + c.kind + std::to_string(c.size);
+      SCOPED_TRACE(descr);
+      const NpyArray a = parse(numpy_layout(descr, "(3,)", data));
+      EXPECT_EQ(a.item_size, c.size);
+      const at::Tensor t = a.to_tensor();
+      EXPECT_EQ(t.scalar_type(), c.natural);
+      const at::Tensor wide = a.to_tensor(at::kLong);
+      for (int i = 0; i < 3; ++i) EXPECT_EQ(wide[i].item<int64_t>(), c.values[i]) << i;
+      EXPECT_EQ(t.to(at::kLong)[2].item<int64_t>(), c.values[2]);
+      EXPECT_EQ(a.to_tensor(at::kDouble)[1].item<double>(), static_cast<double>(c.values[1]));
+    }
+  }
+}
+
+TEST(ParseNpy, ReadsEveryFloatDtypeInEveryByteOrder) {
+  // 1.5 and -0.25 as IEEE binary16 (0x3E00, 0xB400), binary32 and binary64.
+  const std::vector<std::pair<std::string, std::vector<uint8_t>>> little = {
+      {"f2", {0x00, 0x3E, 0x00, 0xB4}},
+      {"f4", {0, 0, 0xC0, 0x3F, 0, 0, 0x80, 0xBE}},
+      {"f8", {0, 0, 0, 0, 0, 0, 0xF8, 0x3F, 0, 0, 0, 0, 0, 0, 0xD0, 0xBF}}};
+  for (const auto& [type, bytes] : little) {
+    const size_t size = bytes.size() / 2;
+    for (const char order : {'<', '>', '='}) {
+      std::vector<uint8_t> data = bytes;
+      if (order == '>') {
+        for (size_t i = 0; i < data.size(); i += size) std::reverse(&data[i], &data[i] + size);
+      }
+      SCOPED_TRACE(order + type);
+      const NpyArray a = parse(numpy_layout(order + type, "(2,)", data));
+      const at::Tensor d = a.to_tensor(at::kDouble);
+      EXPECT_EQ(d[0].item<double>(), 1.5);
+      EXPECT_EQ(d[1].item<double>(), -0.25);
+      EXPECT_EQ(a.to_float().scalar_type(), at::kFloat);
+      EXPECT_EQ(a.to_float()[1].item<float>(), -0.25f);
+    }
+  }
+  EXPECT_EQ(parse(numpy_layout("<f2", "(2,)", little[0].second)).to_tensor().scalar_type(), at::kHalf);
+}
+
+TEST(ParseNpy, ConvertsToTheCallersDtypeWithRangeChecks) {
+  const auto error_of = [](const NpyArray& a, at::ScalarType type) -> std::string {
+    try {
+      a.to_tensor(type);
+    } catch (const Error& e) {
+      EXPECT_EQ(e.kind(), Error::Kind::kBadInput);
+      return e.what();
+    }
+    return "";
+  };
+  // SMPL faces as uint32: fit int64, not int32 once a value passes 2^31-1.
+  const NpyArray faces =
+      parse(numpy_layout("<u4", "(3,)", bytes_of(std::vector<uint32_t>{0, 4294967295u, 6889})));
+  EXPECT_EQ(faces.to_tensor(at::kLong)[1].item<int64_t>(), 4294967295);
+  EXPECT_EQ(error_of(faces, at::kInt), "test.npz: x: value 4294967295 at index 1 does not fit int32 (found <u4)");
+  const NpyArray negative = parse(numpy_layout("<i8", "(2,)", bytes_of(std::vector<int64_t>{3, -1})));
+  EXPECT_EQ(error_of(negative, at::kByte), "test.npz: x: value -1 at index 1 does not fit uint8 (found <i8)");
+  EXPECT_EQ(error_of(negative, at::kBool), "test.npz: x: value 3 at index 0 does not fit bool (found <i8)");
+  const NpyArray huge =
+      parse(numpy_layout("<u8", "(2,)", bytes_of(std::vector<uint64_t>{1, 18446744073709551615u})));
+  EXPECT_NE(error_of(huge, at::kLong).find("value 18446744073709551615 at index 1 does not fit int64"),
+            std::string::npos);
+  EXPECT_THROW(huge.to_tensor(), Error);
+  EXPECT_EQ(huge.to_tensor(at::kDouble)[1].item<double>(), 18446744073709551615.0);
+  // Floats become integers only when integral and in range.
+  const NpyArray whole = parse(numpy_layout("<f8", "(2,)", bytes_of(std::vector<double>{3, -7})));
+  EXPECT_EQ(whole.to_tensor(at::kLong)[1].item<int64_t>(), -7);
+  const NpyArray fraction = parse(numpy_layout("<f8", "(2,)", bytes_of(std::vector<double>{3, 1.5})));
+  EXPECT_NE(error_of(fraction, at::kLong).find("value 1.5"), std::string::npos);
+  const NpyArray nan = parse(numpy_layout("<f4", "(1,)", bytes_of(std::vector<float>{NAN})));
+  EXPECT_NE(error_of(nan, at::kInt).find("does not fit int32 (found <f4)"), std::string::npos);
+  // Strings are not numbers.
+  EXPECT_NE(error_of(parse(numpy_layout("|S2", "()", {'o', 'k'})), at::kLong).find("expected a numeric array"),
+            std::string::npos);
 }
 
 TEST(EncodeNpy, WritesNumpyLayoutWithHeaderPaddedTo64) {

@@ -285,6 +285,46 @@ np.savez_compressed(sys.argv[1] + '/numpy_compressed.npz', **arrays)
   }
 }
 
+TEST(NpzInterop, ReadsEveryNumericDtypeNumpyWritesInBothByteOrders) {
+  const std::string python = numpy_python();
+  if (python.empty()) GTEST_SKIP() << "python3 with numpy not found";
+  ASSERT_EQ(run_python(python, "npz_numpy_dtypes.py", R"(
+import sys, numpy as np
+values = [0, 1, 5, 100]
+arrays = {}
+for t in ['b1', 'i1', 'i2', 'i4', 'i8', 'u1', 'u2', 'u4', 'u8', 'f2', 'f4', 'f8']:
+    for order in '<>':
+        v = [0, 1, 1, 1] if t == 'b1' else values
+        arrays[t + ('_big' if order == '>' else '_little')] = np.array(v).astype(order + t).reshape(2, 2)
+arrays['faces'] = np.array([[0, 1, 2], [4294967295, 3, 2]], dtype=np.uint32)
+arrays['objects'] = np.array([{'a': 1}, None], dtype=object)
+np.savez(sys.argv[1] + '/numpy_dtypes.npz', **arrays)
+)"),
+            0);
+  const NpzReader reader(temp_path("numpy_dtypes.npz"));
+  for (const char* type : {"b1", "i1", "i2", "i4", "i8", "u1", "u2", "u4", "u8", "f2", "f4", "f8"}) {
+    for (const char* order : {"_little", "_big"}) {
+      const std::string key = std::string(type) + order;
+      SCOPED_TRACE(key);
+      const at::Tensor expected = std::string(type) == "b1" ? at::tensor({0., 1., 1., 1.}).reshape({2, 2})
+                                                            : at::tensor({0., 1., 5., 100.}).reshape({2, 2});
+      EXPECT_TRUE(at::equal(reader.read(key).to_tensor(at::kDouble), expected));
+      EXPECT_TRUE(at::equal(reader.float_tensor(key), expected.to(at::kFloat)));
+      if (type[0] != 'f') {
+        EXPECT_TRUE(at::equal(reader.read(key).to_tensor(at::kLong), expected.to(at::kLong)));
+      }
+    }
+  }
+  EXPECT_EQ(reader.read("faces").to_tensor(at::kLong)[1][0].item<int64_t>(), 4294967295);
+  try {
+    reader.read("objects");
+    ADD_FAILURE() << "object array read";
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()).rfind(temp_path("numpy_dtypes.npz") + ": objects: object arrays (|O)", 0), 0u)
+        << e.what();
+  }
+}
+
 TEST(NpzInterop, NumpyReadsOurFiles) {
   const std::string python = numpy_python();
   if (python.empty()) GTEST_SKIP() << "python3 with numpy not found";
