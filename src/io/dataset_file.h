@@ -39,15 +39,23 @@ struct SequenceRecord {
 };
 
 struct DatasetWriterOptions {
-  int compression_level = 1;  // deflate 0..9 (0 = none); 1 keeps synthesis I/O-cheap
-  int64_t chunk_frames = 2048;
+  // Frame datasets: 0 = chunked, no filter; 1..9 = shuffle + deflate at that zlib level (an
+  // ordinary HDF5 filter pipeline that h5py and any HDF5 reader decode). Measured trade-off in
+  // README ("synth"): level 1 makes files about a fifth smaller and costs ~25 µs per frame
+  // of compression work; higher levels gain ~1 % more for twice the time.
+  int compression_level = 1;
+  int64_t chunk_frames = 2048;  // frames per HDF5 chunk, >= 1
   bool resume = false;        // continue <path>.tmp or <path> from an interrupted or earlier run
 };
 
+// Appending is single-threaded (one thread calls append/close), but chunk compression can run
+// on other threads: full chunks queue up, and any thread may call compress_pending_chunk() to
+// compress one; the appending thread writes compressed chunks in order with H5Dwrite_chunk
+// (and compresses itself when the queue grows past a bound or on close).
 class DatasetWriter {
  public:
   // kBadInput if the folder is missing or unwritable, or (resume) the existing file's
-  // attributes differ from `attributes`.
+  // attributes differ from `attributes`. On resume the file's own chunking and filters are kept.
   DatasetWriter(const std::string& path, const DatasetAttributes& attributes,
                 const DatasetWriterOptions& options = {});
   ~DatasetWriter();  // without close(): removes the temp file unless resume is on or Ctrl-C was hit
@@ -56,10 +64,13 @@ class DatasetWriter {
 
   // Names already in the file (resume).
   const std::vector<std::string>& names() const;
-  // Validates shapes ("<name>: acc: expected ..."); buffered and written a chunk at a time
-  // (chunk_frames), each write followed by a flush, so an interrupted file is consistent.
+  // Validates shapes ("<name>: acc: expected ..."), then copies the frames into the chunk
+  // buffers. Each complete chunk is written (after compression) with the sequence tables of the
+  // sequences it completes, and flushed, so an interrupted file is consistent.
   void append(const SequenceRecord& record);
-  void close();  // renames <path>.tmp -> <path>
+  // Thread-safe; compresses one queued chunk and returns true, or returns false when none waits.
+  bool compress_pending_chunk();
+  void close();  // writes what is buffered, renames <path>.tmp -> <path>
   int64_t num_frames() const;
   int64_t num_sequences() const;
 
