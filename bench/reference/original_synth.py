@@ -10,7 +10,7 @@ foot-contact labels. Float32, batched over the frames of one file.
 The body is a random SMPL-sized body (6890 vertices, 24 joints, dense weights with 4 non-zero
 joints per vertex as SMPL has), since only the amount of arithmetic matters for timing.
 
-usage: original_synth.py AMASS_DIR [--threads N] [--repetitions R]
+usage: original_synth.py AMASS_DIR [--threads N] [--repetitions R] [--every K]
 prints one JSON object: {"frames": ..., "seconds": ..., "frames_per_s": ...}
 """
 import argparse
@@ -110,10 +110,11 @@ def main():
     parser.add_argument('amass_dir')
     parser.add_argument('--threads', type=int, default=1)
     parser.add_argument('--repetitions', type=int, default=1)
+    parser.add_argument('--every', type=int, default=1, help='time every K-th file only')
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
     body = Body()
-    files = sorted(glob.glob(os.path.join(args.amass_dir, '**', '*_poses.npz'), recursive=True))
+    files = sorted(glob.glob(os.path.join(args.amass_dir, '**', '*_poses.npz'), recursive=True))[::args.every]
     best = None
     for _ in range(args.repetitions):
         start = time.perf_counter()

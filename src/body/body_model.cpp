@@ -3,6 +3,7 @@
 
 #include <ATen/ATen.h>
 
+#include <algorithm>
 #include <fstream>
 #include <mutex>
 
@@ -127,8 +128,16 @@ std::shared_ptr<const BodyModel> BodyModel::load_npz(const std::string& path) {
     a.shapedirs = npz.float_tensor("shapedirs");
     a.j_regressor = npz.float_tensor("J_regressor");
     a.weights = npz.float_tensor("weights");
-    a.faces = npz.tensor("f").to(at::kLong);
-    const at::Tensor kintree = npz.tensor("kintree_table").to(at::kLong);
+    // The SMPL pickles store f and kintree_table as uint32 (files converted with np.savez keep
+    // it); any integer dtype is range-checked into int64.
+    a.faces = npz.read("f").to_tensor(at::kLong);
+    io::NpyArray kintree_array = npz.read("kintree_table");
+    if (kintree_array.dtype == io::DType::kUInt64 && !kintree_array.data.empty()) {
+      // The root's parent is "-1" stored unsigned (2^64-1 as uint64), which int64 cannot hold;
+      // it is never read (joint 0 is the root by definition).
+      std::fill_n(kintree_array.data.begin(), 8, uint8_t{0});
+    }
+    const at::Tensor kintree = kintree_array.to_tensor(at::kLong);
     MP_CHECK_SHAPE(kintree, {2, -1}, "kintree_table");
     const int64_t joints = kintree.size(1);
     MP_CHECK_INPUT(joints >= kNumJoints, "kintree_table: expected at least 24 joints, found " +
@@ -181,7 +190,7 @@ std::shared_ptr<const BodyModel> BodyModel::load_npz(const std::string& path) {
     if (npz.has("posedirs")) a.posedirs = npz.float_tensor("posedirs");
     if (npz.has("mp_sensor_site_names") && npz.has("mp_sensor_site_vertices")) {
       const auto names = npz.read("mp_sensor_site_names").to_strings();
-      const auto ids = npz.tensor("mp_sensor_site_vertices").to(at::kLong).reshape({-1});
+      const auto ids = npz.read("mp_sensor_site_vertices").to_tensor(at::kLong).reshape({-1});
       MP_CHECK_INPUT(static_cast<int64_t>(names.size()) == ids.numel(),
                      "mp_sensor_site_vertices: expected one vertex per site name");
       for (size_t i = 0; i < names.size(); ++i) a.sensor_sites[names[i]] = ids[static_cast<int64_t>(i)].item<int64_t>();

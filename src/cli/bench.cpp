@@ -24,7 +24,9 @@ int run_bench(int argc, char** argv) {
       ("module", "train: modules to time (all, poser, joints, foot_contact, velocity)", cxxopts::value<std::vector<std::string>>()->default_value("all"))
       ("reference", "train: also time the original's PackedSequence LSTM path once in PyTorch (minutes on CPU)")
       ("device", "train: cpu, cuda or cuda:N (default: cuda when available)", cxxopts::value<std::string>()->default_value("auto"))
-      ("duration-scale", "synth: scale of the generated motion library", cxxopts::value<double>()->default_value("1"));
+      ("files", "synth: AMASS-layout files in the generated corpus", cxxopts::value<int>()->default_value("500"))
+      ("reference-every", "synth: time the original algorithm on every K-th file (1 = all)",
+       cxxopts::value<int>()->default_value("4"));
   options.parse_positional({"what"});
   options.positional_help("WHAT");
   cxxopts::ParseResult result;
@@ -36,7 +38,8 @@ int run_bench(int argc, char** argv) {
   if (what == "synth") {
     data::SynthBenchmarkOptions opts;
     opts.repetitions = result["repetitions"].as<int>();
-    opts.duration_scale = result["duration-scale"].as<double>();
+    opts.files = result["files"].as<int>();
+    opts.reference_every = result["reference-every"].as<int>();
     opts.reference_script = source_file("bench/reference/original_synth.py");
     report = data::benchmark_synth(opts);
   } else if (what == "physics") {

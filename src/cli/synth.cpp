@@ -22,6 +22,9 @@ int run_synth(int argc, char** argv) {
       ("sensors", "sensor set: mobileposer (thigh pockets) or transpose (lower legs)",
        cxxopts::value<std::string>()->default_value("mobileposer"))
       ("jobs", "files processed in parallel (0 = one per core)", cxxopts::value<int>()->default_value("0"))
+      ("compression", "output compression: none (largest file, fastest), fast (shuffle + run-length deflate), "
+                      "small (shuffle + deflate 6)",
+       cxxopts::value<std::string>()->default_value("fast"))
       ("resume", "continue an interrupted run; files already in the output are skipped");
   cxxopts::ParseResult result;
   if (!parse(options, argc, argv, "mobileposer synth --amass ~/AMASS --body-model smpl_male.npz --out train.h5",
@@ -36,6 +39,7 @@ int run_synth(int argc, char** argv) {
   if (result.count("fps")) opts.fps = result["fps"].as<double>();
   if (result.count("sensors")) opts.sensors = result["sensors"].as<std::string>();
   if (result.count("jobs")) opts.jobs = result["jobs"].as<int>();
+  if (result.count("compression")) opts.compression = result["compression"].as<std::string>();
   if (result.count("resume")) opts.resume = true;
   if (common.compat) opts.compat = true;
   if (opts.jobs == 0) opts.jobs = common.threads;

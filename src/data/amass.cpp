@@ -30,7 +30,7 @@ std::string read_gender(const io::NpzReader& npz) {
 // 24 SMPL joint axis-angles [T,24,3] from the pose layouts found in AMASS releases.
 at::Tensor smpl_axis_angle(const io::NpzReader& npz) {
   if (npz.has("poses")) {
-    const auto poses = npz.tensor("poses").to(at::kDouble);
+    const auto poses = npz.read("poses").to_tensor(at::kDouble);
     MP_CHECK_INPUT(poses.dim() == 2, "poses: expected shape [T,156], found " + core::shape_string(poses));
     const int64_t width = poses.size(1);
     const auto joints = poses.reshape({poses.size(0), -1, 3});
@@ -48,13 +48,13 @@ at::Tensor smpl_axis_angle(const io::NpzReader& npz) {
                            std::to_string(width));
   }
   if (npz.has("root_orient") && npz.has("pose_body")) {
-    const auto root = npz.tensor("root_orient").to(at::kDouble);
-    const auto body = npz.tensor("pose_body").to(at::kDouble);
+    const auto root = npz.read("root_orient").to_tensor(at::kDouble);
+    const auto body = npz.read("pose_body").to_tensor(at::kDouble);
     MP_CHECK_SHAPE(root, {-1, 3}, "root_orient");
     MP_CHECK_SHAPE(body, {root.size(0), 63}, "pose_body");
     at::Tensor hands = at::zeros({root.size(0), 2, 3}, at::kDouble);
     if (npz.has("pose_hand")) {
-      const auto hand = npz.tensor("pose_hand").to(at::kDouble);
+      const auto hand = npz.read("pose_hand").to_tensor(at::kDouble);
       MP_CHECK_SHAPE(hand, {root.size(0), 90}, "pose_hand");
       hands = at::stack({hand.narrow(1, 0, 3), hand.narrow(1, 45, 3)}, 1);
     }
@@ -72,7 +72,7 @@ AmassMotion read_amass_npz(const std::string& path) {
   try {
     const io::NpzReader npz(path);
     AmassMotion motion;
-    const auto raw = npz.has("poses") ? npz.tensor("poses").to(at::kDouble) : at::Tensor();
+    const auto raw = npz.has("poses") ? npz.read("poses").to_tensor(at::kDouble) : at::Tensor();
     if (raw.defined() && raw.dim() == 2 && raw.size(1) == 156) {
       motion.poses = raw;  // SMPL+H as stored: no conversion needed
     } else {
@@ -84,10 +84,10 @@ AmassMotion read_amass_npz(const std::string& path) {
     }
     const auto frames = motion.poses.size(0);
     MP_CHECK_INPUT(npz.has("trans"), "trans: missing");
-    motion.trans = npz.tensor("trans").to(at::kDouble);
+    motion.trans = npz.read("trans").to_tensor(at::kDouble);
     MP_CHECK_SHAPE(motion.trans, {frames, 3}, "trans");
     if (npz.has("betas")) {
-      motion.betas = npz.tensor("betas").to(at::kDouble).reshape({-1});
+      motion.betas = npz.read("betas").to_tensor(at::kDouble).reshape({-1});
       MP_CHECK_INPUT(motion.betas.numel() >= 10, "betas: expected at least 10 values, found " +
                                                      std::to_string(motion.betas.numel()));
     } else {

@@ -1,4 +1,5 @@
-// Synthesis benchmark.
+// Synthesis benchmark: the real-layout corpus, our synth end to end per job count and
+// compression, compute only, and the original algorithm (bench/reference) in the same run.
 #include "data/synth_benchmark.h"
 
 #include <ATen/ATen.h>
@@ -7,6 +8,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -20,6 +22,7 @@
 #include "data/motions.h"
 #include "data/synthesis.h"
 #include "data/synthesize_dataset.h"
+#include "io/npz.h"
 
 namespace mp::data {
 namespace fs = std::filesystem;
@@ -28,8 +31,88 @@ void SynthBenchmarkOptions::validate() const {
   MP_CHECK_INPUT(repetitions >= 1, "bench.repetitions must be >= 1");
   MP_CHECK_INPUT(!jobs.empty(), "bench: no job counts");
   for (int j : jobs) MP_CHECK_INPUT(j >= 1, "bench: job counts must be >= 1");
-  MP_CHECK_INPUT(duration_scale > 0, "bench.duration_scale must be > 0");
+  MP_CHECK_INPUT(files >= 1, "bench.files = " + std::to_string(files) + ": must be >= 1");
+  MP_CHECK_INPUT(reference_every >= 1, "bench.reference_every = " + std::to_string(reference_every) + ": must be >= 1");
 }
+
+BenchmarkCorpusSummary write_benchmark_corpus(const std::string& dir, int files) {
+  // Source motions at 120 Hz; 60 Hz files take every other frame, as a 60 Hz capture would.
+  std::vector<AmassMotion> sources;
+  for (auto spec : default_motion_library()) {
+    spec.fps = 120;
+    sources.push_back(generate_motion(spec, 7));
+  }
+  const auto library = default_motion_library();
+  const char* sub_datasets[] = {"CMU", "KIT", "BMLmovi", "HDM05"};
+  BenchmarkCorpusSummary summary;
+  for (int i = 0; i < files; ++i) {
+    const size_t c = static_cast<size_t>(i) % sources.size();
+    const AmassMotion& source = sources[c];
+    const int64_t available = source.poses.size(0);
+    // Durations 1.5-6.5 s spread by the golden ratio, so lengths and rates do not correlate.
+    const double fraction = std::fmod(0.6180339887 * (i + 1), 1.0);
+    const int64_t length = std::min<int64_t>(available, std::llround((1.5 + 5.0 * fraction) * 120));
+    const int64_t start = (static_cast<int64_t>(i) * 997) % std::max<int64_t>(1, available - length);
+    const bool at_120 = i % 2 == 0;
+    const int64_t step = at_120 ? 1 : 2;
+    const auto index = at::arange(start, start + length, step, at::kLong);
+    const at::Tensor poses = source.poses.index_select(0, index).contiguous();
+    const int64_t n = poses.size(0);
+    const std::string folder = dir + "/" + sub_datasets[i % 4] + "/subject" + std::to_string(i / 20);
+    fs::create_directories(folder);
+    io::NpzWriter npz(folder + "/" + library[c].name + "_" + std::to_string(i) + "_poses.npz");
+    npz.add("trans", source.trans.index_select(0, index).contiguous());
+    // AMASS releases hold gender as <U4/<U6 str or |S bytes.
+    const std::string gender = i % 3 == 0 ? "male" : "female";
+    npz.add_string("gender", gender, i % 3 == 1);
+    npz.add("mocap_framerate", at::scalar_tensor(at_120 ? 120.0 : 60.0, at::kDouble));
+    npz.add("betas", (at::sin(at::arange(16, at::kDouble) + i) * 0.3).contiguous());
+    npz.add("dmpls", (at::cos(at::arange(n * 8, at::kDouble).reshape({n, 8}) * 0.01) * 0.1).contiguous());
+    npz.add("poses", poses);
+    // Some sub-datasets ship their markers too: large, and never needed for synthesis.
+    if (i % 6 == 5) {
+      npz.add("marker_data", at::sin(at::arange(n * 67 * 3, at::kDouble).reshape({n, 67, 3})).contiguous());
+    }
+    npz.close();
+    ++summary.files;
+    summary.source_frames += n;
+    summary.duration_s += static_cast<double>(length) / 120.0;
+  }
+  return summary;
+}
+
+namespace {
+
+struct EndToEnd {
+  core::BenchmarkFigure figure;
+  int64_t frames = 0, bytes = 0;
+};
+
+EndToEnd measure_end_to_end(const std::string& dir, int jobs, const std::string& compression, int repetitions,
+                            const std::string& target) {
+  EndToEnd result;
+  result.figure = {"synth end to end (npz -> h5), " + std::to_string(jobs) + " job" + (jobs > 1 ? "s" : "") +
+                       ", compression " + compression,
+                   "synth_" + std::to_string(jobs) + "_jobs_" + compression + "_frames_per_s", "frames/s", {}, target};
+  for (int rep = 0; rep <= repetitions; ++rep) {
+    SynthOptions synth;
+    synth.amass_dir = dir + "/amass";
+    synth.out = dir + "/bench.h5";
+    synth.jobs = jobs;
+    synth.compression = compression;
+    const auto start = std::chrono::steady_clock::now();
+    const auto summary = synthesize_dataset(synth);
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    result.frames = summary.frames;
+    if (rep > 0) result.figure.samples.push_back(static_cast<double>(summary.frames) / seconds);  // rep 0 warms up
+  }
+  result.bytes = static_cast<int64_t>(fs::file_size(dir + "/bench.h5"));
+  return result;
+}
+
+double ratio_of_means(const core::BenchmarkFigure& a, const core::BenchmarkFigure& b) { return a.mean() / b.mean(); }
+
+}  // namespace
 
 core::BenchmarkReport benchmark_synth(const SynthBenchmarkOptions& options) {
   options.validate();
@@ -37,9 +120,7 @@ core::BenchmarkReport benchmark_synth(const SynthBenchmarkOptions& options) {
                               ? (fs::temp_directory_path() / ("mobileposer-bench-synth-" + std::to_string(::getpid()))).string()
                               : options.work_dir;
   fs::create_directories(dir);
-  MotionsOptions motions;
-  motions.duration_scale = options.duration_scale;
-  const auto library = write_motion_library(dir + "/amass", motions);
+  const auto corpus = write_benchmark_corpus(dir + "/amass", options.files);
 
   core::BenchmarkReport report;
   report.title = "bench synth";
@@ -50,14 +131,10 @@ core::BenchmarkReport benchmark_synth(const SynthBenchmarkOptions& options) {
     const auto model = body::BodyModel::builtin();
     const auto& sensors = sensor_set("mobileposer");
     std::vector<AmassMotion> clips;
-    for (const auto& spec : default_motion_library()) {
-      auto s = spec;
-      s.duration_s *= options.duration_scale;
-      clips.push_back(generate_motion(s, 0));
-    }
+    for (const auto& spec : default_motion_library()) clips.push_back(generate_motion(spec, 0));
     at::set_num_threads(1);
-    core::BenchmarkFigure figure{"conversion + synthesis in memory, 1 thread", "compute_1_thread_frames_per_s",
-                                 "frames/s", {}, ""};
+    core::BenchmarkFigure figure{"conversion + synthesis in memory (generated library), 1 thread",
+                                 "compute_1_thread_frames_per_s", "frames/s", {}, ""};
     for (int rep = 0; rep <= options.repetitions; ++rep) {
       const auto start = std::chrono::steady_clock::now();
       int64_t frames = 0;
@@ -72,57 +149,81 @@ core::BenchmarkReport benchmark_synth(const SynthBenchmarkOptions& options) {
     report.figures.push_back(figure);
   }
 
-  // End to end through files, as `mobileposer synth` runs.
+  // End to end through files, as `mobileposer synth` runs: each job count with the default
+  // compression, then the other compressions at the largest job count.
   core::set_progress_mode(core::ProgressMode::kNever);
-  int64_t frames = 0;
+  const std::string default_compression = SynthOptions().compression;
+  std::vector<EndToEnd> runs;
   for (int jobs : options.jobs) {
-    core::BenchmarkFigure figure{"synth end to end (npz -> h5), " + std::to_string(jobs) + " job" + (jobs > 1 ? "s" : ""),
-                                 "synth_" + std::to_string(jobs) + "_jobs_frames_per_s", "frames/s", {},
-                                 jobs == 2 ? ">= 100000 (issue 2 target, 2 cores)" : ""};
-    for (int rep = 0; rep <= options.repetitions; ++rep) {
-      SynthOptions synth;
-      synth.amass_dir = dir + "/amass";
-      synth.out = dir + "/bench.h5";
-      synth.jobs = jobs;
-      const auto start = std::chrono::steady_clock::now();
-      const auto summary = synthesize_dataset(synth);
-      const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-      frames = summary.frames;
-      if (rep > 0) figure.samples.push_back(summary.frames / seconds);
-    }
-    report.figures.push_back(figure);
+    runs.push_back(measure_end_to_end(dir, jobs, default_compression, options.repetitions,
+                                      jobs == 2 ? ">= 100x the original (below)" : ""));
+  }
+  const int most_jobs = options.jobs.back();
+  std::vector<EndToEnd> other_compressions;
+  for (const char* compression : {"none", "small"}) {
+    other_compressions.push_back(measure_end_to_end(dir, most_jobs, compression, options.repetitions, ""));
   }
   core::set_progress_mode(core::ProgressMode::kAuto);
+  for (const auto& run : runs) report.figures.push_back(run.figure);
+  for (const auto& run : other_compressions) report.figures.push_back(run.figure);
+  const int64_t frames = runs.front().frames;
+  std::string sizes = "output file bytes per frame: " + default_compression + " " +
+                      std::to_string(runs.front().bytes / std::max<int64_t>(1, frames));
+  for (size_t i = 0; i < other_compressions.size(); ++i) {
+    sizes += ", " + std::string(i == 0 ? "none " : "small ") +
+             std::to_string(other_compressions[i].bytes / std::max<int64_t>(1, frames));
+  }
+  for (size_t i = 1; i < runs.size(); ++i) {
+    report.figures.push_back({"scaling: " + std::to_string(options.jobs[i]) + " jobs / " +
+                                  std::to_string(options.jobs[0]) + " job" + (options.jobs[0] > 1 ? "s" : ""),
+                              "scaling_" + std::to_string(options.jobs[i]) + "_over_" + std::to_string(options.jobs[0]) +
+                                  "_jobs",
+                              "x",
+                              {ratio_of_means(runs[i].figure, runs[0].figure)},
+                              options.jobs[i] == 2 && options.jobs[0] == 1 ? ">= 1.6" : ""});
+  }
 
   // The original algorithm (PyTorch, full-mesh skinning) on the same files, one thread.
   std::string reference_note = "reference not run (needs " + options.python + " with torch and --reference-script)";
   if (!options.reference_script.empty() && fs::exists(options.reference_script) &&
       std::system((options.python + " -c 'import torch' >/dev/null 2>&1").c_str()) == 0) {
     const std::string out = dir + "/reference.json";
-    const std::string command = options.python + " " + options.reference_script + " " + dir + "/amass --threads 1 >" +
-                                out + " 2>/dev/null";
+    const std::string command = options.python + " " + options.reference_script + " " + dir + "/amass --threads 1 --every " +
+                                std::to_string(options.reference_every) + " >" + out + " 2>/dev/null";
     if (std::system(command.c_str()) == 0) {
       std::ifstream in(out);
       std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
       const auto key = text.find("\"frames_per_s\": ");
+      const auto frames_key = text.find("\"frames\": ");
       if (key != std::string::npos) {
         const double fps = std::stod(text.substr(key + 16));
-        report.figures.push_back({"original algorithm in PyTorch (reference), 1 thread",
-                                  "reference_1_thread_frames_per_s", "frames/s", {fps}, ""});
-        const double ours = report.figures[1].mean();
-        report.figures.push_back({"speed-up: ours end to end (1 job) / reference", "speedup_1_job", "x",
-                                  {ours / fps}, ">= 20 (issue 2 target)"});
-        reference_note = "reference: bench/reference/original_synth.py, run once";
+        report.figures.push_back({"original algorithm in PyTorch (reference), 1 thread", "reference_1_thread_frames_per_s",
+                                  "frames/s", {fps}, ""});
+        for (size_t i = 0; i < runs.size(); ++i) {
+          const int jobs = options.jobs[i];
+          report.figures.push_back({"speed-up: ours end to end, " + std::to_string(jobs) + " job" + (jobs > 1 ? "s" : "") +
+                                        " / reference",
+                                    "speedup_" + std::to_string(jobs) + "_jobs",
+                                    "x",
+                                    {runs[i].figure.mean() / fps},
+                                    jobs == 2 ? ">= 100" : ""});
+        }
+        reference_note = "reference: bench/reference/original_synth.py on every " +
+                         std::to_string(options.reference_every) + ". file (" +
+                         (frames_key == std::string::npos ? std::string("?") : std::to_string(std::stoll(text.substr(frames_key + 10)))) +
+                         " output frames), run once";
       }
     }
   }
   report.machine = core::machine_description();
-  report.notes = "input: the generated motion library (" + std::to_string(library.clips) + " clips, " +
-                 std::to_string(static_cast<int>(library.duration_s)) + " s of motion at 60/100/120 Hz, " +
-                 std::to_string(frames) + " output frames at 30 fps), built-in body (" +
+  report.notes = "input: " + std::to_string(corpus.files) + " AMASS-layout *_poses.npz files (" +
+                 std::to_string(static_cast<int>(corpus.duration_s)) +
+                 " s of motion, half at 120 Hz and half at 60 Hz, with dmpls and, in every 6th, marker data), cut "
+                 "from the generated motion library; " +
+                 std::to_string(frames) + " output frames at 30 fps; built-in body (" +
                  std::to_string(body::BodyModel::builtin()->num_vertices()) +
                  " vertices; synthesis skins only the 5 sensor vertices, so the SMPL mesh size does not matter); " +
-                 reference_note;
+                 sizes + "; " + reference_note;
   std::error_code ec;
   if (options.work_dir.empty()) fs::remove_all(dir, ec);
   return report;

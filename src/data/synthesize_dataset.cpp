@@ -34,8 +34,7 @@ void SynthOptions::validate() const {
   MP_CHECK_INPUT(fps > 0 && fps <= 1000, "synth.fps = " + std::to_string(fps) + ": must be in (0, 1000]");
   MP_CHECK_INPUT(jobs >= 0, "synth.jobs = " + std::to_string(jobs) + ": must be >= 0");
   MP_CHECK_INPUT(min_frames >= 1, "synth.min_frames = " + std::to_string(min_frames) + ": must be >= 1");
-  MP_CHECK_INPUT(compression_level >= 0 && compression_level <= 9,
-                 "synth.compression_level = " + std::to_string(compression_level) + ": must be in 0..9");
+  compression_level(compression);
   MP_CHECK_INPUT(!patterns.empty(), "synth.patterns: must not be empty");
   sensor_set(sensors);
 }
@@ -43,7 +42,7 @@ void SynthOptions::validate() const {
 SynthOptions SynthOptions::from_config(const core::Config& config) {
   SynthOptions d;
   config.check_known_keys("synth", {"fps", "sensors", "jobs", "compat", "min_frames", "exclude", "patterns",
-                                    "compression_level", "body_model"});
+                                    "compression", "body_model"});
   d.fps = config.get_double("synth.fps", d.fps);
   d.sensors = config.get_string("synth.sensors", d.sensors);
   d.jobs = static_cast<int>(config.get_int("synth.jobs", d.jobs));
@@ -51,9 +50,17 @@ SynthOptions SynthOptions::from_config(const core::Config& config) {
   d.min_frames = static_cast<int>(config.get_int("synth.min_frames", d.min_frames));
   d.exclude = config.get_string_list("synth.exclude", d.exclude);
   d.patterns = config.get_string_list("synth.patterns", d.patterns);
-  d.compression_level = static_cast<int>(config.get_int("synth.compression_level", d.compression_level));
+  d.compression = config.get_string("synth.compression", d.compression);
   d.body_model = config.get_string("synth.body_model", d.body_model);
   return d;
+}
+
+// fast = level 1, which DatasetWriter deflates with zlib's run-length strategy.
+int compression_level(const std::string& compression) {
+  if (compression == "none") return 0;
+  if (compression == "fast") return 1;
+  if (compression == "small") return 6;
+  throw Error::bad_input("synth.compression = " + compression + ": expected none, fast or small");
 }
 
 std::vector<std::string> find_motion_files(const std::string& root, const std::vector<std::string>& patterns) {
@@ -177,7 +184,7 @@ SynthSummary synthesize_dataset(const SynthOptions& options) {
   attributes.body_model_sha256 = model->sha256();
   attributes.body_model = summary.body_model;
   io::DatasetWriterOptions writer_options;
-  writer_options.compression_level = options.compression_level;
+  writer_options.compression_level = compression_level(options.compression);
   writer_options.resume = options.resume;
   io::DatasetWriter writer(options.out, attributes, writer_options);
 
@@ -212,6 +219,9 @@ SynthSummary synthesize_dataset(const SynthOptions& options) {
 
   auto worker = [&] {
     for (;;) {
+      // Chunks the writer queued are compressed here, off the writing thread.
+      while (writer.compress_pending_chunk()) {
+      }
       const size_t index = next_index.fetch_add(1);
       if (index >= todo.size()) return;
       {

@@ -26,7 +26,10 @@ struct SynthOptions {
   // Top-level sub-dataset folders left out; TotalCapture is a test set (D17). Ignored with compat.
   std::vector<std::string> exclude = {"TotalCapture"};
   std::vector<std::string> patterns = {"_poses.npz", "_stageii.npz"};  // file name endings
-  int compression_level = 1;  // HDF5 deflate level 0..9
+  // Frame datasets in the output: "none" (chunked, no filter), "fast" (shuffle + deflate 1,
+  // run-length strategy), "small" (shuffle + deflate 6). All are ordinary HDF5 filters. Chunks are compressed on the worker threads; the trade-off
+  // (file size vs frames/s) is measured in README ("bench synth").
+  std::string compression = "fast";
 
   void validate() const;
   // Reads section [synth] (keys = field names); unknown keys are errors.
@@ -48,6 +51,10 @@ struct SynthSummary {
 // Runs the job; kBadInput if the folder has no matching files or nothing usable was found (then
 // no output is written). Bad files are skipped with a warning and counted.
 SynthSummary synthesize_dataset(const SynthOptions& options);
+
+// The zlib level of a SynthOptions::compression word: none 0, fast 1, small 6; kBadInput
+// "synth.compression = <word>: expected none, fast or small" otherwise.
+int compression_level(const std::string& compression);
 
 // Matching files under `root`, sorted, as paths relative to root.
 std::vector<std::string> find_motion_files(const std::string& root, const std::vector<std::string>& patterns);

@@ -40,9 +40,9 @@ struct SequenceRecord {
 
 struct DatasetWriterOptions {
   // Frame datasets: 0 = chunked, no filter; 1..9 = shuffle + deflate at that zlib level (an
-  // ordinary HDF5 filter pipeline that h5py and any HDF5 reader decode). Measured trade-off in
-  // README ("synth"): level 1 makes files about a fifth smaller and costs ~25 µs per frame
-  // of compression work; higher levels gain ~1 % more for twice the time.
+  // ordinary HDF5 filter pipeline that h5py and any HDF5 reader decode). Level 1 deflates with
+  // zlib's run-length strategy (a standard stream): measured 2.5x less compression time than
+  // its default strategy for ~6 % less saving. Trade-off against file size: README.
   int compression_level = 1;
   int64_t chunk_frames = 2048;  // frames per HDF5 chunk, >= 1
   bool resume = false;        // continue <path>.tmp or <path> from an interrupted or earlier run

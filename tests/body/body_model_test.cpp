@@ -122,3 +122,65 @@ TEST(BodyModel, ReadsSmplhLayoutUsingTheFirst24Joints) {
 
 }  // namespace
 }  // namespace mp::body
+
+namespace mp::body {
+namespace {
+
+// .npy bytes in numpy's layout for a uint32 (or uint64) array, which encode_npy cannot write.
+std::vector<uint8_t> unsigned_npy(const std::vector<uint64_t>& values, const std::string& shape, int size) {
+  std::string header = "{'descr': '<u" + std::to_string(size) + "', 'fortran_order': False, 'shape': " + shape + ", }";
+  header.resize((10 + header.size() + 1 + 63) / 64 * 64 - 11, ' ');
+  header += '\n';
+  std::vector<uint8_t> out = {0x93, 'N', 'U', 'M', 'P', 'Y', 1, 0, static_cast<uint8_t>(header.size() & 0xFF),
+                              static_cast<uint8_t>(header.size() >> 8)};
+  out.insert(out.end(), header.begin(), header.end());
+  for (uint64_t v : values) {
+    for (int b = 0; b < size; ++b) out.push_back(static_cast<uint8_t>(v >> (8 * b)));
+  }
+  return out;
+}
+
+void write_smpl_layout(const std::string& path, const BodyModelArrays& base, int size, uint64_t root_parent,
+                       const std::vector<uint64_t>& faces) {
+  io::NpzWriter npz(path);
+  npz.add("v_template", base.v_template.to(at::kDouble));
+  npz.add("shapedirs", base.shapedirs.to(at::kDouble));
+  npz.add("J_regressor", base.j_regressor.to(at::kDouble));
+  npz.add("weights", base.weights.to(at::kDouble));
+  npz.add("J", base.rest_joints.to(at::kDouble));
+  std::vector<uint64_t> kintree(48);
+  for (int i = 0; i < 24; ++i) {
+    kintree[i] = i == 0 ? root_parent : static_cast<uint64_t>(smpl_parents()[i]);
+    kintree[24 + i] = i;
+  }
+  npz.add_npy("kintree_table", unsigned_npy(kintree, "(2, 24)", size));
+  npz.add_npy("f", unsigned_npy(faces, "(" + std::to_string(faces.size() / 3) + ", 3)", size));
+  npz.close();
+}
+
+// The SMPL pickle's f and kintree_table are uint32 (root parent 2^32-1); np.savez keeps that.
+TEST(BodyModel, LoadsSmplLayoutWithUnsignedFacesAndKintree) {
+  const auto base = testing_body::make_test_body_arrays();
+  const std::string path = testing::TempDir() + "/smpl_uint32.npz";
+  write_smpl_layout(path, base, 4, 4294967295u, {0, 1, 2, 1, 3, 47});
+  const auto model = BodyModel::load_npz(path);
+  EXPECT_EQ(model->faces().scalar_type(), at::kLong);
+  EXPECT_TRUE(at::equal(model->faces(), at::tensor({0, 1, 2, 1, 3, 47}, at::kLong).reshape({2, 3})));
+  EXPECT_EQ(model->parents(), smpl_parents());
+  EXPECT_TRUE(at::allclose(model->v_template(), base.v_template));
+  // uint64 stores the root's parent as 2^64-1, which int64 cannot hold; it is never used.
+  const std::string wide = testing::TempDir() + "/smpl_uint64.npz";
+  write_smpl_layout(wide, base, 8, 18446744073709551615u, {0, 1, 2, 1, 3, 47});
+  EXPECT_EQ(BodyModel::load_npz(wide)->parents(), smpl_parents());
+  // A face index past the vertices is named, with the file.
+  write_smpl_layout(path, base, 4, 4294967295u, {0, 1, 2, 1, 3, 4294967295u});
+  try {
+    BodyModel::load_npz(path);
+    ADD_FAILURE() << "loaded a face index past the mesh";
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()), path + ": f: vertex index out of range [0, 48)");
+  }
+}
+
+}  // namespace
+}  // namespace mp::body

@@ -4,7 +4,9 @@
 #include <ATen/ATen.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cctype>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -168,6 +170,52 @@ TEST_F(InferE2E, BadInputExitsTwoWithoutOutput) {
     EXPECT_NE(r.err.find(c.message), std::string::npos) << r.err;
     EXPECT_FALSE(exists("bad.npz")) << c.args;
     EXPECT_FALSE(exists("bad.npz.tmp")) << c.args;
+  }
+}
+
+}  // namespace
+}  // namespace mp::e2e
+
+namespace mp::e2e {
+namespace {
+
+// Damaged datasets (NaN in pose, a corrupt chunk, a truncated file): one error line naming the
+// file and the dataset, exit 2, no output. The reader's messages for h5py-written and
+// mis-shaped files are tested in tests/io/dataset_file_test.cpp.
+TEST_F(InferE2E, DamagedDatasetsGiveOneErrorLineExitTwoAndNoOutput) {
+  io::DatasetAttributes attributes;
+  attributes.source = "synthetic";
+  io::DatasetWriterOptions options;
+  options.chunk_frames = 8;
+  const std::string nan_path = dir_ + "/nan_pose.h5";
+  {
+    io::DatasetWriter writer(nan_path, attributes, options);
+    writer.append(make_record("a.npz", 24, 2));
+    auto bad = make_record("b.npz", 30, 3);
+    bad.pose[17][3][1][1] = std::nan("");
+    writer.append(bad);
+    writer.close();
+  }
+  const std::string truncated_path = dir_ + "/truncated.h5";
+  fs::copy_file(dir_ + "/test.h5", truncated_path, fs::copy_options::overwrite_existing);
+  fs::resize_file(truncated_path, fs::file_size(truncated_path) * 2 / 3);
+  struct Case {
+    std::string path, message;
+  };
+  const std::vector<Case> cases = {
+      {nan_path, "error: " + nan_path + ": /frames/pose: expected finite values, found NaN at frame 41 (sequence 1 'b.npz')\n"},
+      {truncated_path, "error: " + truncated_path + ": cannot open HDF5 file (truncated or corrupt?)"},
+  };
+  for (const auto& c : cases) {
+    fs::remove(dir_ + "/bad.npz");
+    const auto r = run_cli("infer --weights " + dir_ + "/model.pth --data " + c.path + " --combo lw_rp --out " + dir_ +
+                               "/bad.npz --no-progress",
+                           dir_);
+    EXPECT_EQ(r.exit_code, 2) << r.err;
+    EXPECT_EQ(r.err.rfind(c.message, 0), 0u) << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    EXPECT_FALSE(exists("bad.npz"));
+    EXPECT_FALSE(exists("bad.npz.tmp"));
   }
 }
 
