@@ -24,7 +24,7 @@ int run_synth(int argc, char** argv) {
       ("jobs", "files processed in parallel (0 = one per core)", cxxopts::value<int>()->default_value("0"))
       ("compression", "output compression: none (largest file, fastest), fast (shuffle + run-length deflate), "
                       "small (shuffle + deflate 6)",
-       cxxopts::value<std::string>()->default_value("fast"))
+       cxxopts::value<std::string>()->default_value("none"))
       ("resume", "continue an interrupted run; files already in the output are skipped");
   cxxopts::ParseResult result;
   if (!parse(options, argc, argv, "mobileposer synth --amass ~/AMASS --body-model smpl_male.npz --out train.h5",

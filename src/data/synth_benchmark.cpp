@@ -160,7 +160,10 @@ core::BenchmarkReport benchmark_synth(const SynthBenchmarkOptions& options) {
   }
   const int most_jobs = options.jobs.back();
   std::vector<EndToEnd> other_compressions;
-  for (const char* compression : {"none", "small"}) {
+  std::vector<std::string> other_names;
+  for (const char* compression : {"none", "fast", "small"}) {
+    if (compression == default_compression) continue;
+    other_names.push_back(compression);
     other_compressions.push_back(measure_end_to_end(dir, most_jobs, compression, options.repetitions, ""));
   }
   core::set_progress_mode(core::ProgressMode::kAuto);
@@ -170,7 +173,7 @@ core::BenchmarkReport benchmark_synth(const SynthBenchmarkOptions& options) {
   std::string sizes = "output file bytes per frame: " + default_compression + " " +
                       std::to_string(runs.front().bytes / std::max<int64_t>(1, frames));
   for (size_t i = 0; i < other_compressions.size(); ++i) {
-    sizes += ", " + std::string(i == 0 ? "none " : "small ") +
+    sizes += ", " + other_names[i] + " " +
              std::to_string(other_compressions[i].bytes / std::max<int64_t>(1, frames));
   }
   for (size_t i = 1; i < runs.size(); ++i) {

@@ -27,9 +27,10 @@ struct SynthOptions {
   std::vector<std::string> exclude = {"TotalCapture"};
   std::vector<std::string> patterns = {"_poses.npz", "_stageii.npz"};  // file name endings
   // Frame datasets in the output: "none" (chunked, no filter), "fast" (shuffle + deflate 1,
-  // run-length strategy), "small" (shuffle + deflate 6). All are ordinary HDF5 filters. Chunks are compressed on the worker threads; the trade-off
-  // (file size vs frames/s) is measured in README ("bench synth").
-  std::string compression = "fast";
+  // run-length strategy), "small" (shuffle + deflate 6); all ordinary HDF5 filters, compressed
+  // on the worker threads. Default none: deflate costs about twice the rest of synthesis for a
+  // file half the size on generated motions (README, "bench synth").
+  std::string compression = "none";
 
   void validate() const;
   // Reads section [synth] (keys = field names); unknown keys are errors.
