@@ -28,7 +28,9 @@ int run_bench(int argc, char** argv) {
       ("device", "train: cpu, cuda or cuda:N (default: cuda when available)", cxxopts::value<std::string>()->default_value("auto"))
       ("nproc", "train: data-parallel step with these process counts, e.g. 1,2 (global batch "
                 "--batch-size split over them; default: off)", cxxopts::value<std::vector<int>>())
-      ("duration-scale", "synth: scale of the generated motion library", cxxopts::value<double>()->default_value("1"));
+      ("files", "synth: AMASS-layout files in the generated corpus", cxxopts::value<int>()->default_value("500"))
+      ("reference-every", "synth: time the original algorithm on every K-th file (1 = all)",
+       cxxopts::value<int>()->default_value("4"));
   options.parse_positional({"what"});
   options.positional_help("WHAT");
   cxxopts::ParseResult result;
@@ -40,7 +42,8 @@ int run_bench(int argc, char** argv) {
   if (what == "synth") {
     data::SynthBenchmarkOptions opts;
     opts.repetitions = result["repetitions"].as<int>();
-    opts.duration_scale = result["duration-scale"].as<double>();
+    opts.files = result["files"].as<int>();
+    opts.reference_every = result["reference-every"].as<int>();
     opts.reference_script = source_file("bench/reference/original_synth.py");
     report = data::benchmark_synth(opts);
   } else if (what == "physics") {

@@ -23,7 +23,11 @@ int run_synth(int argc, char** argv) {
       ("sensors", "sensor set: mobileposer (thigh pockets) or transpose (lower legs)",
        cxxopts::value<std::string>()->default_value("mobileposer"))
       ("jobs", "files processed in parallel (0 = one per core)", cxxopts::value<int>()->default_value("0"))
+      ("compression", "output compression: none (largest file, fastest), fast (shuffle + run-length deflate), "
+                      "small (shuffle + deflate 6)",
+       cxxopts::value<std::string>()->default_value("none"))
       ("resume", "continue an interrupted run; files already in the output are skipped")
+
       ("shard", "I/N: only part I (0-based) of N contiguous parts of the sorted file list, so N machines "
                 "share the job; train --data reads the parts as one (default: 0/1, all files)",
        cxxopts::value<std::string>());
@@ -40,6 +44,7 @@ int run_synth(int argc, char** argv) {
   if (result.count("fps")) opts.fps = result["fps"].as<double>();
   if (result.count("sensors")) opts.sensors = result["sensors"].as<std::string>();
   if (result.count("jobs")) opts.jobs = result["jobs"].as<int>();
+  if (result.count("compression")) opts.compression = result["compression"].as<std::string>();
   if (result.count("resume")) opts.resume = true;
   if (result.count("shard")) {
     const auto text = result["shard"].as<std::string>();

@@ -26,7 +26,11 @@ struct SynthOptions {
   // Top-level sub-dataset folders left out; TotalCapture is a test set (D17). Ignored with compat.
   std::vector<std::string> exclude = {"TotalCapture"};
   std::vector<std::string> patterns = {"_poses.npz", "_stageii.npz"};  // file name endings
-  int compression_level = 1;  // HDF5 deflate level 0..9
+  // Frame datasets in the output: "none" (chunked, no filter), "fast" (shuffle + deflate 1,
+  // run-length strategy), "small" (shuffle + deflate 6); all ordinary HDF5 filters, compressed
+  // on the worker threads. Default none: deflate costs about twice the rest of synthesis for a
+  // file half the size on generated motions (README, "bench synth").
+  std::string compression = "none";
   // Part shard_index of shard_count (synth --shard I/N): the sorted file list (after exclusion)
   // cut into N contiguous runs of ⌊F/N⌋ or ⌈F/N⌉ files, so parts 0..N-1 read in order equal the
   // whole run. 0 <= shard_index < shard_count.
@@ -55,6 +59,10 @@ SynthSummary synthesize_dataset(const SynthOptions& options);
 
 // Files [⌊I·F/N⌋, ⌊(I+1)·F/N⌋) of `files`: part I of N contiguous, disjoint parts.
 std::vector<std::string> shard_files(const std::vector<std::string>& files, int index, int count);
+
+// The zlib level of a SynthOptions::compression word: none 0, fast 1, small 6; kBadInput
+// "synth.compression = <word>: expected none, fast or small" otherwise.
+int compression_level(const std::string& compression);
 
 // Matching files under `root`, sorted, as paths relative to root.
 std::vector<std::string> find_motion_files(const std::string& root, const std::vector<std::string>& patterns);
