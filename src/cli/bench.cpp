@@ -9,14 +9,15 @@
 #include "train/train_benchmark.h"
 #include "physics/benchmark.h"
 #include "infer/benchmark.h"
+#include "export/benchmark.h"
 
 namespace mp::cli {
 
 int run_bench(int argc, char** argv) {
   auto options = make_options("bench", "Print performance figures: mean ± sd over repetitions after a warm-up,\n"
-                                       "with the machine and thread count. WHAT: synth, train, infer, physics.");
+                                       "with the machine and thread count. WHAT: synth, train, infer, physics, export.");
   options.add_options()
-      ("what", "what to measure: synth, train, infer, physics", cxxopts::value<std::string>())
+      ("what", "what to measure: synth, train, infer, physics, export", cxxopts::value<std::string>())
       ("json", "print one JSON object whose keys carry their units")
       ("repetitions", "timed repetitions per figure", cxxopts::value<int>()->default_value("5"))
       ("batch-size", "train: windows per step", cxxopts::value<int64_t>()->default_value("256"))
@@ -24,13 +25,15 @@ int run_bench(int argc, char** argv) {
       ("module", "train: modules to time (all, poser, joints, foot_contact, velocity)", cxxopts::value<std::vector<std::string>>()->default_value("all"))
       ("reference", "train: also time the original's PackedSequence LSTM path once in PyTorch (minutes on CPU)")
       ("device", "train: cpu, cuda or cuda:N (default: cuda when available)", cxxopts::value<std::string>()->default_value("auto"))
+      ("half", "export: also time the float16-weight models")
+      ("calls", "export: timed calls (windows or steps) per repetition", cxxopts::value<int>()->default_value("50"))
       ("duration-scale", "synth: scale of the generated motion library", cxxopts::value<double>()->default_value("1"));
   options.parse_positional({"what"});
   options.positional_help("WHAT");
   cxxopts::ParseResult result;
   if (!parse(options, argc, argv, "mobileposer bench synth --json", result)) return 0;
   apply_common(result);
-  if (!result.count("what")) throw Error::bad_input("bench: say what to measure (synth, train, infer, physics); see 'mobileposer bench --help'");
+  if (!result.count("what")) throw Error::bad_input("bench: say what to measure (synth, train, infer, physics, export); see 'mobileposer bench --help'");
   const std::string what = result["what"].as<std::string>();
   core::BenchmarkReport report;
   if (what == "synth") {
@@ -56,8 +59,15 @@ int run_bench(int argc, char** argv) {
     infer::InferBenchmarkOptions opts;
     opts.repetitions = result["repetitions"].as<int>();
     report = infer::benchmark_infer(opts);
+  } else if (what == "export") {
+    exporting::ExportBenchmarkOptions opts;
+    opts.repetitions = result["repetitions"].as<int>();
+    opts.calls = result["calls"].as<int>();
+    opts.half = result.count("half") > 0;
+    opts.onnx_runtime_script = source_file("web/tools/run_onnx.mjs");
+    report = exporting::benchmark_export(opts);
   } else {
-    throw Error::bad_input("bench: unknown benchmark '" + what + "' (known: synth, train, infer, physics)");
+    throw Error::bad_input("bench: unknown benchmark '" + what + "' (known: synth, train, infer, physics, export)");
   }
   std::cout << (result.count("json") ? report.json() : report.markdown());
   return 0;

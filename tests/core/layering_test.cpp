@@ -25,7 +25,7 @@ const std::map<std::string, std::set<std::string>>& arrows() {
       {"physics", {"body"}},
       {"infer", {"models", "physics"}},
       {"eval", {"infer"}},
-      {"export", {"models"}},
+      {"export", {"infer"}},
       {"live", {"infer"}},
       {"view", {"eval"}},
       {"cli", {"train", "eval", "export", "infer", "physics", "data", "live", "view"}},
