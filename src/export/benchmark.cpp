@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 
@@ -34,25 +35,44 @@ double percentile99(std::vector<double> v) {
   return v[std::min(v.size() - 1, static_cast<size_t>(0.99 * (v.size() - 1) + 0.5))];
 }
 
-// Splits per-call times into repetitions of `calls` and adds each repetition's median / p99.
-void add_repetitions(const std::vector<double>& ms, int calls, core::BenchmarkFigure& med,
-                     core::BenchmarkFigure& p99) {
-  for (size_t start = 0; start + calls <= ms.size(); start += calls) {
-    const std::vector<double> rep(ms.begin() + start, ms.begin() + start + calls);
-    med.samples.push_back(median(rep));
-    p99.samples.push_back(percentile99(rep));
-  }
+// CPU time of the calling thread, ms (with one thread: the work itself, whatever else runs).
+double thread_cpu_ms() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec * 1e3 + ts.tv_nsec / 1e6;
 }
 
+struct Timings {
+  std::vector<double> wall_ms, cpu_ms;  // per call
+};
+
 template <typename F>
-std::vector<double> time_calls(int n, F&& f) {
-  std::vector<double> ms;
+Timings time_calls(int n, F&& f) {
+  Timings t;
   for (int i = 0; i < n; ++i) {
+    const double cpu = thread_cpu_ms();
     const auto start = Clock::now();
     f(i);
-    ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - start).count());
+    t.wall_ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - start).count());
+    t.cpu_ms.push_back(thread_cpu_ms() - cpu);
   }
-  return ms;
+  return t;
+}
+
+// Three figures (median, p99 wall time, median CPU time), one sample per repetition of `calls`.
+void add_figures(core::BenchmarkReport& report, const std::string& name, const std::string& key,
+                 const Timings& t, int calls) {
+  core::BenchmarkFigure med{name + ", median", key + "_ms_median", "ms", {}, ""};
+  core::BenchmarkFigure p99{name + ", p99", key + "_ms_p99", "ms", {}, ""};
+  core::BenchmarkFigure cpu{name + ", CPU time, median", key + "_cpu_ms_median", "ms", {}, ""};
+  for (size_t start = 0; start + calls <= t.wall_ms.size(); start += calls) {
+    const std::vector<double> wall(t.wall_ms.begin() + start, t.wall_ms.begin() + start + calls);
+    const std::vector<double> used(t.cpu_ms.begin() + start, t.cpu_ms.begin() + start + calls);
+    med.samples.push_back(median(wall));
+    p99.samples.push_back(percentile99(wall));
+    cpu.samples.push_back(median(used));
+  }
+  report.figures.insert(report.figures.end(), {med, p99, cpu});
 }
 
 std::string write_model(const models::MobilePoserNet& net, ExportMode mode, bool half,
@@ -95,38 +115,27 @@ core::BenchmarkReport benchmark_export(const ExportBenchmarkOptions& options) {
 
   core::BenchmarkReport report;
   report.title = "bench export";
-  auto figure = [](const std::string& name, const std::string& key) {
-    return core::BenchmarkFigure{name, key, "ms", {}, ""};
-  };
   const std::string w = std::to_string(W);
 
   // Ours: predict_offline on the window, the window-mode streaming step, the low-latency step.
-  auto ours_window = figure("ours: offline on one " + w + "-frame window, median", "ours_window_ms_median");
-  auto ours_window_p99 = figure("ours: offline on one " + w + "-frame window, p99", "ours_window_ms_p99");
   infer::predict_offline(model.net, window, floor_y, {});
-  add_repetitions(time_calls(R * N, [&](int) { infer::predict_offline(model.net, window, floor_y, {}); }),
-                  N, ours_window, ours_window_p99);
-
-  auto ours_stream = figure("ours: window-mode streaming step (46 frames, cached), median", "ours_window_step_ms_median");
-  auto ours_stream_p99 = figure("ours: window-mode streaming step, p99", "ours_window_step_ms_p99");
+  add_figures(report, "ours: offline on one " + w + "-frame window", "ours_window",
+              time_calls(R * N, [&](int) { infer::predict_offline(model.net, window, floor_y, {}); }), N);
   infer::StreamingOptions window_options;
   const infer::StreamingPipeline window_pipeline(model, floor_y, window_options);
   infer::StreamState window_state(window_pipeline);
   for (int t = 0; t < 50; ++t) infer::step(window_pipeline, window_state, imu[t % imu.size(0)]);
-  add_repetitions(time_calls(R * N, [&](int i) { infer::step(window_pipeline, window_state, imu[i % imu.size(0)]); }),
-                  N, ours_stream, ours_stream_p99);
-
-  auto ours_step = figure("ours: low-latency step, median", "ours_step_ms_median");
-  auto ours_step_p99 = figure("ours: low-latency step, p99", "ours_step_ms_p99");
+  add_figures(report, "ours: window-mode streaming step (46-frame window, cached terms)",
+              "ours_window_step",
+              time_calls(R * N, [&](int i) { infer::step(window_pipeline, window_state, imu[i % imu.size(0)]); }),
+              N);
   infer::StreamingOptions low_options;
   low_options.low_latency = true;
   const infer::StreamingPipeline low_pipeline(model, floor_y, low_options);
   infer::StreamState low_state(low_pipeline);
   for (int t = 0; t < 10; ++t) infer::step(low_pipeline, low_state, imu[t]);
-  add_repetitions(time_calls(R * N, [&](int i) { infer::step(low_pipeline, low_state, imu[i % imu.size(0)]); }),
-                  N, ours_step, ours_step_p99);
-  report.figures.insert(report.figures.end(), {ours_window, ours_window_p99, ours_stream,
-                                               ours_stream_p99, ours_step, ours_step_p99});
+  add_figures(report, "ours: low-latency step", "ours_step",
+              time_calls(R * N, [&](int i) { infer::step(low_pipeline, low_state, imu[i % imu.size(0)]); }), N);
 
   // ONNX Runtime: one session per model, timed inside the script (session.run only).
   std::vector<bool> precisions = {false};
@@ -141,11 +150,9 @@ core::BenchmarkReport benchmark_export(const ExportBenchmarkOptions& options) {
     offline_request.inputs = {{"imu", window.unsqueeze(0)}};
     offline_request.calls = R * N;
     offline_request.warmup = 5;
-    auto ort_window = figure("ONNX Runtime: offline model on one " + w + "-frame window" + tag + ", median",
-                             "onnxruntime_window" + key + "_ms_median");
-    auto ort_window_p99 = figure("ONNX Runtime: offline model on one " + w + "-frame window" + tag + ", p99",
-                                 "onnxruntime_window" + key + "_ms_p99");
-    add_repetitions(runtime.run(offline_request).ms, N, ort_window, ort_window_p99);
+    const auto offline_run = runtime.run(offline_request);
+    add_figures(report, "ONNX Runtime: offline model on one " + w + "-frame window" + tag,
+                "onnxruntime_window" + key, {offline_run.ms, offline_run.cpu_ms}, N);
 
     OnnxRuntimeRequest step_request;
     step_request.model = step_path;
@@ -154,19 +161,19 @@ core::BenchmarkReport benchmark_export(const ExportBenchmarkOptions& options) {
     step_request.loop_input = "imu";
     step_request.calls = R;  // each call is a loop of N steps
     step_request.warmup = 1;
-    auto ort_step = figure("ONNX Runtime: step model" + tag + ", median", "onnxruntime_step" + key + "_ms_median");
-    auto ort_step_p99 = figure("ONNX Runtime: step model" + tag + ", p99", "onnxruntime_step" + key + "_ms_p99");
-    add_repetitions(runtime.run(step_request).ms, N, ort_step, ort_step_p99);
-    report.figures.insert(report.figures.end(), {ort_window, ort_window_p99, ort_step, ort_step_p99});
+    const auto step_run = runtime.run(step_request);
+    add_figures(report, "ONNX Runtime: step model" + tag, "onnxruntime_step" + key,
+                {step_run.ms, step_run.cpu_ms}, N);
   }
+  report.machine = core::machine_description();  // while the one-thread setting holds
   std::error_code ignored;
   fs::remove_all(folder, ignored);
   core::configure_threads(restore_threads);
-  report.machine = core::machine_description();
   report.notes = "One thread on both sides (LibTorch pool 1, ONNX Runtime intraOpNumThreads 1); random "
                  "weights; " + std::to_string(N) + " timed calls per repetition. ONNX Runtime 1.31.1 "
                  "(onnxruntime-node, CPU), timed around session.run inside node, excluding load and "
-                 "process start. The offline model on a window is what an app without our "
+                 "process start. CPU time: our calling thread, the node process; unlike wall time it "
+                 "leaves out time other processes held the cores. The offline model on a window is what an app without our "
                  "per-frame caching runs for window-mode streaming (one window per frame).";
   return report;
 }

@@ -116,6 +116,7 @@ OnnxRuntimeResult OnnxRuntime::run(const OnnxRuntimeRequest& request) const {
     out.outputs.emplace_back(name, tensor);
   }
   out.ms = result["ms"].get<std::vector<double>>();
+  out.cpu_ms = result["cpu_ms"].get<std::vector<double>>();
   return out;
 }
 

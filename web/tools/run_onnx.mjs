@@ -36,7 +36,17 @@ async function main() {
   const calls = request.calls ?? 1;
   const warmup = request.warmup ?? 0;
   const ms = [];
+  const cpuMs = [];  // process CPU time (user + system) per call: robust to other processes' load
   let outputs = {};
+  const timed = async (feeds) => {
+    const cpu = process.cpuUsage();
+    const start = performance.now();
+    const out = await session.run(feeds);
+    ms.push(performance.now() - start);
+    const used = process.cpuUsage(cpu);
+    cpuMs.push((used.user + used.system) / 1000);
+    return out;
+  };
 
   if (request.loop) {
     // Step model: frame t of the sequence input, state inputs fed from the previous call's
@@ -45,14 +55,12 @@ async function main() {
     const frames = sequence.dims[0];
     const initial = { ...inputs };
     delete initial[request.loop.sequence_input];
-    const runSequence = async (timed) => {
+    const runSequence = async (timedCall) => {
       let state = { ...initial };
       const collected = {};
       for (let t = 0; t < frames; ++t) {
         const feeds = { ...state, [request.loop.sequence_input]: frameOf(sequence, t) };
-        const start = performance.now();
-        const out = await session.run(feeds);
-        if (timed) ms.push(performance.now() - start);
+        const out = timedCall ? await timed(feeds) : await session.run(feeds);
         const next = {};
         for (const [name, value] of Object.entries(out)) {
           if (name.endsWith('_next')) next[name.slice(0, -5)] = value;
@@ -74,14 +82,10 @@ async function main() {
     for (let c = 0; c < calls; ++c) outputs = await runSequence(true);
   } else {
     for (let w = 0; w < warmup; ++w) await session.run(inputs);
-    for (let c = 0; c < calls; ++c) {
-      const start = performance.now();
-      outputs = await session.run(inputs);
-      ms.push(performance.now() - start);
-    }
+    for (let c = 0; c < calls; ++c) outputs = await timed(inputs);
   }
 
-  const result = { outputs: {}, ms };
+  const result = { outputs: {}, ms, cpu_ms: cpuMs };
   for (const [name, value] of Object.entries(outputs)) {
     const file = join(request.output_dir, `${name}.bin`);
     const data = value.data instanceof Float32Array ? value.data : Float32Array.from(value.data);
