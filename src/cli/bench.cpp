@@ -11,14 +11,15 @@
 #include "physics/benchmark.h"
 #include "infer/benchmark.h"
 #include "live/benchmark.h"
+#include "export/benchmark.h"
 
 namespace mp::cli {
 
 int run_bench(int argc, char** argv) {
   auto options = make_options("bench", "Print performance figures: mean ± sd over repetitions after a warm-up,\n"
-                                       "with the machine and thread count. WHAT: synth, train, infer, physics, live.");
+                                       "with the machine and thread count. WHAT: synth, train, infer, physics, live, export.");
   options.add_options()
-      ("what", "what to measure: synth, train, infer, physics, live", cxxopts::value<std::string>())
+      ("what", "what to measure: synth, train, infer, physics, live, export", cxxopts::value<std::string>())
       ("json", "print one JSON object whose keys carry their units")
       ("repetitions", "timed repetitions per figure", cxxopts::value<int>()->default_value("5"))
       ("batch-size", "train: windows per step", cxxopts::value<int64_t>()->default_value("256"))
@@ -30,13 +31,15 @@ int run_bench(int argc, char** argv) {
                 "--batch-size split over them; default: off)", cxxopts::value<std::vector<int>>())
       ("files", "synth: AMASS-layout files in the generated corpus", cxxopts::value<int>()->default_value("500"))
       ("reference-every", "synth: time the original algorithm on every K-th file (1 = all)",
-       cxxopts::value<int>()->default_value("4"));
+       cxxopts::value<int>()->default_value("4"))
+      ("half", "export: also time the float16-weight models")
+      ("calls", "export: timed calls (windows or steps) per repetition", cxxopts::value<int>()->default_value("50"));
   options.parse_positional({"what"});
   options.positional_help("WHAT");
   cxxopts::ParseResult result;
   if (!parse(options, argc, argv, "mobileposer bench synth --json", result)) return 0;
   apply_common(result);
-  if (!result.count("what")) throw Error::bad_input("bench: say what to measure (synth, train, infer, physics); see 'mobileposer bench --help'");
+  if (!result.count("what")) throw Error::bad_input("bench: say what to measure (synth, train, infer, physics, live, export); see 'mobileposer bench --help'");
   const std::string what = result["what"].as<std::string>();
   core::BenchmarkReport report;
   if (what == "synth") {
@@ -75,12 +78,19 @@ int run_bench(int argc, char** argv) {
     infer::InferBenchmarkOptions opts;
     opts.repetitions = result["repetitions"].as<int>();
     report = infer::benchmark_infer(opts);
+  } else if (what == "export") {
+    exporting::ExportBenchmarkOptions opts;
+    opts.repetitions = result["repetitions"].as<int>();
+    opts.calls = result["calls"].as<int>();
+    opts.half = result.count("half") > 0;
+    opts.onnx_runtime_script = source_file("web/tools/run_onnx.mjs");
+    report = exporting::benchmark_export(opts);
   } else if (what == "live") {
     live::LiveBenchmarkOptions opts;
     opts.repetitions = result["repetitions"].as<int>();
     report = live::benchmark_live(opts);
   } else {
-    throw Error::bad_input("bench: unknown benchmark '" + what + "' (known: synth, train, infer, physics, live)");
+    throw Error::bad_input("bench: unknown benchmark '" + what + "' (known: synth, train, infer, physics, live, export)");
   }
   std::cout << (result.count("json") ? report.json() : report.markdown());
   return 0;

@@ -16,5 +16,6 @@ int run_infer(int argc, char** argv);
 int run_stream(int argc, char** argv);
 int run_live(int argc, char** argv);
 int run_replay(int argc, char** argv);
+int run_export(int argc, char** argv);
 
 }  // namespace mp::cli
