@@ -1,7 +1,7 @@
 add_executable(mobileposer
   main.cpp common.cpp summaries.cpp synth.cpp inspect.cpp body.cpp motions.cpp bench.cpp demo.cpp
-  import.cpp train.cpp eval.cpp infer.cpp stream.cpp)
-target_link_libraries(mobileposer PRIVATE mp::data mp::train mp::physics mp::eval mp::infer
+  import.cpp train.cpp eval.cpp infer.cpp stream.cpp view.cpp)
+target_link_libraries(mobileposer PRIVATE mp::data mp::train mp::physics mp::eval mp::infer mp::view
                                           cxxopts::cxxopts)
 target_include_directories(mobileposer PRIVATE ${PROJECT_SOURCE_DIR}/src)
 set_target_properties(mobileposer PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -14,5 +14,6 @@ int run_train(int argc, char** argv);
 int run_eval(int argc, char** argv);
 int run_infer(int argc, char** argv);
 int run_stream(int argc, char** argv);
+int run_view(int argc, char** argv);
 
 }  // namespace mp::cli

@@ -111,6 +111,22 @@ std::string source_file(const std::string& relative) {
   return "";
 }
 
+std::string viewer_web_dir() {
+  // (file under web/, folders between it and web/)
+  const std::pair<const char*, int> probes[] = {
+      {"web/node_modules/three/build/three.module.js", 4}, {"web/viewer/index.html", 2}};
+  for (const auto& [probe, depth] : probes) {
+    const std::string found = source_file(probe);
+    if (found.empty()) continue;
+    auto dir = std::filesystem::path(found);
+    for (int i = 0; i < depth; ++i) dir = dir.parent_path();
+    return dir.string();
+  }
+  throw Error::bad_input(
+      "view: the viewer's page sources (web/viewer/) were not found; set MP_SOURCE_DIR to the "
+      "source tree");
+}
+
 void print_wrote(const std::string& path, const std::string& details) {
   std::cout << "wrote " << path;
   if (!details.empty()) std::cout << " (" << details << ")";

@@ -38,6 +38,9 @@ CommonFlags apply_common(const cxxopts::ParseResult& result, const std::string& 
 // from. Returns "" if none exists.
 std::string source_file(const std::string& relative);
 
+// The web/ folder of the source tree for the viewer (page sources + node_modules/three), found as
+// source_file() finds files, preferring a root where `npm ci` has run. kBadInput when absent.
+std::string viewer_web_dir();
 // Writes "wrote <path> (<details>)" on stdout.
 void print_wrote(const std::string& path, const std::string& details);
 

@@ -2,6 +2,7 @@
 // markdown on stdout and markdown / CSV / JSON / SVG files in --out.
 #include <cstdint>
 #include <iostream>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -12,6 +13,8 @@
 #include "eval/evaluate.h"
 #include "eval/report.h"
 #include "infer/model.h"
+#include "view/html_report.h"
+#include "view/viewer.h"
 
 namespace mp::cli {
 
@@ -34,7 +37,13 @@ int run_eval(int argc, char** argv) {
       "SMPL-layout body model .npz for FK and the mesh error (default: the built-in body)",
       cxxopts::value<std::string>())(
       "fps", "frame rate of the metrics, Hz (default: the dataset's; compat: 30)",
-      cxxopts::value<double>())("no-mesh", "skip the mesh (vertex) error");
+      cxxopts::value<double>())("no-mesh", "skip the mesh (vertex) error")(
+      "html",
+      "also write report.html (table, plots, links into a viewer of the worst items) and the "
+      "viewer folder view/ in --out")(
+      "html-worst", "items per combo the HTML report links into the viewer, worst MPJPE first "
+                    "(default: 3)",
+      cxxopts::value<int>());
   cxxopts::ParseResult result;
   if (!parse(options, argc, argv,
              "mobileposer eval --weights model.pth --data dip_test.h5 --out reports/dip --combos "
@@ -59,6 +68,19 @@ int run_eval(int argc, char** argv) {
   const std::string data = result["data"].as<std::string>();
   const int64_t items =
       eval::count_items(data, opts);  // a bad --data fails before the weights load
+  // --html: the viewer's sources are checked before the evaluation, which then keeps the worst
+  // items' predictions for it.
+  std::optional<view::WorstItems> worst;
+  std::string web_dir;
+  if (result.count("html")) {
+    web_dir = viewer_web_dir();
+    view::check_web_assets(web_dir);
+    worst.emplace(result.count("html-worst") ? result["html-worst"].as<int>() : 3, "mpjpe_cm",
+                  opts.compat);
+    opts.on_item = [&worst](const eval::ItemResult& item, const infer::Prediction& prediction) {
+      worst->add(item, prediction);
+    };
+  }
   const auto model = infer::load_model(result["weights"].as<std::string>());
   eval::EvalReport report;
   {
@@ -69,6 +91,19 @@ int run_eval(int argc, char** argv) {
   std::cout << eval::report_markdown(report) << "\n";
   for (const auto& path : eval::write_report(report, result["out"].as<std::string>()))
     print_wrote(path, "");
+  if (worst) {
+    view::HtmlReportOptions html;
+    html.viewer.web_dir = web_dir;
+    html.viewer.mesh = !opts.body_model.empty();
+    html.body_model = opts.body_model;
+    const auto written =
+        view::write_html_report(report, *worst, html, result["out"].as<std::string>());
+    if (written.viewer.items > 0) {
+      print_wrote(written.viewer.out, std::to_string(written.viewer.items) + " items, " +
+                                          std::to_string(written.viewer.frames) + " frames");
+    }
+    print_wrote(written.report_html, "");
+  }
   return 0;
 }
 

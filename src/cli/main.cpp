@@ -26,6 +26,7 @@ const Command kCommands[] = {
     {"train", mp::cli::run_train, "train the four modules (or fine-tune them) on dataset files"},
     {"eval", mp::cli::run_eval, "evaluate weights on a dataset: metrics per device combo, tables and plots"},
     {"infer", mp::cli::run_infer, "run weights on a dataset or IMU recording; write npz, BVH or AMASS npz"},
+    {"view", mp::cli::run_view, "write a browser viewer of truth vs prediction (file:// or any static server)"},
     {"stream", mp::cli::run_stream, "replay a recording through the streaming pipeline with per-frame latency"},
     {"inspect", mp::cli::run_inspect, "print a summary of a dataset file"},
     {"body", mp::cli::run_body, "describe a body model (or the built-in body) and optionally export it"},

@@ -341,6 +341,7 @@ EvalReport evaluate(const infer::LoadedModel& model, const std::string& dataset_
       item.combo = static_cast<int>(c);
       item.errors = evaluate_item(*body, prediction.pose_local, prediction.tran, record.pose,
                                   record.tran, metric_options);
+      if (options.on_item) options.on_item(item, prediction);
       report.items.push_back(std::move(item));
       evaluated = true;
       if (progress != nullptr) progress->advance();

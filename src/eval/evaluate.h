@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -16,9 +17,12 @@ class Progress;
 
 namespace mp::infer {
 struct LoadedModel;
+struct Prediction;
 }  // namespace mp::infer
 
 namespace mp::eval {
+
+struct ItemResult;
 
 struct EvalOptions {
   // Device combos: names ("lw_rp"), "default" (the method's 12, in its order), "plausible" (IMUPoser's 24) or "up_to_3" (25).
@@ -46,6 +50,9 @@ struct EvalOptions {
   std::vector<double> time_windows_s = {1, 2, 3, 4, 5, 6, 7, 8, 9, 10};
   // The config the CLI loaded (for [physics]); null = defaults.
   const core::Config* config = nullptr;
+  // Called with each evaluated item and the prediction it measured (the HTML report keeps the
+  // worst for the viewer); empty = not called. Not a config key.
+  std::function<void(const ItemResult&, const infer::Prediction&)> on_item;
 
   // kBadInput "eval: <field> = <value>: <rule>" (combo names included).
   void validate() const;

@@ -89,7 +89,7 @@ InferSummary run_infer(const InferOptions& options) {
   summary.sequences = static_cast<int64_t>(predictions.size());
 
   if (options.format == "npz") {
-    write_prediction_npz(options.out, predictions, inputs.fps);
+    write_prediction_npz(options.out, predictions, inputs.fps, inputs.combo);
   } else if (options.format == "bvh") {
     write_bvh(options.out, predictions.front().prediction, *body, inputs.fps);
   } else {

@@ -44,7 +44,7 @@ at::Tensor y_up_to_z_up() {
 }  // namespace
 
 void write_prediction_npz(const std::string& path, const std::vector<NamedPrediction>& sequences,
-                          double fps) {
+                          double fps, const std::string& combo) {
   MP_CHECK_INPUT(!sequences.empty(), path + ": no sequence to write");
   std::vector<at::Tensor> pose, joints, tran, contact;
   std::vector<int64_t> offsets{0};
@@ -64,6 +64,7 @@ void write_prediction_npz(const std::string& path, const std::vector<NamedPredic
   npz.add("tran", at::cat(tran).contiguous());
   npz.add("contact_prob", at::cat(contact).contiguous());
   npz.add("fps", at::scalar_tensor(fps, at::kDouble));
+  if (!combo.empty()) npz.add_string("combo", combo);
   if (sequences.size() > 1) {
     npz.add("offsets", at::tensor(offsets, at::kLong));
     npz.add_npy("names", io::encode_npy_strings(names, false));

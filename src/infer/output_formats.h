@@ -22,9 +22,10 @@ struct NamedPrediction {
 // Keys: pose_local [T,24,3,3] local rotations (joint 0 = global root), joints [T,24,3] (m, root
 // at origin, world y up), tran [T,3] (m), contact_prob [T,2] = sigmoid(logits) (left, right),
 // fps (scalar); with several sequences their frames are concatenated and `offsets` [S+1] int64
-// (sequence s = frames [offsets[s], offsets[s+1])) and `names` [S] are added.
+// (sequence s = frames [offsets[s], offsets[s+1])) and `names` [S] are added; `combo` (a 0-d
+// string, the device combo that produced it, for `mobileposer view`) when not empty.
 void write_prediction_npz(const std::string& path, const std::vector<NamedPrediction>& sequences,
-                          double fps);
+                          double fps, const std::string& combo = "");
 
 // BVH (Biovision hierarchy) of one sequence: the 24 SMPL joints named as body::smpl_joint_names(),
 // rest offsets from the body model's mean-shape zero pose (m, y up), root channels Xposition
