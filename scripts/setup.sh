@@ -27,6 +27,17 @@ if [ ${#missing[@]} -gt 0 ]; then
   DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq "${missing[@]}" >/dev/null
 fi
 
+# three.js for `mobileposer view` (pinned in web/package-lock.json); optional, the rest builds
+# and runs without it.
+if [ ! -f web/node_modules/three/build/three.module.js ]; then
+  if command -v npm >/dev/null 2>&1; then
+    (cd web && ONNXRUNTIME_NODE_INSTALL=skip npm ci --ignore-scripts --no-audit --no-fund --loglevel=error >/dev/null) ||
+      echo "setup: npm ci in web/ failed; 'mobileposer view' and 'eval --html' need it"
+  else
+    echo "setup: npm not found; 'mobileposer view' and 'eval --html' need 'cd web && npm ci'"
+  fi
+fi
+
 BUILD_DIR=${BUILD_DIR:-build}
 cmake -S . -B "$BUILD_DIR" -G Ninja -DCMAKE_BUILD_TYPE=Release "$@" >/dev/null
 cmake --build "$BUILD_DIR" -j"$(nproc)"

@@ -142,10 +142,6 @@ std::string report_html(const eval::EvalReport& report, const std::vector<WorstI
   row(report.mean, true);
   o << "</table>\n";
 
-  o << "<h2>Plots</h2>\n<div class=\"plots\">\n<div>" << eval::svg_combo_errors(report)
-    << "</div>\n<div>" << eval::svg_translation_vs_distance(report) << "</div>\n<div>"
-    << eval::svg_translation_vs_time(report) << "</div>\n</div>\n";
-
   o << "<h2>Worst items by " << escape(metric_label) << "</h2>\n";
   if (worst.empty()) {
     o << "<p>No item with a finite value.</p>\n";
@@ -164,6 +160,10 @@ std::string report_html(const eval::EvalReport& report, const std::vector<WorstI
     }
     o << "</table>\n";
   }
+  o << "<h2>Plots</h2>\n<div class=\"plots\">\n<div>" << eval::svg_combo_errors(report)
+    << "</div>\n<div>" << eval::svg_translation_vs_distance(report) << "</div>\n<div>"
+    << eval::svg_translation_vs_time(report) << "</div>\n</div>\n";
+
   if (!report.skipped.empty()) {
     o << "<h2>Skipped items</h2>\n<ul>\n";
     for (const auto& s : report.skipped) {

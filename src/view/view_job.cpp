@@ -4,6 +4,7 @@
 
 #include <ATen/ATen.h>
 
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -37,7 +38,8 @@ std::map<std::string, double> item_metrics(const body::BodyModel& model, const V
   const auto& metrics = eval::reported_metrics(false);
   std::map<std::string, double> out;
   for (size_t i = 0; i < metrics.size() && i < values.size(); ++i) {
-    if (metrics[i].in_table) out[metrics[i].key] = values[i].mean;
+    // NaN: not measured here (the mesh error) or undefined for this item.
+    if (metrics[i].in_table && std::isfinite(values[i].mean)) out[metrics[i].key] = values[i].mean;
   }
   return out;
 }

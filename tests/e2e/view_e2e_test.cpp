@@ -176,7 +176,8 @@ TEST_F(ViewE2E, EvalHtmlLinksIntoAViewerOfTheWorstItems) {
   const int64_t frames = std::stoll(index.substr(at + 9));
   EXPECT_TRUE(frames == 40 || frames == 36) << frames;
   const auto check =
-      browser_check(dir_ + "/report/view", frames, "--report " + dir_ + "/report/report.html");
+      browser_check(dir_ + "/report/view", frames,
+                    "--http no --report " + dir_ + "/report/report.html");
   if (check.exit_code == 77) GTEST_SKIP() << check.out;
   EXPECT_EQ(check.exit_code, 0) << check.out;
   EXPECT_NE(check.out.find("browser_check: report: ok"), std::string::npos) << check.out;

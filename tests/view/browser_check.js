@@ -4,7 +4,7 @@
 // window.mobileposerViewer: frame and joint counts, the drawn pose changes when the slider moves,
 // the screenshot is not blank, no request leaves the folder, no page error.
 // Usage: node browser_check.js --dir VIEW_DIR --frames N [--item ID] [--report REPORT_HTML]
-//        [--screenshot OUT.png]
+//        [--screenshot OUT.png] [--http no]
 // Exit 0 = pass, 77 = skipped (no chromium or no web/node_modules), 1 = failure.
 'use strict';
 
@@ -53,10 +53,17 @@ async function checkViewer(browser, url, opt, allowed, label) {
   page.on('pageerror', (e) => errors.push(String(e)));
   page.on('console', (m) => { if (m.type() === 'error') errors.push('console: ' + m.text()); });
   page.on('request', (r) => requests.push(r.url()));
+  // A script error fails at once instead of waiting out the timeout for `ready`.
+  let failed;
+  const pageFailed = new Promise((resolve) => { failed = resolve; });
+  page.on('pageerror', (e) => failed(String(e)));
   await page.goto(url);
-  await page.waitForFunction(
-    () => window.mobileposerViewer && (window.mobileposerViewer.ready || window.mobileposerViewer.error),
-    null, { timeout: TIMEOUT_MS });
+  const early = await Promise.race([
+    page.waitForFunction(
+      () => window.mobileposerViewer && (window.mobileposerViewer.ready || window.mobileposerViewer.error),
+      null, { timeout: TIMEOUT_MS }).then(() => null),
+    pageFailed]);
+  if (early) fail(label + ': page error: ' + early);
   const info = await page.evaluate(() => {
     const v = window.mobileposerViewer;
     return { error: v.error, frames: v.frames, joints: v.joints, frame: v.frame, item: v.item };
@@ -184,6 +191,7 @@ async function main() {
     const fileUrl = 'file://' + path.join(dir, 'index.html');
     await checkViewer(browser, fileUrl + hash, opt, (u) => u.startsWith('file://' + dir + '/') ||
                       u.startsWith('data:') || u.startsWith('blob:'), 'file');
+    if (opt.http === 'no') { if (opt.report) await checkReport(browser, path.resolve(opt.report)); return; }
     server = await serve(dir);
     const base = 'http://127.0.0.1:' + server.address().port + '/';
     await checkViewer(browser, base + 'index.html' + hash, opt, (u) => u.startsWith(base) ||

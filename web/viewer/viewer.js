@@ -263,7 +263,7 @@
     speed: 1,
     clock: 0,           // fractional frame position while playing
     lateral: new THREE.Vector3(1, 0, 0),  // side-by-side offset direction
-    camera: { azimuth: 0, elevation: 0.28, distance: 4.2, target: new THREE.Vector3() },
+    camera: { azimuth: 0, elevation: 0.28, distance: 4.2, extra: 0, target: new THREE.Vector3() },
   };
 
   function drawnJoints(which) {
@@ -308,17 +308,20 @@
   function updateCamera() {
     const c = state.camera;
     if ($('follow').checked && state.item) {
-      // The true root plus half the layout offset: the pair's centre while the prediction keeps
-      // up, and the truth stays in view when the predicted path drifts away.
-      const J = index.joints, t = state.frame, jt = bodies.true.joints;
-      c.target.set(jt[t * J * 3], jt[t * J * 3 + 1], jt[t * J * 3 + 2])
-        .add(bodies.true.group.position).lerp(tmp.b.set(jt[t * J * 3], jt[t * J * 3 + 1],
-          jt[t * J * 3 + 2]).add(bodies.pred.group.position), 0.5);
+      // Midway between the two roots, backing off as the predicted path drifts from the true
+      // one, so both bodies stay in view.
+      const J = index.joints, t = state.frame, jt = bodies.true.joints, jp = bodies.pred.joints;
+      tmp.a.set(jt[t * J * 3], jt[t * J * 3 + 1], jt[t * J * 3 + 2]).add(bodies.true.group.position);
+      tmp.b.set(jp[t * J * 3], jp[t * J * 3 + 1], jp[t * J * 3 + 2]).add(bodies.pred.group.position);
+      c.target.addVectors(tmp.a, tmp.b).multiplyScalar(0.5);
+      c.extra = Math.max(0, tmp.a.distanceTo(tmp.b) - SIDE_BY_SIDE_M) * 1.2;
+    } else {
+      c.extra = c.extra || 0;
     }
-    const ce = Math.cos(c.elevation);
-    camera.position.set(c.target.x + c.distance * ce * Math.sin(c.azimuth),
-      c.target.y + c.distance * Math.sin(c.elevation),
-      c.target.z + c.distance * ce * Math.cos(c.azimuth));
+    const ce = Math.cos(c.elevation), r = c.distance + c.extra;
+    camera.position.set(c.target.x + r * ce * Math.sin(c.azimuth),
+      c.target.y + r * Math.sin(c.elevation),
+      c.target.z + r * ce * Math.cos(c.azimuth));
     camera.lookAt(c.target);
   }
 
