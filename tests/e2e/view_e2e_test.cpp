@@ -53,7 +53,7 @@ class ViewE2E : public ::testing::Test {
     const std::string script = source_dir() + "/tests/view/browser_check.js";
     CommandResult r;
     const std::string out = dir_ + "/.browser_out";
-    const std::string command = "timeout 150 node " + script + " --dir " + view_dir +
+    const std::string command = "timeout 300 node " + script + " --dir " + view_dir +
                                 " --frames " + std::to_string(frames) + " " + extra + " >" + out +
                                 " 2>&1 </dev/null";
     const int status = std::system(command.c_str());

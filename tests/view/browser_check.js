@@ -15,7 +15,7 @@ const path = require('path');
 const SKIP = 77;
 const CHROMIUM = process.env.MP_CHROMIUM || '/usr/bin/chromium';
 const WEB = path.resolve(__dirname, '..', '..', 'web');
-const TIMEOUT_MS = 30000;
+const TIMEOUT_MS = 60000;  // per step; generous for a loaded 2-core CI machine
 
 function args() {
   const out = {};
