@@ -17,5 +17,6 @@ int run_stream(int argc, char** argv);
 int run_live(int argc, char** argv);
 int run_replay(int argc, char** argv);
 int run_export(int argc, char** argv);
+int run_view(int argc, char** argv);
 
 }  // namespace mp::cli

@@ -29,6 +29,7 @@ const Command kCommands[] = {
     {"eval", mp::cli::run_eval, "evaluate weights on a dataset: metrics per device combo, tables and plots"},
     {"infer", mp::cli::run_infer, "run weights on a dataset or IMU recording; write npz, BVH or AMASS npz"},
     {"export", mp::cli::run_export, "write an ONNX model of the whole pipeline (offline or streaming step)"},
+    {"view", mp::cli::run_view, "write a browser viewer of truth vs prediction (file:// or any static server)"},
     {"stream", mp::cli::run_stream, "replay a recording through the streaming pipeline with per-frame latency"},
     {"live", mp::cli::run_live, "calibrate and stream poses from the phone app's UDP packets (phone, watch, earbuds)"},
     {"replay", mp::cli::run_replay, "send a live recording, or a dataset sequence as app packets, to `live`"},
