@@ -19,10 +19,10 @@
 #include "data/training_data.h"
 #include "infer/model.h"
 #include "infer/offline.h"
+#include "infer/physics_hook.h"
 #include "infer/streaming.h"
 #include "infer/translation.h"
 #include "io/dataset_file.h"
-#include "physics/character_model.h"
 #include "physics/optimizer.h"
 
 namespace mp::eval {
@@ -72,14 +72,7 @@ std::unique_ptr<physics::PhysicsOptimizer> make_physics(const body::BodyModel& m
   const core::Config empty;
   const auto physics_options = physics::OptimizerOptions::from_config(
       options.config != nullptr ? *options.config : empty, options.compat);
-  const auto rest = body::rest_shape(model, at::Tensor()).joints.to(at::kDouble).contiguous();
-  physics::RestJoints joints;
-  const double* r = rest.data_ptr<double>();
-  for (int j = 0; j < physics::kNumSmplJoints; ++j) {
-    for (int c = 0; c < 3; ++c) joints(j, c) = r[3 * j + c];
-  }
-  return std::make_unique<physics::PhysicsOptimizer>(
-      physics::build_character_model(joints, model.parents()), physics_options);
+  return infer::make_physics_optimizer(model, physics_options);
 }
 
 }  // namespace
@@ -239,6 +232,9 @@ EvalReport evaluate(const infer::LoadedModel& model, const std::string& dataset_
   metric_options.time_windows_s = options.time_windows_s;
 
   const double floor_y = infer::floor_height(*body);
+  // The predicted translation starts at the origin on the floor of the fusion (and of the physics
+  // optimizer, physics.md §6.1): the plausibility metrics measure against that floor.
+  metric_options.floor_y = floor_y;
   std::unique_ptr<physics::PhysicsOptimizer> optimizer;
   if (options.physics) optimizer = make_physics(*body, options);
   std::optional<physics::PhysicsState> physics_state;

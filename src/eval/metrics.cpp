@@ -73,7 +73,13 @@ enum class Quantity {
   kMgae,
   kJkpPose,
   kJktPose,
-  kRoot
+  kRoot,
+  kSkating,
+  kPenetration,
+  kPenetrationFrames,
+  kGtSkating,
+  kGtPenetration,
+  kGtPenetrationFrames
 };
 
 struct Definition {
@@ -110,6 +116,18 @@ const MeanStd& select(const ItemErrors& e, Quantity q) {
       return e.jkt_pose_m_s3;
     case Quantity::kRoot:
       return e.root_orientation_deg;
+    case Quantity::kSkating:
+      return e.plausibility.skating_cm_s;
+    case Quantity::kPenetration:
+      return e.plausibility.penetration_cm;
+    case Quantity::kPenetrationFrames:
+      return e.plausibility.penetration_frames_pct;
+    case Quantity::kGtSkating:
+      return e.gt_plausibility.skating_cm_s;
+    case Quantity::kGtPenetration:
+      return e.gt_plausibility.penetration_cm;
+    case Quantity::kGtPenetrationFrames:
+      return e.gt_plausibility.penetration_frames_pct;
   }
   MP_CHECK(false, "unknown quantity");
   return e.je_m;
@@ -154,6 +172,17 @@ void add_extras(std::vector<Definition>& d, bool compat) {
          Quantity::kJkp,
          0.01});
   }
+  // Plausibility of the ground truth, as the reference for the predicted values in the table.
+  d.push_back({{"gt_foot_skating_cm_s", "GT foot skating (cm/s)", false, false},
+               Quantity::kGtSkating,
+               1});
+  d.push_back({{"gt_ground_penetration_cm", "GT ground penetration (cm)", false, false},
+               Quantity::kGtPenetration,
+               1});
+  d.push_back(
+      {{"gt_ground_penetration_frames_pct", "GT penetrating frames (%)", false, false},
+       Quantity::kGtPenetrationFrames,
+       1});
   d.push_back({{"gt_jitter_pose_100m_s3", "GT jitter, pose (100 m/s³)", false, false},
                Quantity::kJktPose,
                0.01});
@@ -204,6 +233,15 @@ std::vector<Definition> make_definitions(bool compat) {
     d.push_back(
         {{"translation_error_cm", "Translation error, 1 s (cm)", true, true}, Quantity::kTe, 1});
   }
+  // Plausibility (not in the original; appended in both modes so every report shows it). They
+  // measure the prediction alone, so they apply without GT translation too (D8 does not apply).
+  d.push_back({{"foot_skating_cm_s", "Foot skating (cm/s)", false, true}, Quantity::kSkating, 1});
+  d.push_back({{"ground_penetration_cm", "Ground penetration (cm)", false, true},
+               Quantity::kPenetration,
+               1});
+  d.push_back({{"ground_penetration_frames_pct", "Penetrating frames (%)", false, true},
+               Quantity::kPenetrationFrames,
+               1});
   add_extras(d, compat);
   return d;
 }
@@ -323,6 +361,30 @@ CumulativeError cumulative_translation_error(const at::Tensor& tran_p, const at:
   return r;
 }
 
+FootPlausibility foot_plausibility(const at::Tensor& feet, double floor_y, double fps,
+                                   double contact_height_m, double penetration_tolerance_m) {
+  MP_CHECK(feet.dim() == 3 && feet.size(1) == 2 && feet.size(2) == 3,
+           "foot_plausibility expects [T,2,3]");
+  const auto f = as_double(feet);
+  const int64_t t = f.size(0);
+  FootPlausibility r;
+  if (t == 0) return r;
+  const auto height = f.select(2, 1);  // [T,2]
+  const double floor = std::isfinite(floor_y) ? floor_y : height.min().item<double>();
+  const auto depth = at::clamp_min(floor - std::get<0>(height.min(1)), 0).unsqueeze(1);  // [T,1]
+  r.penetration_cm = mean_std(depth * 100);
+  r.penetration_frames_pct = mean_std((depth > penetration_tolerance_m).to(at::kDouble) * 100);
+  if (t < 2) return r;
+  const auto in_contact = height - floor <= contact_height_m;  // [T,2]
+  const auto both = in_contact.narrow(0, 0, t - 1) & in_contact.narrow(0, 1, t - 1);
+  const auto step = f.narrow(0, 1, t - 1) - f.narrow(0, 0, t - 1);  // [T-1,2,3]
+  const auto horizontal =
+      at::stack({step.select(2, 0), step.select(2, 2)}, -1).norm(2, -1) * (fps * 100);  // [T-1,2]
+  const auto speeds = horizontal.masked_select(both);
+  r.skating_cm_s = mean_std(speeds.unsqueeze(1));
+  return r;
+}
+
 MetricOptions MetricOptions::for_mode(bool compat) {
   MetricOptions o;
   if (compat) o.joint_mask.assign(kCompatSipJoints.begin(), kCompatSipJoints.end());  // D5
@@ -336,6 +398,13 @@ void MetricOptions::validate() const {
     MP_CHECK_INPUT(j >= 0 && j < body::kNumJoints,
                    "metrics: joint_mask: joint " + std::to_string(j) + ": expected 0..23");
   }
+  MP_CHECK_INPUT(!std::isinf(floor_y), "metrics: floor_y = " + number(floor_y) +
+                                            ": must be finite (or NaN for the lowest foot)");
+  MP_CHECK_INPUT(std::isfinite(contact_height_m) && contact_height_m > 0,
+                 "metrics: contact_height_m = " + number(contact_height_m) + ": must be > 0");
+  MP_CHECK_INPUT(std::isfinite(penetration_tolerance_m) && penetration_tolerance_m >= 0,
+                 "metrics: penetration_tolerance_m = " + number(penetration_tolerance_m) +
+                     ": must be >= 0");
   MP_CHECK_INPUT(chunk_frames >= 1,
                  "metrics: chunk_frames = " + std::to_string(chunk_frames) + ": must be >= 1");
   for (const double w : distances_m) {
@@ -403,6 +472,18 @@ ItemErrors evaluate_item(const body::BodyModel& model, const at::Tensor& pose_p,
   }
   for (const double w : options.distances_m)
     e.cumulative.push_back(cumulative_translation_error(tp, tt, w));
+
+  // Plausibility on what the pipeline outputs: the raw pose (root orientation included) with the
+  // translation, not the evaluator's root-reset pose.
+  const auto feet = at::tensor(std::vector<int64_t>(body::kFootJoints.begin(), body::kFootJoints.end()));
+  const auto feet_p =
+      body::forward_kinematics(raw_p, rest_joints, tp, model.parents()).joints.index_select(1, feet);
+  const auto feet_t =
+      body::forward_kinematics(raw_t, rest_joints, tt, model.parents()).joints.index_select(1, feet);
+  e.plausibility = foot_plausibility(feet_p, options.floor_y, options.fps,
+                                     options.contact_height_m, options.penetration_tolerance_m);
+  e.gt_plausibility = foot_plausibility(feet_t, kNaN, options.fps, options.contact_height_m,
+                                        options.penetration_tolerance_m);
 
   if (options.vertices) {
     const auto rest_vertices = rest.vertices.to(at::kDouble);

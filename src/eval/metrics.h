@@ -71,9 +71,35 @@ struct CumulativeError {
 CumulativeError cumulative_translation_error(const at::Tensor& tran_p, const at::Tensor& tran_t,
                                              double distance_m);
 
+// Foot plausibility of one motion (PIP / TransPose style; README "Plausibility metrics"), on the
+// foot joints (SMPL 10, 11) in world axes with y up.
+struct FootPlausibility {
+  // Horizontal foot speed while in contact, cm/s: ‖(p[t+1] − p[t])_xz‖·fps·100 over every foot and
+  // t whose height above the floor is <= contact_height_m at t and t+1; one column (NaN: no
+  // contact).
+  MeanStd skating_cm_s;
+  // Ground penetration depth 100·max(0, floor − lowest foot height) per frame, cm.
+  MeanStd penetration_cm;
+  // Share of frames whose depth exceeds penetration_tolerance_m, in % (mean of a 0/100 column).
+  MeanStd penetration_frames_pct;
+};
+
+// feet [T,2,3] m (world, y up); floor_y m (NaN: the lowest foot height of the motion); fps > 0.
+FootPlausibility foot_plausibility(const at::Tensor& feet, double floor_y, double fps,
+                                   double contact_height_m, double penetration_tolerance_m);
+
 struct MetricOptions {
   // Hz; jerk uses fps³, the 1-s translation window fps frames (rounded). > 0.
   double fps = 30;
+  // m, floor height in the prediction's frame (its translation starts at the origin), for the
+  // plausibility metrics; NaN = the lowest predicted foot of each item. evaluate() passes the
+  // floor of the translation fusion (the lowest rest-pose foot joint, method.md §7). The ground
+  // truth's floor is always the lowest GT foot of the item.
+  double floor_y = kNaN;
+  // m, a foot at most this high above the floor is in contact for the skating metric; > 0.
+  double contact_height_m = 0.05;
+  // m, a frame counts as penetrating when its lowest foot is more than this below the floor; >= 0.
+  double penetration_tolerance_m = 0.001;
   // Joints of the masked rows and the SIP error (D5): kSipJoints, compat kCompatSipJoints.
   std::vector<int64_t> joint_mask = {kSipJoints.begin(), kSipJoints.end()};
   // Vertex error (MPJVE) over every mesh vertex; false skips the skinning (ve stays NaN).
@@ -103,6 +129,9 @@ struct ItemErrors {
   std::vector<CumulativeError> cumulative;
   // One per options.time_windows_s: the te row for that window length.
   std::vector<MeanStd> te_by_window_cm;
+  // Foot skating and ground penetration of the prediction (FK of the raw pose, root included, with
+  // the predicted translation, floor options.floor_y) and of the ground truth (its own floor).
+  FootPlausibility plausibility, gt_plausibility;
 };
 
 // pose_p, pose_t [T,24,3,3] local rotations (joint 0 = global root); tran_p, tran_t [T,3] m; T

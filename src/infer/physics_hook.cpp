@@ -3,8 +3,12 @@
 
 #include <ATen/ATen.h>
 
+#include <array>
+#include <string>
+
 #include "body/body_model.h"
 #include "body/forward_kinematics.h"
+#include "core/error.h"
 #include "physics/character_model.h"
 
 namespace mp::infer {
@@ -18,8 +22,32 @@ std::unique_ptr<physics::PhysicsOptimizer> make_physics_optimizer(
   for (int j = 0; j < 24; ++j) {
     for (int k = 0; k < 3; ++k) rest(j, k) = p[j * 3 + k];
   }
-  return std::make_unique<physics::PhysicsOptimizer>(
-      physics::build_character_model(rest, physics::kSmplParents), options);
+  // The contact model (physics.md §4.6, §6.1) needs the SMPL feet: joints 10 and 11 under the
+  // ankles 7 and 8, below the knees (the floor is the lowest rest foot joint). A body whose tree or
+  // rest joints lack them is the user's file, named here.
+  const auto& parents = model.parents();
+  for (const auto& [foot, ankle, knee] : {std::array<int, 3>{10, 7, 4}, {11, 8, 5}}) {
+    const auto f = static_cast<size_t>(foot);
+    if (parents[f] != ankle) {
+      throw Error::bad_input(model.name() + ": kintree_table: joint " + std::to_string(foot) +
+                             ": the physics contact model needs the SMPL feet; expected parent " +
+                             std::to_string(ankle) + " (ankle), found " +
+                             std::to_string(parents[f]));
+    }
+    if (!(rest(foot, 1) < rest(knee, 1))) {
+      throw Error::bad_input(model.name() + ": rest joints: joint " + std::to_string(foot) +
+                             " (foot) at height " + std::to_string(rest(foot, 1)) +
+                             " m: the physics contact model needs the feet below the knees (" +
+                             std::to_string(rest(knee, 1)) + " m)");
+    }
+  }
+  try {
+    return std::make_unique<physics::PhysicsOptimizer>(
+        physics::build_character_model(rest, parents), options);
+  } catch (const Error& e) {
+    if (e.kind() == Error::Kind::kBadInput) throw e.with_file(model.name());
+    throw;
+  }
 }
 
 void refine_frame(const physics::PhysicsOptimizer& optimizer, physics::PhysicsState& state,

@@ -68,6 +68,8 @@ OptimizerOptions OptimizerOptions::pip_compat() {
   o.kp_linear = 3600;
   o.kd_linear = 60;
   o.reset_per_sequence = false;
+  o.initial_velocity_from_input = false;
+  o.foot_contact_probability = 0.5;
   o.global_joint_velocity = false;
   o.physics_translation = TranslationSource::kFused;
   return o;
@@ -123,6 +125,9 @@ void OptimizerOptions::validate() const {
   positive("friction_mu", friction_mu);
   non_negative("support_half_side_m", support_half_side_m);
   non_negative("foot_contact_margin_m", foot_contact_margin_m);
+  if (!(foot_contact_probability >= 0 && foot_contact_probability <= 1)) {
+    fail("foot_contact_probability", foot_contact_probability, "must be in [0, 1]");
+  }
   positive("min_contact_height_m", min_contact_height_m);
   non_negative("nonfoot_max_slide_mps", nonfoot_max_slide_mps);
   non_negative("nonfoot_max_rise_mps", nonfoot_max_rise_mps);
@@ -143,7 +148,8 @@ const std::vector<std::string>& OptimizerOptions::config_keys() {
   static const std::vector<std::string> keys{
       "compat", "fps", "delta_t", "floor_y", "kp_angular", "kd_angular", "kp_linear", "kd_linear",
       "coeff_jvel", "coeff_lambda", "coeff_virtual", "coeff_tau", "friction_mu",
-      "support_half_side_m", "foot_contact_margin_m", "min_contact_height_m",
+      "support_half_side_m", "foot_contact_margin_m", "foot_contact_probability",
+      "min_contact_height_m", "initial_velocity_from_input",
       "nonfoot_max_slide_mps", "nonfoot_max_rise_mps", "foot_prob_pin", "foot_prob_clamp",
       "foot_bound_eps_mps", "blowup_norm", "max_qp_iterations", "reset_per_sequence",
       "physics_translation", "global_joint_velocity", "vel_scale"};
@@ -183,6 +189,7 @@ OptimizerOptions OptimizerOptions::from_config(const core::Config& config, bool 
   read("friction_mu", o.friction_mu);
   read("support_half_side_m", o.support_half_side_m);
   read("foot_contact_margin_m", o.foot_contact_margin_m);
+  read("foot_contact_probability", o.foot_contact_probability);
   read("min_contact_height_m", o.min_contact_height_m);
   read("nonfoot_max_slide_mps", o.nonfoot_max_slide_mps);
   read("nonfoot_max_rise_mps", o.nonfoot_max_rise_mps);
@@ -194,6 +201,8 @@ OptimizerOptions OptimizerOptions::from_config(const core::Config& config, bool 
   o.max_qp_iterations =
       static_cast<int>(config.get_int(prefix + "max_qp_iterations", o.max_qp_iterations));
   o.reset_per_sequence = config.get_bool(prefix + "reset_per_sequence", o.reset_per_sequence);
+  o.initial_velocity_from_input =
+      config.get_bool(prefix + "initial_velocity_from_input", o.initial_velocity_from_input);
   o.global_joint_velocity =
       config.get_bool(prefix + "global_joint_velocity", o.global_joint_velocity);
   if (config.has(prefix + "physics_translation")) {
@@ -285,6 +294,7 @@ PhysicsState::PhysicsState(const PhysicsOptimizer& optimizer)
 
 void PhysicsState::reset() {
   has_state_ = false;
+  frames_since_reset_ = 0;
   q_.setZero();
   qd_.setZero();
 }
@@ -351,7 +361,9 @@ bool PhysicsOptimizer::solve_frame(PhysicsState& state, const PhysicsInput& inpu
     const double y = origin.y();
     const bool foot = is_foot(joint);
     const int side = joint == kFootJoints[0] ? 0 : 1;
-    const bool contact = y <= floor_y_ || (foot && prob[static_cast<size_t>(side)] > 0.5 &&
+    const bool contact = y <= floor_y_ || (foot &&
+                                           prob[static_cast<size_t>(side)] >
+                                               o.foot_contact_probability &&
                                            y <= floor_y_ + o.foot_contact_margin_m);
     if (contact) {
       ++info.contact_bodies;
@@ -590,10 +602,29 @@ PhysicsOutput PhysicsOptimizer::step(PhysicsState& state, const PhysicsInput& in
     pose_to_q_into(model_, input.pose, state.q_);
     state.qd_.setZero();
     state.has_state_ = true;
+    state.frames_since_reset_ = 1;
     out.pose = input.pose;
     out.info.first_frame = true;
     return out;
   }
+  if (options_.initial_velocity_from_input && state.frames_since_reset_ == 1) {
+    // Second frame: q̇ from the first two frames instead of 0, so the servo starts moving with the
+    // motion. q advances by the wrapped difference and stays continuous.
+    pose_to_q_into(model_, input.pose, state.q_target_);
+    for (int i = 3; i < kNv; ++i) {
+      const double step_rad = wrap_angle(state.q_target_[i] - state.q_[i]);
+      state.qd_[i] = step_rad / delta_t_;
+      state.q_[i] += step_rad;
+    }
+    state.qd_.head<3>() = input.joint_velocity.row(0).transpose();
+    state.q_.head<3>() += delta_t_ * state.qd_.head<3>();
+    state.frames_since_reset_ = 2;
+    out.pose = input.pose;
+    out.translation = state.q_.head<3>();
+    out.info.velocity_init = true;
+    return out;
+  }
+  ++state.frames_since_reset_;
   if (!solve_frame(state, input, out.info) || !state.q_.allFinite() || !state.qd_.allFinite()) {
     return pass_through("the state diverged (non-finite dynamics or solution)");
   }

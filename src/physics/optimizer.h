@@ -61,7 +61,10 @@ struct OptimizerOptions {
   // Constants hard-coded in PIP's optimizer (§4.3, §4.6, §4.10).
   double friction_mu = 0.6;             // friction coefficient of the pyramid
   double support_half_side_m = 0.1;     // contact points at (x ± this, y, z ± this)
-  double foot_contact_margin_m = 0.03;  // feet with p > 0.5 touch up to this above the floor
+  double foot_contact_margin_m = 0.03;  // feet with p > foot_contact_probability touch up to this
+  // Contact probability above which a foot within foot_contact_margin_m is in contact (§4.6: 0.5).
+  // In [0, 1].
+  double foot_contact_probability = 0.5;
   double min_contact_height_m = 0.005;  // lower clamp of the height in the λ weight
   double nonfoot_max_slide_mps = 0.1;   // horizontal box of non-foot bodies below the floor
   double nonfoot_max_rise_mps = 100;    // upper vertical bound of that box
@@ -75,6 +78,11 @@ struct OptimizerOptions {
   // to keep. D18(a) for physics_joint_velocity: add the root velocity (compat: false), and
   // MobilePoser's velocity scale (method.md §9).
   bool reset_per_sequence = true;
+  // After a reset, PIP starts from q̇ = 0 (§4.4), so a moving first frame is a step the servo has
+  // to catch up with. true: the second frame also passes through and sets q̇ from the first two
+  // frames (angle rates by finite difference, root velocity from the joint-velocity input), and
+  // solving starts on the third. Compat: false.
+  bool initial_velocity_from_input = false;
   TranslationSource physics_translation = TranslationSource::kFused;
   bool global_joint_velocity = true;
   double vel_scale = 2;
@@ -109,6 +117,7 @@ struct PhysicsInput {
 
 struct PhysicsFrameInfo {
   bool first_frame = false;  // no state yet: input passed through, translation 0 (physics.md §4.4)
+  bool velocity_init = false;  // second frame with initial_velocity_from_input: passed through
   bool passed_through = false;  // non-finite input: passed through unrefined, state reset
   bool qp_fallback = false;  // QP failed or blew up; the inequality-free solution was used (§8.5)
   QpStatus qp_status = QpStatus::kOptimal;
@@ -177,6 +186,7 @@ class PhysicsState {
  private:
   friend class PhysicsOptimizer;
   bool has_state_ = false;
+  int64_t frames_since_reset_ = 0;  // frames stepped since the last reset (0: no state)
   Eigen::VectorXd q_, qd_, q_target_;
   CharacterData data_;
   Problem problem_;

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <string>
 
+#include "body/forward_kinematics.h"
 #include "body/test_body.h"
 #include "core/error.h"
 #include "core/rotations.h"
@@ -126,6 +127,39 @@ TEST(CumulativeTranslationError, IsTheScaleErrorTimesTheDistance) {
   const auto none = cumulative_translation_error(p, g, 10.0);
   EXPECT_EQ(none.pairs, 0);
   EXPECT_TRUE(std::isnan(none.error_m));
+}
+
+TEST(FootPlausibility, SkatingCountsContactPairsAndPenetrationTheLowestFoot) {
+  // Heights above the floor (m) and x positions per frame at 30 fps. Left: always within 5 cm
+  // (frame 2 is 2 cm below the floor), 1 cm per frame -> 3 pairs at 0.01·30·100 = 30 cm/s. Right:
+  // in contact at frames 1 and 2 only, 2 cm between them -> one pair at 60 cm/s; its fast moves out
+  // of contact do not count. Mean (3·30 + 60)/4 = 37.5, unbiased std sqrt(675/3) = 15.
+  const double floor = 1.0;
+  const double left_y[] = {0.01, 0.01, -0.02, 0.01}, left_x[] = {0, 0.01, 0.02, 0.03};
+  const double right_y[] = {0.2, 0.04, 0.04, 0.2}, right_x[] = {0, 0, 0.02, 0.5};
+  auto feet = at::zeros({4, 2, 3}, at::kDouble);
+  for (int t = 0; t < 4; ++t) {
+    feet[t][0][0] = left_x[t];
+    feet[t][0][1] = floor + left_y[t];
+    feet[t][1][0] = right_x[t];
+    feet[t][1][1] = floor + right_y[t];
+    feet[t][1][2] = 0.3;  // a constant z costs nothing
+  }
+  const auto r = foot_plausibility(feet, floor, 30, 0.05, 0.001);
+  EXPECT_NEAR(r.skating_cm_s.mean, 37.5, 1e-9);
+  EXPECT_NEAR(r.skating_cm_s.std, 15.0, 1e-9);
+  // Depth per frame: 2 cm at frame 2 only -> mean 0.5 cm, 25 % of the frames.
+  EXPECT_NEAR(r.penetration_cm.mean, 0.5, 1e-9);
+  EXPECT_NEAR(r.penetration_frames_pct.mean, 25.0, 1e-9);
+  // Without a floor the lowest foot (2 cm lower) is the floor: nothing penetrates, and the right
+  // foot's frames 1 and 2 (now 6 cm above it) leave contact: only the left's 30 cm/s remain.
+  const auto own = foot_plausibility(feet, kNaN, 30, 0.05, 0.001);
+  EXPECT_NEAR(own.penetration_cm.mean, 0.0, 1e-12);
+  EXPECT_NEAR(own.penetration_frames_pct.mean, 0.0, 1e-12);
+  EXPECT_NEAR(own.skating_cm_s.mean, 30.0, 1e-9);
+  // No foot near the floor: skating undefined.
+  const auto high = foot_plausibility(feet, floor - 1, 30, 0.05, 0.001);
+  EXPECT_TRUE(std::isnan(high.skating_cm_s.mean));
 }
 
 class EvaluateItem : public ::testing::Test {
@@ -327,6 +361,52 @@ TEST_F(EvaluateItem, RejectsMismatchedLengths) {
   }
 }
 
+TEST_F(EvaluateItem, PlausibilityMeasuresThePredictedFeetInTheWorld) {
+  // GT stands still on the floor; the prediction has the same pose but slides 1 cm per frame in x
+  // (30 cm/s at 30 fps) and sits 3 cm lower. The root-aligned errors do not see either (the root
+  // alignment removes constant and sliding offsets); skating and penetration do.
+  const int64_t frames = 10;
+  const auto pose = identity_pose(frames);
+  const auto rest = body::rest_shape(*body_, at::Tensor()).joints.to(at::kDouble);
+  const double foot_y = std::min(rest[10][1].item<double>(), rest[11][1].item<double>());
+  auto tran_p = at::zeros({frames, 3}, at::kDouble);
+  tran_p.select(1, 0).copy_(at::arange(frames, at::kDouble) * 0.01);
+  tran_p.select(1, 1).fill_(-0.03);
+  const auto tran_t = at::zeros({frames, 3}, at::kDouble);
+  MetricOptions options = no_vertices();
+  options.floor_y = foot_y;
+  const auto e = evaluate_item(*body_, pose, tran_p, pose, tran_t, options);
+  EXPECT_NEAR(e.je_m.mean, 0.0, 1e-9);
+  EXPECT_NEAR(e.plausibility.skating_cm_s.mean, 30.0, 1e-6);
+  EXPECT_NEAR(e.plausibility.penetration_cm.mean, 3.0, 1e-6);
+  EXPECT_NEAR(e.plausibility.penetration_frames_pct.mean, 100.0, 1e-9);
+  EXPECT_NEAR(e.gt_plausibility.skating_cm_s.mean, 0.0, 1e-9);
+  EXPECT_NEAR(e.gt_plausibility.penetration_cm.mean, 0.0, 1e-9);
+  // The root orientation counts (the raw pose, not the evaluator's root reset): a predicted root
+  // turned 180° about z puts the feet above the root, far off the floor: no contact, no skating.
+  auto flipped = pose.clone();
+  flipped.select(1, 0).copy_(
+      core::axis_angle_to_matrix(at::tensor({0.0, 0.0, M_PI}, at::kDouble)).expand({frames, 3, 3}));
+  const auto f = evaluate_item(*body_, flipped, tran_p, pose, tran_t, options);
+  EXPECT_TRUE(std::isnan(f.plausibility.skating_cm_s.mean));
+  EXPECT_NEAR(f.plausibility.penetration_cm.mean, 0.0, 1e-9);
+  // Reported in both modes, also without GT translation (they measure the prediction alone).
+  for (const bool compat : {false, true}) {
+    const auto& metrics = reported_metrics(compat);
+    const auto values = reported_values(e, compat, /*has_translation=*/false);
+    const int skating = index_of(metrics, "foot_skating_cm_s");
+    EXPECT_TRUE(metrics[static_cast<size_t>(skating)].in_table);
+    EXPECT_NEAR(values[static_cast<size_t>(skating)].mean, 30.0, 1e-6);
+    EXPECT_NEAR(values[static_cast<size_t>(index_of(metrics, "ground_penetration_cm"))].mean, 3.0,
+                1e-6);
+    EXPECT_NEAR(
+        values[static_cast<size_t>(index_of(metrics, "ground_penetration_frames_pct"))].mean,
+        100.0, 1e-9);
+    EXPECT_NEAR(values[static_cast<size_t>(index_of(metrics, "gt_foot_skating_cm_s"))].mean, 0.0,
+                1e-9);
+  }
+}
+
 TEST(MetricOptions, RejectsBadValues) {
   MetricOptions o;
   o.fps = 0;
@@ -336,6 +416,15 @@ TEST(MetricOptions, RejectsBadValues) {
   EXPECT_THROW(o.validate(), Error);
   o = MetricOptions();
   o.distances_m = {-1};
+  EXPECT_THROW(o.validate(), Error);
+  o = MetricOptions();
+  o.contact_height_m = 0;
+  EXPECT_THROW(o.validate(), Error);
+  o = MetricOptions();
+  o.penetration_tolerance_m = -0.1;
+  EXPECT_THROW(o.validate(), Error);
+  o = MetricOptions();
+  o.floor_y = INFINITY;
   EXPECT_THROW(o.validate(), Error);
   EXPECT_NO_THROW(MetricOptions::for_mode(true).validate());
 }

@@ -8,6 +8,7 @@
 
 #include "body/body_model.h"
 #include "body/forward_kinematics.h"
+#include "body/test_body.h"
 #include "body/joint_sets.h"
 #include "core/error.h"
 #include "infer/physics_hook.h"
@@ -102,6 +103,31 @@ TEST(PredictOffline, PhysicsRefinesThePoseAndKeepsJointsConsistentWithIt) {
   EXPECT_LT(max_diff(refined.joints, fk), 1e-5);
   // The fused translation is kept by default (D18(d)).
   EXPECT_TRUE(at::equal(refined.tran, plain.tran));
+}
+
+TEST(MakePhysicsOptimizer, RejectsABodyWithoutTheFeetTheContactModelNeeds) {
+  auto expect_bad = [](const body::BodyModelArrays& arrays, const std::string& expected) {
+    const body::BodyModel body(arrays);
+    try {
+      make_physics_optimizer(body, physics::OptimizerOptions());
+      ADD_FAILURE() << "accepted " << expected;
+    } catch (const Error& e) {
+      EXPECT_EQ(e.kind(), Error::Kind::kBadInput);
+      EXPECT_EQ(std::string(e.what()).rfind(expected, 0), 0u) << e.what();
+    }
+  };
+  // A valid tree (parents first) whose joint 10 hangs off the knee: no left foot under the ankle.
+  auto arrays = testing_body::make_test_body_arrays();
+  arrays.name = "nofeet.npz";
+  arrays.parents[10] = 4;
+  expect_bad(arrays, "nofeet.npz: kintree_table: joint 10: ");
+  // The SMPL tree, but the right foot's rest joint above its knee.
+  arrays = testing_body::make_test_body_arrays();
+  arrays.name = "highfoot.npz";
+  arrays.rest_joints = arrays.rest_joints.clone();
+  arrays.rest_joints[11][1] = 0.5f;
+  expect_bad(arrays, "highfoot.npz: rest joints: joint 11 (foot)");
+  EXPECT_NO_THROW(make_physics_optimizer(*testing_body::make_test_body(), physics::OptimizerOptions()));
 }
 
 TEST(PredictOffline, RejectsABadImuShape) {

@@ -37,8 +37,10 @@ SyntheticMotion stepping_motion(int frames = 60) {
 }
 
 TEST(PhysicsOptimizer, FirstFramePassesPoseThroughWithZeroTranslation) {
-  // physics.md §4.4 / §9 item 13.
-  const PhysicsOptimizer optimizer(test_character(), OptimizerOptions());
+  // physics.md §4.4 / §9 item 13 (PIP's start: q̇ = 0, solving from the second frame).
+  OptimizerOptions pip_start;
+  pip_start.initial_velocity_from_input = false;
+  const PhysicsOptimizer optimizer(test_character(), pip_start);
   PhysicsState state(optimizer);
   const SyntheticMotion motion = stepping_motion(4);
   const PhysicsOutput out = optimizer.step(state, motion.input[0]);
@@ -163,6 +165,7 @@ TEST(OptimizerOptions, ShippedConfigListsEveryKeyWithItsDefault) {
                       {o.coeff_virtual, d.coeff_virtual}, {o.coeff_tau, d.coeff_tau},
                       {o.friction_mu, d.friction_mu}, {o.support_half_side_m, d.support_half_side_m},
                       {o.foot_contact_margin_m, d.foot_contact_margin_m},
+                      {o.foot_contact_probability, d.foot_contact_probability},
                       {o.min_contact_height_m, d.min_contact_height_m},
                       {o.nonfoot_max_slide_mps, d.nonfoot_max_slide_mps},
                       {o.nonfoot_max_rise_mps, d.nonfoot_max_rise_mps},
@@ -173,6 +176,7 @@ TEST(OptimizerOptions, ShippedConfigListsEveryKeyWithItsDefault) {
   }
   EXPECT_EQ(o.max_qp_iterations, d.max_qp_iterations);
   EXPECT_EQ(o.reset_per_sequence, d.reset_per_sequence);
+  EXPECT_EQ(o.initial_velocity_from_input, d.initial_velocity_from_input);
   EXPECT_EQ(o.physics_translation, d.physics_translation);
   EXPECT_EQ(o.global_joint_velocity, d.global_joint_velocity);
 }
@@ -360,6 +364,54 @@ TEST(PhysicsOptimizer, FootWithinMarginNeedsContactProbability) {
     const PhysicsOutput out = optimizer.step(state, rest_input(logit));
     EXPECT_EQ(out.info.contact_bodies, logit > 0 ? 2 : 0) << "logit " << logit;
   }
+  // The threshold is an option: p = sigmoid(2) = 0.88 is not enough for 0.9.
+  o.foot_contact_probability = 0.9;
+  const PhysicsOptimizer strict(test_character(), o);
+  PhysicsState state(strict);
+  strict.step(state, rest_input(2.0));
+  EXPECT_EQ(strict.step(state, rest_input(2.0)).info.contact_bodies, 0);
+  EXPECT_EQ(strict.step(state, rest_input(3.0)).info.contact_bodies, 2);  // p = 0.95
+}
+
+TEST(PhysicsOptimizer, InitialVelocityFromInputStartsWithTheMotion) {
+  // Left elbow (joint 18) turning about z at 1.5 rad/s from frame 0 and the root moving at
+  // 0.6 m/s in x. PIP's start (q̇ = 0) lags on the first solved frames; with the option the second
+  // frame passes through with q̇ = (q̂_1 − q̂_0)/Δt and the root velocity, so the servo starts one
+  // frame later from no lag. (With kd·Δt = 1 the angle servo forgets q̇ in one step, so both
+  // converge to the same ramp lag; the pure-PD estimate of frames 2–5 is 0.088 vs 0.096 rad.)
+  auto input_at = [](int t) {
+    PhysicsInput in = rest_input(-8);
+    in.pose[18] = Eigen::AngleAxisd(1.5 * t / 30.0, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    in.joint_velocity.col(0).setConstant(0.6);
+    return in;
+  };
+  double lag[2] = {0, 0};
+  for (const bool init : {false, true}) {
+    OptimizerOptions o;
+    o.floor_y = -5;  // no contacts
+    o.initial_velocity_from_input = init;
+    const PhysicsOptimizer optimizer(test_character(), o);
+    PhysicsState state(optimizer);
+    optimizer.step(state, input_at(0));
+    const PhysicsOutput second = optimizer.step(state, input_at(1));
+    EXPECT_EQ(second.info.velocity_init, init);
+    EXPECT_EQ(state.stats().qp_solves, init ? 0 : 1);
+    if (init) {
+      const int dof = optimizer.model().joint_first_dof(18) + 2;
+      EXPECT_NEAR(state.qd()[dof], 1.5, 1e-9);
+      EXPECT_NEAR(state.qd()[0], 0.6, 1e-12);
+      EXPECT_NEAR(second.translation.x(), 0.6 / 30, 1e-12);
+      for (size_t j = 0; j < kNumSmplJoints; ++j) EXPECT_EQ(second.pose[j], input_at(1).pose[j]);
+    }
+    for (int t = 2; t < 6; ++t) {
+      const PhysicsOutput out = optimizer.step(state, input_at(t));
+      lag[init ? 1 : 0] += Eigen::AngleAxisd(out.pose[18].transpose() * input_at(t).pose[18]).angle();
+    }
+    // A reset starts over: the next frame is a first frame again.
+    state.reset();
+    EXPECT_TRUE(optimizer.step(state, input_at(0)).info.first_frame);
+  }
+  EXPECT_LT(lag[1], lag[0]) << lag[0] << " vs " << lag[1];
 }
 
 TEST(PhysicsOptimizer, StaysStrictlyConvexAtRootGimbalLock) {
