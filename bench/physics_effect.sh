@@ -18,7 +18,7 @@ SCALE=${SCALE:-2}                # duration scale of each training library
 TEST_SEED=${TEST_SEED:-1001}     # held-out motions: another seed, never trained on
 COMBOS=${COMBOS:-"lw_rp_h,lw_rp,rp"}
 MODES=${MODES:-"offline online"}
-PHYSICS_CONFIG=${PHYSICS_CONFIG:-configs/physics.toml}
+PHYSICS_CONFIG=${PHYSICS_CONFIG:-configs/physics_network.toml}  # configs/physics.toml: the defaults
 PHYSICS_SET=${PHYSICS_SET:-}
 mkdir -p "$OUT"
 
