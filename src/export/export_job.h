@@ -32,7 +32,7 @@ struct ExportOptions {
 
 struct OutputDifference {
   std::string name;
-  double max_abs = 0;  // max |ONNX Runtime − LibTorch| (rad-free units: rotation entries, m, prob.)
+  double max_abs = 0;    // max |ONNX Runtime − LibTorch|: rotation entries, m, probabilities
   double tolerance = 0;  // the tested bound for this output and precision (README)
 };
 
