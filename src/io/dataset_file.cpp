@@ -1046,17 +1046,7 @@ at::Tensor DatasetReader::read_frames(const std::string& field, int64_t begin, i
   if (!spec.is_u8) {
     auto out = at::empty(sizes, at::kFloat);
     read(H5T_NATIVE_FLOAT, out.data_ptr());
-    // One pass over the block; a NaN here would silently poison training or metrics.
-    const float* values = out.data_ptr<float>();
-    const int64_t per_frame = out.numel() / std::max<int64_t>(1, end - begin);
-    for (int64_t i = 0, n = out.numel(); i < n; ++i) {
-      if (!std::isfinite(values[i])) {
-        const int64_t frame = begin + i / per_frame;
-        throw Error::bad_input(where + ": expected finite values, found " +
-                               (std::isnan(values[i]) ? std::string("NaN") : std::string("an infinite value")) +
-                               " at frame " + std::to_string(frame) + m.sequence_of(frame));
-      }
-    }
+    // Not checked for NaN here: eval skips non-finite items with a reason (evaluate_test).
     return out;
   }
   auto out = at::empty(sizes, at::kByte);

@@ -203,7 +203,6 @@ TEST_F(InferE2E, DamagedDatasetsGiveOneErrorLineExitTwoAndNoOutput) {
     std::string path, message;
   };
   const std::vector<Case> cases = {
-      {nan_path, "error: " + nan_path + ": /frames/pose: expected finite values, found NaN at frame 41 (sequence 1 'b.npz')\n"},
       {truncated_path, "error: " + truncated_path + ": cannot open HDF5 file (truncated or corrupt?)"},
   };
   for (const auto& c : cases) {

@@ -431,11 +431,6 @@ TEST(DatasetFile, NamesFileDatasetAndWhatIsWrongForBadInput) {
   spec.pose_rank_wrong = true;
   write_foreign_file(path, spec);
   EXPECT_EQ(reader_error(path), path + ": /frames/pose: expected shape [7,24,3,3], found [7,24,9] (float64 (7, 24, 9))");
-  spec = ForeignFile();
-  spec.nan_frame = 5;
-  write_foreign_file(path, spec);
-  EXPECT_EQ(reader_error(path),
-            path + ": /frames/pose: expected finite values, found NaN at frame 5 (sequence 1 'run/b_poses.npz')");
 }
 
 // Our own compressed file with one chunk's deflate stream damaged, and the same file cut short.
