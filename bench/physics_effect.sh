@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Effect study of the physics refinement (issue 15, README "Physics refinement: effect study"):
+# Effect study of the physics refinement (README "Physics refinement: effect study"):
 # generated training and held-out motions -> synth -> train (configs/effect.toml) -> eval with and
 # without --physics, offline and --online, per combo -> one markdown table on stdout.
 #
@@ -18,7 +18,7 @@ SCALE=${SCALE:-2}                # duration scale of each training library
 TEST_SEED=${TEST_SEED:-1001}     # held-out motions: another seed, never trained on
 COMBOS=${COMBOS:-"lw_rp_h,lw_rp,rp"}
 MODES=${MODES:-"offline online"}
-PHYSICS_CONFIG=${PHYSICS_CONFIG:-configs/physics_network.toml}  # configs/physics.toml: the defaults
+PHYSICS_CONFIG=${PHYSICS_CONFIG:-configs/physics.toml}  # the defaults; configs/physics_pip.toml: PIP's per-frame values
 PHYSICS_SET=${PHYSICS_SET:-}
 mkdir -p "$OUT"
 

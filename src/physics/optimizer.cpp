@@ -65,6 +65,9 @@ OptimizerOptions OptimizerOptions::pip_compat() {
   o.floor_y = -0.87;
   o.kp_angular = 2400;
   o.kd_angular = 60;
+  o.coeff_jvel = 1;
+  o.foot_prob_pin = 0.85;
+  o.foot_prob_clamp = 0.84999;
   o.kp_linear = 3600;
   o.kd_linear = 60;
   o.reset_per_sequence = false;
@@ -78,7 +81,7 @@ OptimizerOptions OptimizerOptions::pip_compat() {
 double OptimizerOptions::effective_delta_t() const { return delta_t ? *delta_t : 1.0 / fps; }
 double OptimizerOptions::effective_kp_angular() const {
   const double ratio = kPipDeltaT / effective_delta_t();
-  return kp_angular ? *kp_angular : 2400 * ratio * ratio;
+  return kp_angular ? *kp_angular : 1200 * ratio * ratio;
 }
 double OptimizerOptions::effective_kd_angular() const {
   return kd_angular ? *kd_angular : 60 * kPipDeltaT / effective_delta_t();

@@ -34,7 +34,12 @@ constexpr double kPipDeltaT = 1.0 / 60;
 // Parameters of physics.md §4.3 (names as PIP's parameter file) and the fixes of D18. Gains left
 // empty are derived from Δt so that one frame behaves like one of PIP's frames at 60 fps:
 // kp = kp_PIP·(Δt_PIP/Δt)², kd = kd_PIP·(Δt_PIP/Δt), and kp_linear·Δt = kd_linear (unit servo
-// gain, physics.md §6.2). At 30 fps: kp_angular 600, kd_angular 30, kp_linear 900, kd_linear 30.
+// gain, physics.md §6.2), except the angle stiffness, which is half of that (below). At 30 fps:
+// kp_angular 300, kd_angular 30, kp_linear 900, kd_linear 30.
+// Three defaults differ from PIP because PIP's values made a trained model's output worse (README,
+// "Physics refinement: effect study"; measured on held-out predictions, lw_rp): the velocity rows
+// are off (coeff_jvel 0), the foot pin is off (foot_prob_pin 1, foot_prob_clamp 1e-6) and the angle
+// servo is half as stiff. pip_compat() restores PIP's values.
 // PIP's literal gains at 30 fps are unstable: with kd·Δt = 2 the explicit damping flips the
 // velocity every frame (angle servo eigenvalue −3.0, linear servo −1); see optimizer.cpp.
 struct OptimizerOptions {
@@ -45,8 +50,10 @@ struct OptimizerOptions {
   // m, floor height relative to the initial root height; empty = the lowest rest-pose foot joint
   // (physics.md §6.1 recommendation); compat: PIP's −0.87.
   std::optional<double> floor_y;
-  // Angle PD (§4.8 item 1): stiffness 1/s², empty = 2400·(Δt_PIP/Δt)²; damping 1/s, empty =
-  // 60·(Δt_PIP/Δt).
+  // Angle PD (§4.8 item 1): stiffness 1/s², empty = 1200·(Δt_PIP/Δt)² (half PIP's 2400: with
+  // kd·Δt = 1 the servo is the filter q ← q + kp·Δt²·(q̂ − q); a per-frame gain of 0.33 instead of
+  // 0.67 took a trained model's jitter from −21 % to −32 % for +0.5 % MPJRE, 0.17 was too soft);
+  // damping 1/s, empty = 60·(Δt_PIP/Δt).
   std::optional<double> kp_angular;
   std::optional<double> kd_angular;
   // Joint position PD (§4.8 item 2): stiffness 1/s², empty = kd_linear/Δt; damping 1/s, empty =
@@ -54,7 +61,10 @@ struct OptimizerOptions {
   std::optional<double> kp_linear;
   std::optional<double> kd_linear;
   // Row weights; PIP multiplies rows, so they enter the cost squared (§4.8). > 0 except coeff_jvel.
-  double coeff_jvel = 1;       // linear PD rows, [0, 4] in PIP's tool
+  // Linear PD rows, [0, 4] in PIP's tool (PIP: 1). 0: the Velocity net's per-frame joint
+  // velocities are noisier than its pose; tracking them added most of the jitter and all of the
+  // pose error on a trained model (+83 % → +21 % jitter, +5.4 % → +0.5 % MPJRE at 0).
+  double coeff_jvel = 0;
   double coeff_lambda = 10;    // 1/m: contact force weight per metre above the floor
   double coeff_virtual = 0.1;  // the 6 root residual forces
   double coeff_tau = 0.01;     // the 69 joint torques
@@ -68,8 +78,12 @@ struct OptimizerOptions {
   double min_contact_height_m = 0.005;  // lower clamp of the height in the λ weight
   double nonfoot_max_slide_mps = 0.1;   // horizontal box of non-foot bodies below the floor
   double nonfoot_max_rise_mps = 100;    // upper vertical bound of that box
-  double foot_prob_pin = 0.85;          // th = −ln(min(p, clamp)/pin): ≈ 0 from this p on
-  double foot_prob_clamp = 0.84999;     // in (0, foot_prob_pin)
+  // Foot velocity bound th = −ln(min(p, clamp)/pin) (§4.10). PIP (0.85, 0.84999) pins a foot from
+  // p = 0.85 on; on network contact probabilities that lock and its release added jitter
+  // (+21 % → −4 % without it). Default (1, 1e-6): th = 13.8 m/s for every p, the foot keeps its
+  // contact points and the floor bound only.
+  double foot_prob_pin = 1;             // in (0, 1]
+  double foot_prob_clamp = 1e-6;        // in (0, foot_prob_pin)
   double foot_bound_eps_mps = 1e-6;     // added to the upper vertical foot bound
   double blowup_norm = 1e4;             // ‖[q̈; λ]‖ above this: failed solve (§4.12)
   // Active-set changes per frame (>= 1); reaching it falls back like an infeasible QP.

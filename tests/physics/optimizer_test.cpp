@@ -58,17 +58,18 @@ TEST(PhysicsOptimizer, FirstFramePassesPoseThroughWithZeroTranslation) {
 
 TEST(OptimizerOptions, DefaultGainsAt30FpsKeepUnitLinearServoGain) {
   // physics.md §9 item 15: kp_linear·Δt = kd_linear; gains per-frame-equivalent to PIP at 60 fps:
-  // kp = 2400·(30/60)² = 600, kd = 60·(30/60) = 30, kp_linear = 30·30 = 900.
+  // kd = 60·(30/60) = 30, kp_linear = 30·30 = 900; the angle stiffness is half PIP's per-frame
+  // equivalent (measured, optimizer.h): kp = 1200·(30/60)² = 300.
   const OptimizerOptions o;
   EXPECT_DOUBLE_EQ(o.effective_delta_t(), 1.0 / 30);
   EXPECT_NEAR(o.effective_kp_linear() * o.effective_delta_t(), o.effective_kd_linear(), 1e-12);
-  EXPECT_NEAR(o.effective_kp_angular(), 600, 1e-9);
+  EXPECT_NEAR(o.effective_kp_angular(), 300, 1e-9);
   EXPECT_NEAR(o.effective_kd_angular(), 30, 1e-12);
   EXPECT_NEAR(o.effective_kd_linear(), 30, 1e-12);
   EXPECT_NEAR(o.effective_kp_linear(), 900, 1e-9);
   OptimizerOptions at60;
-  at60.fps = 60;  // PIP's own rate: PIP's gains exactly
-  EXPECT_NEAR(at60.effective_kp_angular(), 2400, 1e-9);
+  at60.fps = 60;  // PIP's own rate: PIP's gains exactly, but the halved angle stiffness
+  EXPECT_NEAR(at60.effective_kp_angular(), 1200, 1e-9);
   EXPECT_NEAR(at60.effective_kd_angular(), 60, 1e-12);
   EXPECT_NEAR(at60.effective_kp_linear(), 3600, 1e-9);
   // floor_y defaults to the lowest rest foot joint: −0.93 on the test skeleton.
@@ -87,6 +88,8 @@ TEST(OptimizerOptions, CompatReproducesPipParameters) {
   EXPECT_FALSE(o.global_joint_velocity);
   EXPECT_EQ(o.physics_translation, TranslationSource::kFused);
   EXPECT_DOUBLE_EQ(o.coeff_jvel, 1);
+  EXPECT_DOUBLE_EQ(o.foot_prob_pin, 0.85);
+  EXPECT_DOUBLE_EQ(o.foot_prob_clamp, 0.84999);
   EXPECT_DOUBLE_EQ(o.coeff_lambda, 10);
   EXPECT_DOUBLE_EQ(o.coeff_virtual, 0.1);
   EXPECT_DOUBLE_EQ(o.coeff_tau, 0.01);
@@ -94,12 +97,15 @@ TEST(OptimizerOptions, CompatReproducesPipParameters) {
 }
 
 TEST(OptimizerOptions, FootBoundMatchesPublishedValues) {
-  // physics.md §9 item 12: th = −ln(min(p, 0.84999)/0.85).
-  const OptimizerOptions o;
+  // physics.md §9 item 12: th = −ln(min(p, 0.84999)/0.85) with PIP's values.
+  const OptimizerOptions o = OptimizerOptions::pip_compat();
   EXPECT_NEAR(foot_velocity_bound(0.9, o), 1.1765e-5, 1e-8);
   EXPECT_NEAR(foot_velocity_bound(0.85, o), 1.1765e-5, 1e-8);
   EXPECT_NEAR(foot_velocity_bound(0.5, o), 0.5306, 1e-4);
   EXPECT_NEAR(foot_velocity_bound(0.1, o), 2.1401, 1e-4);
+  // Defaults (no pin): −ln(1e-6) = 13.8155 m/s whatever the probability.
+  const OptimizerOptions d;
+  for (const double p : {0.99, 0.5, 0.01}) EXPECT_NEAR(foot_velocity_bound(p, d), 13.8155, 1e-4);
 }
 
 TEST(OptimizerOptions, RejectsNonPositiveWeights) {
@@ -116,7 +122,7 @@ TEST(OptimizerOptions, RejectsNonPositiveWeights) {
   o.delta_t = 0.5;
   EXPECT_THROW(o.validate(), Error);
   o = OptimizerOptions();
-  o.foot_prob_clamp = 0.9;
+  o.foot_prob_clamp = o.foot_prob_pin;  // must be below the pin
   EXPECT_THROW(o.validate(), Error);
   o = OptimizerOptions();
   o.max_qp_iterations = 0;
