@@ -113,6 +113,7 @@ TrainingData::TrainingData(const std::vector<std::string>& paths, const Training
     const auto reduced = at::tensor(std::vector<int64_t>(body::kReducedJoints.begin(), body::kReducedJoints.end()));
     for (int64_t s = 0; s < reader.num_sequences(); ++s) {
       const auto r = reader.read_sequence(s);
+      io::require_finite(r, path, s, {"acc", "ori", "pose", "tran", "joints"});
       Sequence seq;
       seq.name = path + ":" + r.name;
       seq.acc = r.acc / options.acc_scale;

@@ -66,6 +66,7 @@ InputSet load_inputs(const InputSelection& selection) {
     const int64_t last = selection.sequence < 0 ? count : selection.sequence + 1;
     for (int64_t s = first; s < last; ++s) {
       const auto record = reader.read_sequence(s);
+      io::require_finite(record, selection.data, s, {"acc", "ori"});
       const auto present = record.present.to(at::kBool);
       for (int slot : combo.slots) {
         if (!present.select(1, slot).all().item<bool>()) {

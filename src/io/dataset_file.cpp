@@ -1100,4 +1100,27 @@ SequenceRecord DatasetReader::read_sequence(int64_t index) const {
   return r;
 }
 
+void require_finite(const SequenceRecord& record, const std::string& path, int64_t sequence,
+                    const std::vector<std::string>& fields) {
+  for (const auto& field : fields) {
+    const at::Tensor* t = field == "acc"      ? &record.acc
+                          : field == "ori"    ? &record.ori
+                          : field == "pose"   ? &record.pose
+                          : field == "tran"   ? &record.tran
+                          : field == "joints" ? &record.joints
+                                              : nullptr;
+    MP_CHECK(t != nullptr, "require_finite: unknown field " + field);
+    if (!t->defined() || t->numel() == 0) continue;
+    const auto bad = at::logical_not(at::isfinite(*t)).reshape({t->size(0), -1}).any(1);
+    if (!bad.any().item<bool>()) continue;
+    const int64_t frame = bad.nonzero()[0][0].item<int64_t>();
+    const auto row = t->select(0, frame).reshape({-1});
+    const auto first = row.index({at::logical_not(at::isfinite(row))})[0].item<double>();
+    throw Error::bad_input(path + ": /frames/" + field + ": sequence " + std::to_string(sequence) +
+                           " (" + record.name + "): non-finite value (" +
+                           (std::isnan(first) ? "nan" : first > 0 ? "inf" : "-inf") +
+                           ") at frame " + std::to_string(frame));
+  }
+}
+
 }  // namespace mp::io

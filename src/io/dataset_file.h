@@ -103,4 +103,11 @@ class DatasetReader {
   std::unique_ptr<Impl> impl_;
 };
 
+// Throws kBadInput "<path>: /frames/<field>: sequence <s> (<name>): non-finite value (nan) at
+// frame <f>" for the first NaN or ±Inf in the named fields of a record ("acc", "ori", "pose",
+// "tran", "joints"). The reader itself accepts such values: eval reports items whose ground truth
+// is not finite and skips them; training and inference inputs must be finite.
+void require_finite(const SequenceRecord& record, const std::string& path, int64_t sequence,
+                    const std::vector<std::string>& fields);
+
 }  // namespace mp::io

@@ -4,6 +4,8 @@
 #include <ATen/ATen.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include <filesystem>
 #include <fstream>
 #include <set>
@@ -176,6 +178,31 @@ TEST(ExpandDatasetPaths, FolderBecomesItsH5FilesInNaturalOrder) {
     FAIL() << "accepted an empty folder";
   } catch (const Error& e) {
     EXPECT_EQ(std::string(e.what()), dir + "/empty: a folder without dataset files (*.h5)");
+  }
+}
+
+TEST(TrainingData, RejectsNonFiniteFramesNamingFileFieldSequenceAndFrame) {
+  const std::string path = testing::TempDir() + "/nan_pose.h5";
+  io::DatasetWriter writer(path, io::DatasetAttributes{});
+  io::SequenceRecord r;
+  r.name = "walk.npz";
+  r.acc = at::zeros({20, 5, 3});
+  r.ori = at::eye(3).expand({20, 5, 3, 3}).contiguous();
+  r.pose = at::eye(3).expand({20, 24, 3, 3}).contiguous();
+  r.pose[7][3][1][2] = NAN;
+  r.tran = at::zeros({20, 3});
+  r.joints = at::zeros({20, 24, 3});
+  r.contact = at::zeros({20, 2}, at::kByte);
+  r.present = at::ones({20, 5}, at::kByte);
+  writer.append(r);
+  writer.close();
+  try {
+    TrainingData({path}, TrainingDataOptions{});
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.kind(), Error::Kind::kBadInput);
+    EXPECT_EQ(std::string(e.what()),
+              path + ": /frames/pose: sequence 0 (walk.npz): non-finite value (nan) at frame 7");
   }
 }
 
