@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -27,6 +28,19 @@ PhysicsInput rest_input(double logit) {
   in.joint_velocity.setZero();
   in.contact_logits.setConstant(logit);
   return in;
+}
+
+// PIP's per-frame parameters (configs/physics_pip.toml; the defaults before the effect study): the
+// velocity rows, the foot pin and the per-frame-equivalent angle stiffness. The tests of PIP's
+// structure (contacts carrying a standing body, the velocity servo moving the root, the KKT
+// system with the velocity rows) use them; the defaults switch those parts off (optimizer.h).
+OptimizerOptions pip_per_frame() {
+  OptimizerOptions o;
+  o.coeff_jvel = 1;
+  o.foot_prob_pin = 0.85;
+  o.foot_prob_clamp = 0.84999;
+  o.kp_angular = 600;
+  return o;
 }
 
 SyntheticMotion stepping_motion(int frames = 60) {
@@ -275,7 +289,7 @@ TEST(PhysicsOptimizer, EveryFrameQpSatisfiesKkt) {
 TEST(PhysicsOptimizer, ReducedAndUnreducedFormulationsAgree) {
   // physics.md §9 item 10: the QP in x = [q̈, λ, τ] with the equation of motion as 75 equalities
   // (§4.7–4.10) has the same q̈ and λ; the recovered τ satisfies M·q̈ + h = τ + Jcᵀ·λ.
-  const PhysicsOptimizer optimizer(test_character(), OptimizerOptions());
+  const PhysicsOptimizer optimizer(test_character(), pip_per_frame());
   PhysicsState state(optimizer);
   const SyntheticMotion motion = stepping_motion(12);
   for (size_t f = 0; f < motion.input.size(); ++f) optimizer.step(state, motion.input[f]);
@@ -325,7 +339,7 @@ TEST(PhysicsOptimizer, StaticStandingIsCarriedByFootContacts) {
   // after 1 s). The soft formulation has no exact equilibrium: with the made-up skeleton's COM near
   // the back edge of the support squares the body leans back slowly (after 1 s: 0.36° root tilt,
   // 8 mm of root travel, 16 N of friction); the tolerances below are what "close" means here.
-  const PhysicsOptimizer optimizer(test_character(), OptimizerOptions());
+  const PhysicsOptimizer optimizer(test_character(), pip_per_frame());
   PhysicsState state(optimizer);
   const PhysicsInput in = rest_input(8);
   PhysicsOutput out;
@@ -479,28 +493,34 @@ TEST(PhysicsOptimizer, IterationLimitFallsBackAndStaysFinite) {
 TEST(PhysicsOptimizer, LiteralPipGainsAt30FpsDivergeWhereScaledOnesSettle) {
   // Why the defaults scale PIP's gains with Δt (optimizer.h): the hand DoFs are driven by the angle
   // PD alone. A 0.2-rad step of the left-hand target settles with the scaled gains (per-frame
-  // eigenvalues 0 and 1/3) but grows with kp 2400, kd 60 at Δt = 1/30 (eigenvalue −3).
-  auto final_error = [](const OptimizerOptions& o) {
+  // eigenvalues 0 and 2/3 with the default stiffness, 0 and 1/3 with PIP's per-frame one) but
+  // grows with kp 2400, kd 60 at Δt = 1/30 (eigenvalue −3).
+  // Error of the last of 20 frames (0.2·(2/3)^20 = 6e-5) and the worst one; a frame the optimizer
+  // had to pass through (diverged state) counts as infinite.
+  auto errors = [](const OptimizerOptions& o) {
     const PhysicsOptimizer optimizer(test_character(), o);
     PhysicsState state(optimizer);
     PhysicsInput in = rest_input(8);
     optimizer.step(state, in);
     in.pose[22] = Eigen::AngleAxisd(0.2, Eigen::Vector3d::UnitX()).toRotationMatrix();
-    double error = 0;
-    for (int f = 0; f < 8; ++f) {
+    double last = 0, worst = 0;
+    for (int f = 0; f < 20; ++f) {
       const PhysicsOutput out = optimizer.step(state, in);
-      error = out.info.passed_through
-                  ? std::numeric_limits<double>::infinity()
-                  : Eigen::AngleAxisd(out.pose[22].transpose() * in.pose[22]).angle();
+      last = out.info.passed_through
+                 ? std::numeric_limits<double>::infinity()
+                 : Eigen::AngleAxisd(out.pose[22].transpose() * in.pose[22]).angle();
+      worst = std::max(worst, last);
     }
-    return error;
+    return std::pair{last, worst};
   };
+  auto final_error = [&](const OptimizerOptions& o) { return errors(o).first; };
   EXPECT_LT(final_error(OptimizerOptions()), 1e-3);
+  EXPECT_LT(final_error(pip_per_frame()), 1e-3);
   OptimizerOptions literal;
   literal.kp_angular = 2400;
   literal.kd_angular = 60;
   literal.kd_linear = 60;  // kp_linear follows: 1800 (D18(b) as written)
-  EXPECT_GT(final_error(literal), 0.2);
+  EXPECT_GT(errors(literal).second, 0.2);
 }
 
 TEST(PhysicsState, ResetForgetsStateButKeepsCounters) {
@@ -518,8 +538,9 @@ TEST(PhysicsState, ResetForgetsStateButKeepsCounters) {
 
 TEST(OptimizeSequence, StartsFromFreshStateAndTracksTranslation) {
   // A pure root translation at 1 m/s along +z with feet off the floor (raised floor far below):
-  // the physics translation follows the root velocity servo (physics.md §4.13 output is q[0:3]).
-  OptimizerOptions o;
+  // the physics translation follows the root velocity servo (physics.md §4.13 output is q[0:3]),
+  // which the velocity rows drive (off by default: the fused translation is the default output).
+  OptimizerOptions o = pip_per_frame();
   o.floor_y = -5;
   const PhysicsOptimizer optimizer(test_character(), o);
   std::vector<PhysicsInput> frames(40, rest_input(-8));
