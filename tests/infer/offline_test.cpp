@@ -22,9 +22,8 @@ using testing_inputs::masked_imu;
 using testing_inputs::max_diff;
 using testing_inputs::seeded_model;
 
-TEST(PredictOffline, MatchesTheModuleForwardToFloatRounding) {
+void expect_kernel_matches_module_forward(const LoadedModel& model) {
   c10::NoGradGuard no_grad;
-  const auto model = seeded_model();
   const auto imu = masked_imu(37);
   const auto p = predict_offline(model.net, imu, -0.9, {});
   const auto ref = model.net.ptr()->forward(imu.unsqueeze(0));
@@ -38,16 +37,13 @@ TEST(PredictOffline, MatchesTheModuleForwardToFloatRounding) {
   EXPECT_LT(max_diff(p.tran, tran), 1e-5);
 }
 
+TEST(PredictOffline, MatchesTheModuleForwardToFloatRounding) {
+  expect_kernel_matches_module_forward(seeded_model());
+}
+
 TEST(PredictOffline, KernelHandlesModulesOfDifferentHiddenSizes) {
-  c10::NoGradGuard no_grad;
-  const auto model = seeded_model(7, testing_inputs::distinct_hidden_sizes());
-  const auto imu = masked_imu(23);
-  const auto p = predict_offline(model.net, imu, -0.9, {});
-  const auto ref = model.net.ptr()->forward(imu.unsqueeze(0));
-  EXPECT_LT(max_diff(p.joints.reshape({23, 72}), ref.joints[0]), 1e-5);
-  EXPECT_LT(max_diff(p.pose_local, ref.pose[0]), 5e-5);
-  EXPECT_LT(max_diff(p.contact_logits, ref.contact[0]), 1e-5);
-  EXPECT_LT(max_diff(p.velocity.reshape({23, 72}), ref.velocity[0]), 1e-5);
+  // Each module's buffers must use its own hidden size (the published net has three 256s).
+  expect_kernel_matches_module_forward(seeded_model(7, testing_inputs::distinct_hidden_sizes()));
 }
 
 TEST(PredictOffline, ReturnsDocumentedShapesAndPostProcessedPose) {

@@ -56,10 +56,9 @@ TEST(StreamingPipeline, ReportsTheDefaultAndCompatWindows) {
   EXPECT_THROW(StreamingPipeline(model, -0.9, low), Error);
 }
 
-TEST(Streaming, OptimizedWindowEqualsTheFullForwardOfEveryWindow) {
-  // Small window (9 frames) so the straightforward LibTorch path stays fast; 20 frames wrap the
-  // ring twice.
-  const auto model = seeded_model();
+// The optimized window kernel against the straightforward LibTorch path on a small window (9
+// frames, so that path stays fast); 20 frames wrap the ring twice.
+void expect_optimized_window_matches_full_forward(const LoadedModel& model) {
   const auto imu = masked_imu(20);
   const StreamingPipeline fast(model, -0.9, small_window(6, 2));
   auto slow_options = small_window(6, 2);
@@ -72,18 +71,14 @@ TEST(Streaming, OptimizedWindowEqualsTheFullForwardOfEveryWindow) {
   for (size_t i = 0; i < x.size(); ++i) expect_close(x[i], y[i], 1e-5);
 }
 
+TEST(Streaming, OptimizedWindowEqualsTheFullForwardOfEveryWindow) {
+  expect_optimized_window_matches_full_forward(seeded_model());
+}
+
 TEST(Streaming, OptimizedWindowHandlesModulesOfDifferentHiddenSizes) {
   // Each module's buffers must use its own hidden size (the published net has three 256s).
-  const auto model = seeded_model(7, testing_inputs::distinct_hidden_sizes());
-  const auto imu = masked_imu(20);
-  const StreamingPipeline fast(model, -0.9, small_window(6, 2));
-  auto slow_options = small_window(6, 2);
-  slow_options.optimized = false;
-  const StreamingPipeline slow(model, -0.9, slow_options);
-  StreamState a(fast), b(slow);
-  const auto x = run_stream(fast, a, imu), y = run_stream(slow, b, imu);
-  ASSERT_EQ(x.size(), y.size());
-  for (size_t i = 0; i < x.size(); ++i) expect_close(x[i], y[i], 1e-5);
+  expect_optimized_window_matches_full_forward(
+      seeded_model(7, testing_inputs::distinct_hidden_sizes()));
 }
 
 TEST(Streaming, OptimizedDefaultWindowEqualsTheFullForward) {
