@@ -15,32 +15,33 @@
 namespace mp::body {
 
 const std::array<int, kNumJoints>& smpl_parents() {
-  static const std::array<int, kNumJoints> parents = {-1, 0, 0, 0, 1,  2,  3,  4,  5,  6,  7,  8,
+  static const std::array<int, kNumJoints> parents = {-1, 0, 0, 0,  1,  2,  3,  4,  5,  6,  7,  8,
                                                       9,  9, 9, 12, 13, 14, 16, 17, 18, 19, 20, 21};
   return parents;
 }
 
 const std::array<const char*, kNumJoints>& smpl_joint_names() {
   static const std::array<const char*, kNumJoints> names = {
-      "pelvis",      "left_hip",       "right_hip",      "spine1",     "left_knee",   "right_knee",
-      "spine2",      "left_ankle",     "right_ankle",    "spine3",     "left_foot",   "right_foot",
-      "neck",        "left_collar",    "right_collar",   "head",       "left_shoulder", "right_shoulder",
-      "left_elbow",  "right_elbow",    "left_wrist",     "right_wrist", "left_hand",   "right_hand"};
+      "pelvis",     "left_hip",    "right_hip",    "spine1",      "left_knee",     "right_knee",
+      "spine2",     "left_ankle",  "right_ankle",  "spine3",      "left_foot",     "right_foot",
+      "neck",       "left_collar", "right_collar", "head",        "left_shoulder", "right_shoulder",
+      "left_elbow", "right_elbow", "left_wrist",   "right_wrist", "left_hand",     "right_hand"};
   return names;
 }
 
 const std::array<const char*, 8>& sensor_site_names() {
-  static const std::array<const char*, 8> names = {"left_wrist",     "right_wrist",     "left_thigh",
-                                                   "right_thigh",    "left_lower_leg",  "right_lower_leg",
-                                                   "head",           "pelvis"};
+  static const std::array<const char*, 8> names = {
+      "left_wrist",     "right_wrist",     "left_thigh", "right_thigh",
+      "left_lower_leg", "right_lower_leg", "head",       "pelvis"};
   return names;
 }
 
 std::map<std::string, int64_t> smpl_sensor_sites() {
   // SMPL vertex ids (formats.md §2.6): forearms near the wrists, front thighs (IMUPoser), lower
   // legs (TransPose/PIP), top of the head, lower back.
-  return {{"left_wrist", 1961}, {"right_wrist", 5424},     {"left_thigh", 876}, {"right_thigh", 4362},
-          {"left_lower_leg", 1176}, {"right_lower_leg", 4662}, {"head", 411},   {"pelvis", 3021}};
+  return {{"left_wrist", 1961},  {"right_wrist", 5424},    {"left_thigh", 876},
+          {"right_thigh", 4362}, {"left_lower_leg", 1176}, {"right_lower_leg", 4662},
+          {"head", 411},         {"pelvis", 3021}};
 }
 
 BodyModel::BodyModel(BodyModelArrays arrays) : arrays_(std::move(arrays)) {
@@ -61,7 +62,8 @@ BodyModel::BodyModel(BodyModelArrays arrays) : arrays_(std::move(arrays)) {
     for (int i = 0; i < kNumJoints; ++i) {
       const int p = a.parents[i];
       const bool ok = (i == 0) ? p == -1 : (p >= 0 && p < i);
-      MP_CHECK_INPUT(ok, "kintree_table: parent of joint " + std::to_string(i) + " is " + std::to_string(p) +
+      MP_CHECK_INPUT(ok, "kintree_table: parent of joint " + std::to_string(i) + " is " +
+                             std::to_string(p) +
                              "; expected the SMPL tree (parents before children, root -1)");
     }
     a.v_template = a.v_template.to(at::kFloat).contiguous();
@@ -76,8 +78,9 @@ BodyModel::BodyModel(BodyModelArrays arrays) : arrays_(std::move(arrays)) {
       MP_CHECK_INPUT(a.faces.min().item<int64_t>() >= 0 && a.faces.max().item<int64_t>() < v,
                      "f: vertex index out of range [0, " + std::to_string(v) + ")");
     }
-    MP_CHECK_INPUT(!at::isnan(a.v_template).any().item<bool>() && !at::isnan(a.weights).any().item<bool>(),
-                   "v_template/weights: contain NaN");
+    MP_CHECK_INPUT(
+        !at::isnan(a.v_template).any().item<bool>() && !at::isnan(a.weights).any().item<bool>(),
+        "v_template/weights: contain NaN");
     if (a.sensor_sites.empty() && v == 6890) a.sensor_sites = smpl_sensor_sites();
     for (const auto& [site, id] : a.sensor_sites) {
       MP_CHECK_INPUT(id >= 0 && id < v, "sensor site '" + site + "': vertex " + std::to_string(id) +
@@ -91,9 +94,9 @@ BodyModel::BodyModel(BodyModelArrays arrays) : arrays_(std::move(arrays)) {
 int64_t BodyModel::sensor_vertex(const std::string& site) const {
   const auto it = arrays_.sensor_sites.find(site);
   if (it == arrays_.sensor_sites.end()) {
-    throw Error::bad_input(arrays_.name + ": no sensor site '" + site + "' (a " +
-                           std::to_string(num_vertices()) +
-                           "-vertex model has no default sensor vertices; only 6890-vertex SMPL models do)");
+    throw Error::bad_input(
+        arrays_.name + ": no sensor site '" + site + "' (a " + std::to_string(num_vertices()) +
+        "-vertex model has no default sensor vertices; only 6890-vertex SMPL models do)");
   }
   return it->second;
 }
@@ -116,11 +119,13 @@ std::string file_sha256(const std::string& path) {
 std::shared_ptr<const BodyModel> BodyModel::load_npz(const std::string& path) {
   try {
     const io::NpzReader npz(path);
-    for (const char* key : {"v_template", "shapedirs", "J_regressor", "weights", "kintree_table", "f"}) {
-      MP_CHECK_INPUT(npz.has(key), std::string(key) +
-                                       ": missing (a body model needs v_template, shapedirs, J_regressor, "
-                                       "weights, kintree_table, f; convert SMPL .pkl files with "
-                                       "scripts/convert_pickle.py)");
+    for (const char* key :
+         {"v_template", "shapedirs", "J_regressor", "weights", "kintree_table", "f"}) {
+      MP_CHECK_INPUT(npz.has(key),
+                     std::string(key) +
+                         ": missing (a body model needs v_template, shapedirs, J_regressor, "
+                         "weights, kintree_table, f; convert SMPL .pkl files with "
+                         "scripts/convert_pickle.py)");
     }
     BodyModelArrays a;
     a.name = path;
@@ -140,8 +145,8 @@ std::shared_ptr<const BodyModel> BodyModel::load_npz(const std::string& path) {
     const at::Tensor kintree = kintree_array.to_tensor(at::kLong);
     MP_CHECK_SHAPE(kintree, {2, -1}, "kintree_table");
     const int64_t joints = kintree.size(1);
-    MP_CHECK_INPUT(joints >= kNumJoints, "kintree_table: expected at least 24 joints, found " +
-                                             std::to_string(joints));
+    MP_CHECK_INPUT(joints >= kNumJoints,
+                   "kintree_table: expected at least 24 joints, found " + std::to_string(joints));
     // SMPL+H (52) / SMPL-X (55) files: SMPL joint 22 <- the first joint hanging off the left
     // wrist (20), SMPL 23 <- the first off the right wrist (21), as the pose mapping of
     // method.md §2.3 (SMPL+H 22 and 37); other extra joints' skinning weights go to the hand
@@ -149,7 +154,8 @@ std::shared_ptr<const BodyModel> BodyModel::load_npz(const std::string& path) {
     std::vector<int64_t> source_joint(kNumJoints);
     for (int i = 0; i < kNumJoints; ++i) source_joint[i] = i;
     std::vector<int64_t> file_parents(joints);
-    for (int64_t j = 0; j < joints; ++j) file_parents[j] = j == 0 ? -1 : kintree[0][j].item<int64_t>();
+    for (int64_t j = 0; j < joints; ++j)
+      file_parents[j] = j == 0 ? -1 : kintree[0][j].item<int64_t>();
     if (joints > kNumJoints) {
       for (int hand = 0; hand < 2; ++hand) {
         for (int64_t j = 22; j < joints; ++j) {
@@ -160,18 +166,21 @@ std::shared_ptr<const BodyModel> BodyModel::load_npz(const std::string& path) {
         }
       }
       for (int64_t j = 0; j < joints; ++j) {
-        MP_CHECK_INPUT(file_parents[j] < j, "kintree_table: joint " + std::to_string(j) + " has parent " +
-                                                std::to_string(file_parents[j]) + "; parents must come first");
+        MP_CHECK_INPUT(file_parents[j] < j, "kintree_table: joint " + std::to_string(j) +
+                                                " has parent " + std::to_string(file_parents[j]) +
+                                                "; parents must come first");
       }
       const auto rows = at::tensor(source_joint, at::kLong);
-      if (a.j_regressor.dim() == 2 && a.j_regressor.size(0) == joints) a.j_regressor = a.j_regressor.index_select(0, rows);
+      if (a.j_regressor.dim() == 2 && a.j_regressor.size(0) == joints)
+        a.j_regressor = a.j_regressor.index_select(0, rows);
       if (a.weights.dim() == 2 && a.weights.size(1) == joints) {
         auto w = at::zeros({a.weights.size(0), kNumJoints}, a.weights.options());
         for (int64_t j = 0; j < joints; ++j) {
           int64_t target = j;
           if (j >= 22) {
             int64_t anc = j;
-            while (anc >= 22 && file_parents[anc] != 20 && file_parents[anc] != 21) anc = file_parents[anc];
+            while (anc >= 22 && file_parents[anc] != 20 && file_parents[anc] != 21)
+              anc = file_parents[anc];
             target = anc >= 22 ? 22 + (file_parents[anc] - 20) : anc;
           }
           w.select(1, target) += a.weights.select(1, j);
@@ -193,7 +202,8 @@ std::shared_ptr<const BodyModel> BodyModel::load_npz(const std::string& path) {
       const auto ids = npz.read("mp_sensor_site_vertices").to_tensor(at::kLong).reshape({-1});
       MP_CHECK_INPUT(static_cast<int64_t>(names.size()) == ids.numel(),
                      "mp_sensor_site_vertices: expected one vertex per site name");
-      for (size_t i = 0; i < names.size(); ++i) a.sensor_sites[names[i]] = ids[static_cast<int64_t>(i)].item<int64_t>();
+      for (size_t i = 0; i < names.size(); ++i)
+        a.sensor_sites[names[i]] = ids[static_cast<int64_t>(i)].item<int64_t>();
     }
     for (int i = 0; i < kNumJoints; ++i) {
       a.parents[i] = i == 0 ? -1 : static_cast<int>(file_parents[source_joint[i]]);
@@ -226,7 +236,8 @@ void save_npz(const BodyModel& model, const std::string& path) {
     names.push_back(site);
     ids.push_back(id);
   }
-  npz.add_npy("mp_sensor_site_names", io::encode_npy_strings(names, false, {static_cast<int64_t>(names.size())}));
+  npz.add_npy("mp_sensor_site_names",
+              io::encode_npy_strings(names, false, {static_cast<int64_t>(names.size())}));
   npz.add("mp_sensor_site_vertices", at::tensor(ids, at::kLong));
   npz.close();
 }
@@ -234,7 +245,8 @@ void save_npz(const BodyModel& model, const std::string& path) {
 std::shared_ptr<const BodyModel> BodyModel::builtin() {
   static std::once_flag once;
   static std::shared_ptr<const BodyModel> model;
-  std::call_once(once, [] { model = std::make_shared<const BodyModel>(make_builtin_body_arrays()); });
+  std::call_once(once,
+                 [] { model = std::make_shared<const BodyModel>(make_builtin_body_arrays()); });
   return model;
 }
 
@@ -242,7 +254,8 @@ std::shared_ptr<const BodyModel> BodyModel::load(const std::string& path) {
   return path.empty() ? builtin() : load_npz(path);
 }
 
-RestShape rest_shape(const BodyModel& model, const at::Tensor& betas, const std::vector<int64_t>& vertex_ids) {
+RestShape rest_shape(const BodyModel& model, const at::Tensor& betas,
+                     const std::vector<int64_t>& vertex_ids) {
   at::Tensor joints, vertices;
   // As the original: an explicit shape (even all zeros) uses the regressor, none uses the stored J.
   const bool shaped = betas.defined() && betas.numel() > 0;
@@ -250,7 +263,8 @@ RestShape rest_shape(const BodyModel& model, const at::Tensor& betas, const std:
     joints = model.stored_rest_joints();
     vertices = model.v_template();
   } else {
-    MP_CHECK_INPUT(betas.numel() >= kNumBetas, "betas: expected 10 values, found " + std::to_string(betas.numel()));
+    MP_CHECK_INPUT(betas.numel() >= kNumBetas,
+                   "betas: expected 10 values, found " + std::to_string(betas.numel()));
     const auto beta = betas.reshape({-1}).narrow(0, 0, kNumBetas).to(at::kFloat);
     vertices = model.v_template() + at::matmul(model.shapedirs(), beta);
     joints = at::matmul(model.j_regressor(), vertices);

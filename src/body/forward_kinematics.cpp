@@ -16,9 +16,10 @@ namespace {
 // Per-frame FK on contiguous memory for inputs that need no gradient (synthesis, evaluation):
 // the tensor path's 46 batched 3×3 matmuls per call cost more than the arithmetic itself.
 template <typename T>
-void fk_kernel(const T* local, const T* rest, const std::array<int, kNumJoints>& parents, int64_t frames,
-               T* global, T* joints) {
-  for (int64_t f = 0; f < frames; ++f, local += kNumJoints * 9, global += kNumJoints * 9, joints += kNumJoints * 3) {
+void fk_kernel(const T* local, const T* rest, const std::array<int, kNumJoints>& parents,
+               int64_t frames, T* global, T* joints) {
+  for (int64_t f = 0; f < frames;
+       ++f, local += kNumJoints * 9, global += kNumJoints * 9, joints += kNumJoints * 3) {
     for (int i = 0; i < kNumJoints; ++i) {
       const T* l = local + 9 * i;
       T* g = global + 9 * i;
@@ -32,11 +33,13 @@ void fk_kernel(const T* local, const T* rest, const std::array<int, kNumJoints>&
       const T* gp = global + 9 * parent;
       const T* pp = joints + 3 * parent;
       for (int r = 0; r < 3; ++r) {
-        for (int c = 0; c < 3; ++c) g[3 * r + c] = gp[3 * r] * l[c] + gp[3 * r + 1] * l[3 + c] + gp[3 * r + 2] * l[6 + c];
+        for (int c = 0; c < 3; ++c)
+          g[3 * r + c] = gp[3 * r] * l[c] + gp[3 * r + 1] * l[3 + c] + gp[3 * r + 2] * l[6 + c];
       }
       const T b0 = rest[3 * i] - rest[3 * parent], b1 = rest[3 * i + 1] - rest[3 * parent + 1],
               b2 = rest[3 * i + 2] - rest[3 * parent + 2];
-      for (int r = 0; r < 3; ++r) p[r] = pp[r] + gp[3 * r] * b0 + gp[3 * r + 1] * b1 + gp[3 * r + 2] * b2;
+      for (int r = 0; r < 3; ++r)
+        p[r] = pp[r] + gp[3 * r] * b0 + gp[3 * r + 1] * b1 + gp[3 * r + 2] * b2;
     }
   }
 }
@@ -47,13 +50,14 @@ void fk_kernel(const T* local, const T* rest, const std::array<int, kNumJoints>&
 // dR_i = G_pᵀ·dG_i; p_i = p_p + G_p·b_i gives dp_p += dp_i and dG_p += dp_i·b_iᵀ.
 template <typename T>
 void fk_backward_kernel(const T* local, const T* global, const T* rest,
-                        const std::array<int, kNumJoints>& parents, int64_t frames, const T* grad_global,
-                        const T* grad_joints, T* grad_local) {
+                        const std::array<int, kNumJoints>& parents, int64_t frames,
+                        const T* grad_global, const T* grad_joints, T* grad_local) {
   for (int64_t f = 0; f < frames; ++f) {
     const T* l = local + f * kNumJoints * 9;
     const T* g = global + f * kNumJoints * 9;
     T gg[kNumJoints * 9], gp[kNumJoints * 3];
-    for (int k = 0; k < kNumJoints * 9; ++k) gg[k] = grad_global ? grad_global[f * kNumJoints * 9 + k] : T(0);
+    for (int k = 0; k < kNumJoints * 9; ++k)
+      gg[k] = grad_global ? grad_global[f * kNumJoints * 9 + k] : T(0);
     for (int k = 0; k < kNumJoints * 3; ++k) gp[k] = grad_joints[f * kNumJoints * 3 + k];
     T* out = grad_local + f * kNumJoints * 9;
     for (int i = kNumJoints - 1; i >= 0; --i) {
@@ -69,7 +73,8 @@ void fk_backward_kernel(const T* local, const T* global, const T* rest,
       for (int r = 0; r < 3; ++r) {
         for (int c = 0; c < 3; ++c) {
           // dR_i[r][c] = Σ_k G_p[k][r]·dG_i[k][c]; dG_p[r][c] += Σ_k dG_i[r][k]·R_i[c][k]
-          out[9 * i + 3 * r + c] = g_par[r] * dg[c] + g_par[3 + r] * dg[3 + c] + g_par[6 + r] * dg[6 + c];
+          out[9 * i + 3 * r + c] =
+              g_par[r] * dg[c] + g_par[3 + r] * dg[3 + c] + g_par[6 + r] * dg[6 + c];
         }
       }
       const T b[3] = {rest[3 * i] - rest[3 * parent], rest[3 * i + 1] - rest[3 * parent + 1],
@@ -77,8 +82,8 @@ void fk_backward_kernel(const T* local, const T* global, const T* rest,
       const T* dpi = gp + 3 * i;
       for (int r = 0; r < 3; ++r) {
         for (int c = 0; c < 3; ++c) {
-          dg_par[3 * r + c] += dg[3 * r] * li[3 * c] + dg[3 * r + 1] * li[3 * c + 1] + dg[3 * r + 2] * li[3 * c + 2] +
-                               dpi[r] * b[c];
+          dg_par[3 * r + c] += dg[3 * r] * li[3 * c] + dg[3 * r + 1] * li[3 * c + 1] +
+                               dg[3 * r + 2] * li[3 * c + 2] + dpi[r] * b[c];
         }
         gp[3 * parent + r] += dpi[r];
       }
@@ -91,8 +96,8 @@ void fk_backward_kernel(const T* local, const T* global, const T* rest,
 // differentiate on 32,000-frame batches. Gradients flow to the local rotations only.
 class FkFunction : public torch::autograd::Function<FkFunction> {
  public:
-  static torch::autograd::variable_list forward(torch::autograd::AutogradContext* ctx, const at::Tensor& local,
-                                                const at::Tensor& rest) {
+  static torch::autograd::variable_list forward(torch::autograd::AutogradContext* ctx,
+                                                const at::Tensor& local, const at::Tensor& rest) {
     const auto l = local.contiguous();
     const auto r = rest.contiguous();
     auto global = at::empty_like(l);
@@ -112,11 +117,14 @@ class FkFunction : public torch::autograd::Function<FkFunction> {
     const auto& r = saved[1];
     const auto& global = saved[2];
     const auto grad_global = grads[0].defined() ? grads[0].contiguous() : at::Tensor();
-    const auto grad_joints = grads[1].defined() ? grads[1].contiguous() : at::zeros({l.size(0), kNumJoints, 3}, l.options());
+    const auto grad_joints = grads[1].defined()
+                                 ? grads[1].contiguous()
+                                 : at::zeros({l.size(0), kNumJoints, 3}, l.options());
     auto grad_local = at::empty_like(l);
     AT_DISPATCH_FLOATING_TYPES(l.scalar_type(), "fk_backward", [&] {
-      fk_backward_kernel(l.data_ptr<scalar_t>(), global.data_ptr<scalar_t>(), r.data_ptr<scalar_t>(), smpl_parents(),
-                         l.size(0), grad_global.defined() ? grad_global.data_ptr<scalar_t>() : nullptr,
+      fk_backward_kernel(l.data_ptr<scalar_t>(), global.data_ptr<scalar_t>(),
+                         r.data_ptr<scalar_t>(), smpl_parents(), l.size(0),
+                         grad_global.defined() ? grad_global.data_ptr<scalar_t>() : nullptr,
                          grad_joints.data_ptr<scalar_t>(), grad_local.data_ptr<scalar_t>());
     });
     return {grad_local, at::Tensor()};
@@ -136,13 +144,15 @@ bool use_kernel(const at::Tensor& local_rot, const at::Tensor& rest_joints) {
 // FkFunction hard-codes the SMPL tree.
 bool use_autograd_kernel(const at::Tensor& local_rot, const at::Tensor& rest_joints,
                          const std::array<int, kNumJoints>& parents) {
-  return local_rot.requires_grad() && kernel_applies(local_rot, rest_joints) && parents == smpl_parents();
+  return local_rot.requires_grad() && kernel_applies(local_rot, rest_joints) &&
+         parents == smpl_parents();
 }
 
 }  // namespace
 
 KinematicsResult forward_kinematics(const at::Tensor& local_rot, const at::Tensor& rest_joints,
-                                    const at::Tensor& tran, const std::array<int, kNumJoints>& parents) {
+                                    const at::Tensor& tran,
+                                    const std::array<int, kNumJoints>& parents) {
   MP_CHECK_SHAPE(local_rot, {-1, kNumJoints, 3, 3}, "local rotations");
   MP_CHECK_SHAPE(rest_joints, {kNumJoints, 3}, "rest joints");
   const auto rest = rest_joints.to(local_rot.scalar_type());
@@ -177,8 +187,8 @@ KinematicsResult forward_kinematics(const at::Tensor& local_rot, const at::Tenso
   return forward_kinematics_reference(local_rot, rest_joints, tran, parents);
 }
 
-KinematicsResult forward_kinematics_reference(const at::Tensor& local_rot, const at::Tensor& rest_joints,
-                                              const at::Tensor& tran,
+KinematicsResult forward_kinematics_reference(const at::Tensor& local_rot,
+                                              const at::Tensor& rest_joints, const at::Tensor& tran,
                                               const std::array<int, kNumJoints>& parents) {
   MP_CHECK_SHAPE(local_rot, {-1, kNumJoints, 3, 3}, "local rotations");
   MP_CHECK_SHAPE(rest_joints, {kNumJoints, 3}, "rest joints");
@@ -203,10 +213,13 @@ KinematicsResult forward_kinematics_reference(const at::Tensor& local_rot, const
   return out;
 }
 
-at::Tensor local_to_global(const at::Tensor& local_rot, const std::array<int, kNumJoints>& parents) {
+at::Tensor local_to_global(const at::Tensor& local_rot,
+                           const std::array<int, kNumJoints>& parents) {
   MP_CHECK_SHAPE(local_rot, {-1, kNumJoints, 3, 3}, "local rotations");
   if (use_kernel(local_rot, local_rot)) {
-    return forward_kinematics(local_rot, at::zeros({kNumJoints, 3}, local_rot.options()), {}, parents).global_rot;
+    return forward_kinematics(local_rot, at::zeros({kNumJoints, 3}, local_rot.options()), {},
+                              parents)
+        .global_rot;
   }
   std::vector<at::Tensor> rot(kNumJoints);
   rot[0] = local_rot.select(1, 0);
@@ -214,7 +227,8 @@ at::Tensor local_to_global(const at::Tensor& local_rot, const std::array<int, kN
   return at::stack(rot, 1);
 }
 
-at::Tensor global_to_local(const at::Tensor& global_rot, const std::array<int, kNumJoints>& parents) {
+at::Tensor global_to_local(const at::Tensor& global_rot,
+                           const std::array<int, kNumJoints>& parents) {
   MP_CHECK_SHAPE(global_rot, {-1, kNumJoints, 3, 3}, "global rotations");
   std::vector<int64_t> parent_index(kNumJoints);
   for (int i = 0; i < kNumJoints; ++i) parent_index[i] = parents[i] < 0 ? 0 : parents[i];

@@ -16,9 +16,9 @@ struct KinematicsResult {
 };
 
 // local_rot [N,24,3,3] (joint 0 = global root), rest_joints [24,3] root at origin (rest_shape()),
-// tran [N,3] m or undefined (zeros). Bone vectors b_i = j_i - j_parent(i); G_i = G_parent·[R_i|b_i].
-// CPU float/double: a kernel without gradient, or with gradient (to local_rot and tran) one
-// autograd node with a hand-written adjoint.
+// tran [N,3] m or undefined (zeros). Bone vectors b_i = j_i - j_parent(i); G_i =
+// G_parent·[R_i|b_i]. CPU float/double: a kernel without gradient, or with gradient (to local_rot
+// and tran) one autograd node with a hand-written adjoint.
 KinematicsResult forward_kinematics(const at::Tensor& local_rot, const at::Tensor& rest_joints,
                                     const at::Tensor& tran = {},
                                     const std::array<int, kNumJoints>& parents = smpl_parents());
@@ -26,9 +26,9 @@ KinematicsResult forward_kinematics(const at::Tensor& local_rot, const at::Tenso
 // The same as a plain differentiable tensor computation (batched matmuls, autograd records every
 // step), for any device, dtype and tree. forward_kinematics uses it where its kernels do not
 // apply (other devices, rest joints with gradient, another tree); tests compare against it.
-KinematicsResult forward_kinematics_reference(const at::Tensor& local_rot, const at::Tensor& rest_joints,
-                                              const at::Tensor& tran = {},
-                                              const std::array<int, kNumJoints>& parents = smpl_parents());
+KinematicsResult forward_kinematics_reference(
+    const at::Tensor& local_rot, const at::Tensor& rest_joints, const at::Tensor& tran = {},
+    const std::array<int, kNumJoints>& parents = smpl_parents());
 
 // R^g_i = R^g_parent(i)·R^l_i. [N,24,3,3] -> [N,24,3,3].
 at::Tensor local_to_global(const at::Tensor& local_rot,

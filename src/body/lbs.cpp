@@ -15,8 +15,9 @@ namespace {
 // No-gradient path: per frame and vertex, blend only the joints with non-zero weight (a sensor
 // vertex has 1-4), instead of the dense [K,24]x[24,N·12] product.
 template <typename T>
-at::Tensor lbs_kernel(const at::Tensor& rot, const at::Tensor& joints, const at::Tensor& rest_joints,
-                      const at::Tensor& rest_vertices, const at::Tensor& weights) {
+at::Tensor lbs_kernel(const at::Tensor& rot, const at::Tensor& joints,
+                      const at::Tensor& rest_joints, const at::Tensor& rest_vertices,
+                      const at::Tensor& weights) {
   const int64_t n = rot.size(0), k = rest_vertices.size(0);
   const auto w = weights.to(at::kDouble).contiguous();
   const auto rj = rest_joints.to(rot.scalar_type()).contiguous();
@@ -41,9 +42,11 @@ at::Tensor lbs_kernel(const at::Tensor& rot, const at::Tensor& joints, const at:
       T acc[3] = {0, 0, 0};
       for (const auto& [j, wj] : influences[v]) {
         // w·(R_j·(v - j_j) + p_j)
-        const T d0 = vr[3 * v] - jr[3 * j], d1 = vr[3 * v + 1] - jr[3 * j + 1], d2 = vr[3 * v + 2] - jr[3 * j + 2];
+        const T d0 = vr[3 * v] - jr[3 * j], d1 = vr[3 * v + 1] - jr[3 * j + 1],
+                d2 = vr[3 * v + 2] - jr[3 * j + 2];
         const T* m = rf + 9 * j;
-        for (int c = 0; c < 3; ++c) acc[c] += wj * (m[3 * c] * d0 + m[3 * c + 1] * d1 + m[3 * c + 2] * d2 + pf[3 * j + c]);
+        for (int c = 0; c < 3; ++c)
+          acc[c] += wj * (m[3 * c] * d0 + m[3 * c + 1] * d1 + m[3 * c + 2] * d2 + pf[3 * j + c]);
       }
       T* ov = o + (f * k + v) * 3;
       ov[0] = acc[0];
@@ -56,8 +59,8 @@ at::Tensor lbs_kernel(const at::Tensor& rot, const at::Tensor& joints, const at:
 
 }  // namespace
 
-at::Tensor lbs(const KinematicsResult& kinematics, const at::Tensor& rest_joints, const at::Tensor& rest_vertices,
-               const at::Tensor& weights) {
+at::Tensor lbs(const KinematicsResult& kinematics, const at::Tensor& rest_joints,
+               const at::Tensor& rest_vertices, const at::Tensor& weights) {
   const auto& rot = kinematics.global_rot;  // [N,24,3,3]
   MP_CHECK_SHAPE(rot, {-1, kNumJoints, 3, 3}, "global rotations");
   MP_CHECK_SHAPE(rest_vertices, {-1, 3}, "rest vertices");
@@ -72,7 +75,8 @@ at::Tensor lbs(const KinematicsResult& kinematics, const at::Tensor& rest_joints
   const auto w = weights.to(dtype);
   // Blend the 24 affine transforms first (K x 12 per frame) and apply once: the same result as
   // Σ_i w_i·(R_i·(v - j_i) + p_i) with far fewer multiplies when K is small.
-  const auto translation = kinematics.joints - at::matmul(rot, rest_joints.to(dtype).unsqueeze(-1)).squeeze(-1);
+  const auto translation =
+      kinematics.joints - at::matmul(rot, rest_joints.to(dtype).unsqueeze(-1)).squeeze(-1);
   const auto transforms = at::cat({rot.flatten(2), translation}, 2);  // [N,24,12]
   const int64_t n = rot.size(0), k = rest_vertices.size(0);
   // One GEMM over all frames: [K,24] x [24, N·12].

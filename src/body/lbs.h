@@ -12,7 +12,8 @@
 namespace mp::body {
 
 // kinematics: FK result (joints include tran); rest_joints [24,3] and rest_vertices [K,3] from
-// rest_shape(); weights [K,24]; tran [N,3] or undefined. Per vertex v = Σ_i w_i·(R^g_i·(v_rest - j_i)
+// rest_shape(); weights [K,24]; tran [N,3] or undefined. Per vertex v = Σ_i w_i·(R^g_i·(v_rest -
+// j_i)
 // + p_i), p_i = joint position. Returns [N,K,3] m.
 at::Tensor lbs(const KinematicsResult& kinematics, const at::Tensor& rest_joints,
                const at::Tensor& rest_vertices, const at::Tensor& weights);

@@ -7,39 +7,51 @@
 #include "core/error.h"
 #include "core/runtime.h"
 #include "data/synth_benchmark.h"
-#include "train/train_benchmark.h"
-#include "physics/benchmark.h"
+#include "export/benchmark.h"
 #include "infer/benchmark.h"
 #include "live/benchmark.h"
-#include "export/benchmark.h"
+#include "physics/benchmark.h"
+#include "train/train_benchmark.h"
 
 namespace mp::cli {
 
 int run_bench(int argc, char** argv) {
-  auto options = make_options("bench", "Print performance figures: mean ± sd over repetitions after a warm-up,\n"
-                                       "with the machine and thread count. WHAT: synth, train, infer, physics, live, export.");
-  options.add_options()
-      ("what", "what to measure: synth, train, infer, physics, live, export", cxxopts::value<std::string>())
-      ("json", "print one JSON object whose keys carry their units")
-      ("repetitions", "timed repetitions per figure", cxxopts::value<int>()->default_value("5"))
-      ("batch-size", "train: windows per step", cxxopts::value<int64_t>()->default_value("256"))
-      ("frames", "train: frames per window", cxxopts::value<int64_t>()->default_value("125"))
-      ("module", "train: modules to time (all, poser, joints, foot_contact, velocity)", cxxopts::value<std::vector<std::string>>()->default_value("all"))
-      ("reference", "train: also time the original's PackedSequence LSTM path once in PyTorch (minutes on CPU)")
-      ("device", "train: cpu, cuda or cuda:N (default: cuda when available)", cxxopts::value<std::string>()->default_value("auto"))
-      ("nproc", "train: data-parallel step with these process counts, e.g. 1,2 (global batch "
-                "--batch-size split over them; default: off)", cxxopts::value<std::vector<int>>())
-      ("files", "synth: AMASS-layout files in the generated corpus", cxxopts::value<int>()->default_value("500"))
-      ("reference-every", "synth: time the original algorithm on every K-th file (1 = all)",
-       cxxopts::value<int>()->default_value("4"))
-      ("half", "export: also time the float16-weight models")
-      ("calls", "export: timed calls (windows or steps) per repetition", cxxopts::value<int>()->default_value("50"));
+  auto options = make_options(
+      "bench",
+      "Print performance figures: mean ± sd over repetitions after a warm-up,\n"
+      "with the machine and thread count. WHAT: synth, train, infer, physics, live, export.");
+  options.add_options()("what", "what to measure: synth, train, infer, physics, live, export",
+                        cxxopts::value<std::string>())(
+      "json", "print one JSON object whose keys carry their units")(
+      "repetitions", "timed repetitions per figure", cxxopts::value<int>()->default_value("5"))(
+      "batch-size", "train: windows per step", cxxopts::value<int64_t>()->default_value("256"))(
+      "frames", "train: frames per window", cxxopts::value<int64_t>()->default_value("125"))(
+      "module", "train: modules to time (all, poser, joints, foot_contact, velocity)",
+      cxxopts::value<std::vector<std::string>>()->default_value("all"))(
+      "reference",
+      "train: also time the original's PackedSequence LSTM path once in PyTorch (minutes on CPU)")(
+      "device", "train: cpu, cuda or cuda:N (default: cuda when available)",
+      cxxopts::value<std::string>()->default_value("auto"))(
+      "nproc",
+      "train: data-parallel step with these process counts, e.g. 1,2 (global batch "
+      "--batch-size split over them; default: off)",
+      cxxopts::value<std::vector<int>>())("files",
+                                          "synth: AMASS-layout files in the generated corpus",
+                                          cxxopts::value<int>()->default_value("500"))(
+      "reference-every", "synth: time the original algorithm on every K-th file (1 = all)",
+      cxxopts::value<int>()->default_value("4"))("half",
+                                                 "export: also time the float16-weight models")(
+      "calls", "export: timed calls (windows or steps) per repetition",
+      cxxopts::value<int>()->default_value("50"));
   options.parse_positional({"what"});
   options.positional_help("WHAT");
   cxxopts::ParseResult result;
   if (!parse(options, argc, argv, "mobileposer bench synth --json", result)) return 0;
   apply_common(result);
-  if (!result.count("what")) throw Error::bad_input("bench: say what to measure (synth, train, infer, physics, live, export); see 'mobileposer bench --help'");
+  if (!result.count("what"))
+    throw Error::bad_input(
+        "bench: say what to measure (synth, train, infer, physics, live, export); see 'mobileposer "
+        "bench --help'");
   const std::string what = result["what"].as<std::string>();
   core::BenchmarkReport report;
   if (what == "synth") {
@@ -60,7 +72,8 @@ int run_bench(int argc, char** argv) {
     opts.frames = result["frames"].as<int64_t>();
     opts.device = result["device"].as<std::string>();
     opts.modules = result["module"].as<std::vector<std::string>>();
-    if (result.count("reference")) opts.reference_script = source_file("bench/reference/original_lstm_step.py");
+    if (result.count("reference"))
+      opts.reference_script = source_file("bench/reference/original_lstm_step.py");
     if (result.count("nproc")) {
       train::DistributedOptions dist;
       dist.apply_environment();
@@ -90,7 +103,8 @@ int run_bench(int argc, char** argv) {
     opts.repetitions = result["repetitions"].as<int>();
     report = live::benchmark_live(opts);
   } else {
-    throw Error::bad_input("bench: unknown benchmark '" + what + "' (known: synth, train, infer, physics, live, export)");
+    throw Error::bad_input("bench: unknown benchmark '" + what +
+                           "' (known: synth, train, infer, physics, live, export)");
   }
   std::cout << (result.count("json") ? report.json() : report.markdown());
   return 0;

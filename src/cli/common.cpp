@@ -17,22 +17,20 @@ namespace mp::cli {
 cxxopts::Options make_options(const std::string& command, const std::string& description) {
   cxxopts::Options options("mobileposer " + command, description);
   options.set_width(100);
-  options.add_options("shared")
-      ("h,help", "show this help and exit")
-      ("threads", "CPU threads (0 = all cores)", cxxopts::value<int>()->default_value("0"))
-      ("seed", "random seed for reproducible runs", cxxopts::value<uint64_t>()->default_value("42"))
-      ("compat", "reproduce the original implementation's behaviour (method.md §12)")
-      ("progress", "always draw progress bars")
-      ("no-progress", "never draw progress bars")
-      ("q,quiet", "only warnings and errors on stderr");
+  options.add_options("shared")("h,help", "show this help and exit")(
+      "threads", "CPU threads (0 = all cores)", cxxopts::value<int>()->default_value("0"))(
+      "seed", "random seed for reproducible runs", cxxopts::value<uint64_t>()->default_value("42"))(
+      "compat", "reproduce the original implementation's behaviour (method.md §12)")(
+      "progress", "always draw progress bars")("no-progress", "never draw progress bars")(
+      "q,quiet", "only warnings and errors on stderr");
   return options;
 }
 
 void add_config_options(cxxopts::Options& options) {
-  options.add_options("config")
-      ("config", "TOML config file (sections per stage; see configs/)", cxxopts::value<std::string>())
-      ("set", "override a config value, e.g. --set train.lr=5e-4 (repeatable)",
-       cxxopts::value<std::vector<std::string>>());
+  options.add_options("config")("config", "TOML config file (sections per stage; see configs/)",
+                                cxxopts::value<std::string>())(
+      "set", "override a config value, e.g. --set train.lr=5e-4 (repeatable)",
+      cxxopts::value<std::vector<std::string>>());
 }
 
 bool parse(cxxopts::Options& options, int argc, char** argv, const std::string& example,
@@ -44,7 +42,8 @@ bool parse(cxxopts::Options& options, int argc, char** argv, const std::string& 
     // cxxopts words it "Option ‘fsp’ does not exist" (curly or straight quotes).
     std::string text = e.what();
     std::string name = text;
-    for (const auto& [open, close] : {std::pair<std::string, std::string>{"\u2018", "\u2019"}, {"'", "'"}}) {
+    for (const auto& [open, close] :
+         {std::pair<std::string, std::string>{"\u2018", "\u2019"}, {"'", "'"}}) {
       const auto a = text.find(open);
       const auto b = a == std::string::npos ? a : text.find(close, a + open.size());
       if (b != std::string::npos) {
@@ -62,8 +61,8 @@ bool parse(cxxopts::Options& options, int argc, char** argv, const std::string& 
     return false;
   }
   if (!result.unmatched().empty()) {
-    throw Error::bad_input("unexpected argument '" + result.unmatched().front() + "' (see '" + program +
-                           " --help')");
+    throw Error::bad_input("unexpected argument '" + result.unmatched().front() + "' (see '" +
+                           program + " --help')");
   }
   return true;
 }
@@ -77,7 +76,8 @@ CommonFlags apply_common(const cxxopts::ParseResult& result, const std::string& 
   } catch (const cxxopts::exceptions::exception& e) {
     throw Error::bad_input(e.what());
   }
-  if (flags.threads < 0) throw Error::bad_input("--threads " + std::to_string(flags.threads) + ": must be >= 0");
+  if (flags.threads < 0)
+    throw Error::bad_input("--threads " + std::to_string(flags.threads) + ": must be >= 0");
   if (result.count("progress")) core::set_progress_mode(core::ProgressMode::kAlways);
   if (result.count("no-progress")) core::set_progress_mode(core::ProgressMode::kNever);
   if (result.count("quiet")) core::set_log_level(core::LogLevel::kWarning);
@@ -90,7 +90,8 @@ CommonFlags apply_common(const cxxopts::ParseResult& result, const std::string& 
       has_config = true;
     }
   }
-  if (!has_config && !default_config.empty()) flags.config = core::Config::load_file(default_config);
+  if (!has_config && !default_config.empty())
+    flags.config = core::Config::load_file(default_config);
   for (const auto& kv : result.arguments()) {
     if (kv.key() == "set") flags.config.set(kv.value());
   }
@@ -106,15 +107,16 @@ std::string source_file(const std::string& relative) {
   roots.emplace_back(MP_SOURCE_DIR);
   for (const auto& root : roots) {
     const auto path = std::filesystem::path(root) / relative;
-    if (std::filesystem::exists(path, ec)) return std::filesystem::weakly_canonical(path, ec).string();
+    if (std::filesystem::exists(path, ec))
+      return std::filesystem::weakly_canonical(path, ec).string();
   }
   return "";
 }
 
 std::string viewer_web_dir() {
   // (file under web/, folders between it and web/)
-  const std::pair<const char*, int> probes[] = {
-      {"web/node_modules/three/build/three.module.js", 4}, {"web/viewer/index.html", 2}};
+  const std::pair<const char*, int> probes[] = {{"web/node_modules/three/build/three.module.js", 4},
+                                                {"web/viewer/index.html", 2}};
   for (const auto& [probe, depth] : probes) {
     const std::string found = source_file(probe);
     if (found.empty()) continue;

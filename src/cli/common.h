@@ -13,10 +13,10 @@
 namespace mp::cli {
 
 struct CommonFlags {
-  int threads = 0;        // 0 = all cores
+  int threads = 0;  // 0 = all cores
   uint64_t seed = 42;
   bool compat = false;
-  core::Config config;    // --config file, then --set overrides
+  core::Config config;  // --config file, then --set overrides
 };
 
 // A cxxopts parser for `mobileposer <command>` with --help and the shared flags added.
@@ -31,7 +31,8 @@ bool parse(cxxopts::Options& options, int argc, char** argv, const std::string& 
 
 // Applies --threads/--seed/--progress and loads --config (else `default_config` when not empty),
 // then the --set overrides.
-CommonFlags apply_common(const cxxopts::ParseResult& result, const std::string& default_config = "");
+CommonFlags apply_common(const cxxopts::ParseResult& result,
+                         const std::string& default_config = "");
 
 // A file of the source tree (scripts, reference benchmarks): $MP_SOURCE_DIR/<relative>, else next
 // to the build folder (<binary dir>/../<relative>), else the source folder this binary was built

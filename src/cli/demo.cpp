@@ -57,13 +57,15 @@ std::string make_dataset(const std::string& out, const std::string& name, uint64
 int run_demo(int argc, char** argv) {
   auto options = make_options(
       "demo",
-      "Run the main job on generated data: motions, IMU synthesis with the built-in body, training\n"
+      "Run the main job on generated data: motions, IMU synthesis with the built-in body, "
+      "training\n"
       "of the four modules (configs/quick.toml), evaluation on held-out motions and a\n"
       "physics-refined prediction as BVH. Minutes on a laptop CPU; the models are tiny demos.");
   add_config_options(options);
-  options.add_options()
-      ("out", "output folder", cxxopts::value<std::string>()->default_value("demo"))
-      ("duration-scale", "scale of the generated motion library", cxxopts::value<double>()->default_value("1"));
+  options.add_options()("out", "output folder",
+                        cxxopts::value<std::string>()->default_value("demo"))(
+      "duration-scale", "scale of the generated motion library",
+      cxxopts::value<double>()->default_value("1"));
   cxxopts::ParseResult result;
   if (!parse(options, argc, argv, "mobileposer demo --out demo/", result)) return 0;
   const std::string out = result["out"].as<std::string>();
@@ -74,7 +76,8 @@ int run_demo(int argc, char** argv) {
   if (!result.count("config")) {
     quick = source_file("configs/quick.toml");
     if (quick.empty()) {
-      throw Error::bad_input("demo: configs/quick.toml not found (set MP_SOURCE_DIR or pass --config)");
+      throw Error::bad_input(
+          "demo: configs/quick.toml not found (set MP_SOURCE_DIR or pass --config)");
     }
   }
   const auto common = apply_common(result, quick);
@@ -100,7 +103,8 @@ int run_demo(int argc, char** argv) {
 
   step(4, "evaluating on the held-out motions");
   auto eval_options = eval::EvalOptions::from_config(common.config);
-  if (!common.config.entries().count("eval.combos")) eval_options.combos = {"lw_rp_h", "lw_rp", "rp"};
+  if (!common.config.entries().count("eval.combos"))
+    eval_options.combos = {"lw_rp_h", "lw_rp", "rp"};
   eval_options.config = &common.config;
   eval_options.validate();
   const auto model = infer::load_model(trained.model_path);
@@ -125,7 +129,8 @@ int run_demo(int argc, char** argv) {
     infer_options.physics = true;
     infer_options.physics_options = physics::OptimizerOptions::from_config(common.config);
     const auto summary = infer::run_infer(infer_options);
-    print_wrote(summary.out, std::to_string(summary.frames) + " frames, combo lw_rp, " + summary.mode);
+    print_wrote(summary.out,
+                std::to_string(summary.frames) + " frames, combo lw_rp, " + summary.mode);
   }
 
   step(6, "done");

@@ -28,9 +28,10 @@ int run_eval(int argc, char** argv) {
                         cxxopts::value<std::string>())(
       "data", "dataset file (.h5) written by synth or import", cxxopts::value<std::string>())(
       "out", "output folder for metrics.md/.csv/.json, items.csv and the SVG plots (created)",
-      cxxopts::value<std::string>())(
-      "combos", "device combos, comma separated (default: the method's 12; 'plausible' = IMUPoser's 24; 'up_to_3' = 25)",
-      cxxopts::value<std::vector<std::string>>())(
+      cxxopts::value<std::string>())("combos",
+                                     "device combos, comma separated (default: the method's 12; "
+                                     "'plausible' = IMUPoser's 24; 'up_to_3' = 25)",
+                                     cxxopts::value<std::vector<std::string>>())(
       "online", "evaluate the streaming pipeline instead of the offline forward")(
       "physics", "evaluate the physics-refined output ([physics] section of --config)")(
       "body-model",
@@ -41,8 +42,9 @@ int run_eval(int argc, char** argv) {
       "html",
       "also write report.html (table, plots, links into a viewer of the worst items) and the "
       "viewer folder view/ in --out")(
-      "html-worst", "items per combo the HTML report links into the viewer, worst MPJPE first "
-                    "(default: 3)",
+      "html-worst",
+      "items per combo the HTML report links into the viewer, worst MPJPE first "
+      "(default: 3)",
       cxxopts::value<int>());
   cxxopts::ParseResult result;
   if (!parse(options, argc, argv,

@@ -25,24 +25,26 @@ int run_export(int argc, char** argv) {
       "export",
       "Write one ONNX model of the whole pipeline: the four networks, pose post-processing and\n"
       "translation fusion (offline), or the low-latency streaming step with its carried state.");
-  options.add_options()
-      ("weights", "model weights: our model.pth or the original's weights.pth (or an .npz)", cxxopts::value<std::string>())
-      ("out", "output file (.onnx)", cxxopts::value<std::string>())
-      ("mode", "offline (imu [1,T,60] -> T frames) or step (one frame + carried state, see README)",
-       cxxopts::value<std::string>()->default_value("offline"))
-      ("half", "store the network weights as float16 (inputs, outputs and arithmetic stay float32)")
-      ("opset", "ONNX opset, " + std::to_string(exporting::kMinOpset) + " to " +
-                    std::to_string(exporting::onnx_library_max_opset()) + " (default: " +
-                    std::to_string(exporting::default_opset()) +
-                    ", the highest the ONNX library and the pinned ONNX Runtime both support)",
-       cxxopts::value<int>())
-      ("body-model", "SMPL-layout body model .npz for the floor height (default: the built-in body, as infer)",
-       cxxopts::value<std::string>())
-      ("check-frames", "frames of the built-in check input run in ONNX Runtime and LibTorch",
-       cxxopts::value<int64_t>()->default_value("60"))
-      ("no-check", "skip the check in ONNX Runtime");
+  options.add_options()(
+      "weights", "model weights: our model.pth or the original's weights.pth (or an .npz)",
+      cxxopts::value<std::string>())("out", "output file (.onnx)", cxxopts::value<std::string>())(
+      "mode", "offline (imu [1,T,60] -> T frames) or step (one frame + carried state, see README)",
+      cxxopts::value<std::string>()->default_value("offline"))(
+      "half", "store the network weights as float16 (inputs, outputs and arithmetic stay float32)")(
+      "opset",
+      "ONNX opset, " + std::to_string(exporting::kMinOpset) + " to " +
+          std::to_string(exporting::onnx_library_max_opset()) +
+          " (default: " + std::to_string(exporting::default_opset()) +
+          ", the highest the ONNX library and the pinned ONNX Runtime both support)",
+      cxxopts::value<int>())(
+      "body-model",
+      "SMPL-layout body model .npz for the floor height (default: the built-in body, as infer)",
+      cxxopts::value<std::string>())(
+      "check-frames", "frames of the built-in check input run in ONNX Runtime and LibTorch",
+      cxxopts::value<int64_t>()->default_value("60"))("no-check", "skip the check in ONNX Runtime");
   cxxopts::ParseResult result;
-  if (!parse(options, argc, argv, "mobileposer export --weights model.pth --out model.onnx --mode step --half",
+  if (!parse(options, argc, argv,
+             "mobileposer export --weights model.pth --out model.onnx --mode step --half",
              result)) {
     return 0;
   }
@@ -69,11 +71,12 @@ int run_export(int argc, char** argv) {
   if (summary.differences.empty()) {
     out << "check: " << summary.check_note << "\n";
   } else {
-    out << "check: " << summary.check_frames << " frames, " << summary.check_note << ", max |difference|:";
+    out << "check: " << summary.check_frames << " frames, " << summary.check_note
+        << ", max |difference|:";
     for (const auto& d : summary.differences) {
       char text[96];
-      std::snprintf(text, sizeof text, " %s %.2e (<= %.0e)%s", d.name.c_str(), d.max_abs, d.tolerance,
-                    d.max_abs <= d.tolerance ? "" : " EXCEEDED");
+      std::snprintf(text, sizeof text, " %s %.2e (<= %.0e)%s", d.name.c_str(), d.max_abs,
+                    d.tolerance, d.max_abs <= d.tolerance ? "" : " EXCEEDED");
       out << text;
     }
     out << "\n";
@@ -86,7 +89,8 @@ int run_export(int argc, char** argv) {
     }
   }
   char details[96];
-  std::snprintf(details, sizeof details, "ONNX, %.1f MB", static_cast<double>(summary.file_bytes) / 1e6);
+  std::snprintf(details, sizeof details, "ONNX, %.1f MB",
+                static_cast<double>(summary.file_bytes) / 1e6);
   print_wrote(summary.out, details);
   return 0;
 }

@@ -32,12 +32,13 @@ std::array<int64_t, 6> parse_sensor_order(const std::string& text) {
     } catch (const std::exception&) {
       used = 0;
     }
-    MP_CHECK_INPUT(used == item.size() && count < 6,
-                   "--sensor-order " + text + ": expected 6 comma-separated sensor indices, e.g. 2,3,0,1,4,5");
+    MP_CHECK_INPUT(
+        used == item.size() && count < 6,
+        "--sensor-order " + text + ": expected 6 comma-separated sensor indices, e.g. 2,3,0,1,4,5");
     order[count++] = value;
   }
-  MP_CHECK_INPUT(count == 6,
-                 "--sensor-order " + text + ": expected 6 comma-separated sensor indices, e.g. 2,3,0,1,4,5");
+  MP_CHECK_INPUT(count == 6, "--sensor-order " + text +
+                                 ": expected 6 comma-separated sensor indices, e.g. 2,3,0,1,4,5");
   return order;
 }
 
@@ -52,12 +53,14 @@ void print_import_summary(const data::ImportSummary& s, std::ostream& out) {
   int64_t skipped = 0;
   for (const auto& [reason, count] : s.skip_counts) skipped += count;
   out << "\n"
-      << s.source << ": " << io::format_count(s.files) << " files, " << io::format_count(s.sequences) << " sequences, "
-      << io::format_count(s.frames) << " frames written, " << io::format_count(skipped) << " skipped; took "
+      << s.source << ": " << io::format_count(s.files) << " files, "
+      << io::format_count(s.sequences) << " sequences, " << io::format_count(s.frames)
+      << " frames written, " << io::format_count(skipped) << " skipped; took "
       << core::format_duration(s.seconds) << "\n";
   if (!s.skipped.empty()) {
     io::Table reasons({"skipped because", "sequences"});
-    for (const auto& [reason, count] : s.skip_counts) reasons.add_row({reason, io::format_count(count)});
+    for (const auto& [reason, count] : s.skip_counts)
+      reasons.add_row({reason, io::format_count(count)});
     out << "\n" << reasons.markdown();
     io::Table files({"skipped file", "reason"});
     const size_t shown = std::min<size_t>(s.skipped.size(), 20);
@@ -67,12 +70,14 @@ void print_import_summary(const data::ImportSummary& s, std::ostream& out) {
   }
   for (const auto& note : s.notes) out << "note: " << note << "\n";
   for (const auto& o : s.outputs) {
-    print_wrote(o.path, io::format_count(o.sequences) + " sequences, " + io::format_count(o.frames) + " frames, " +
+    print_wrote(o.path, io::format_count(o.sequences) + " sequences, " +
+                            io::format_count(o.frames) + " frames, " +
                             io::format_fixed(o.frames / o.fps / 60.0, 1) + " min");
   }
 }
 
-void reject_unless(bool applies, const cxxopts::ParseResult& result, const char* flag, const std::string& dataset) {
+void reject_unless(bool applies, const cxxopts::ParseResult& result, const char* flag,
+                   const std::string& dataset) {
   if (!applies && result.count(flag)) {
     throw Error::bad_input(std::string("--") + flag + " does not apply to 'import " + dataset +
                            "' (see 'mobileposer import --help')");
@@ -85,10 +90,13 @@ int run_import(int argc, char** argv) {
   auto options = make_options(
       "import",
       "Convert a real dataset's original download into HDF5 datasets at 30 fps (method.md §3):\n"
-      "  dip           DIP_IMU/ (s_01 … s_10 pickles) -> PREFIX_train.h5 (s_01–s_08), PREFIX_test.h5 (s_09–s_10)\n"
-      "  totalcapture  DIP-format s<k>_<motion>.pkl (+ --vicon official gt_skel_gbl_pos.txt) -> PREFIX.h5\n"
+      "  dip           DIP_IMU/ (s_01 … s_10 pickles) -> PREFIX_train.h5 (s_01–s_08), "
+      "PREFIX_test.h5 (s_09–s_10)\n"
+      "  totalcapture  DIP-format s<k>_<motion>.pkl (+ --vicon official gt_skel_gbl_pos.txt) -> "
+      "PREFIX.h5\n"
       "  imuposer      P1 … P10 pickles -> PREFIX_train.h5 (P1–P8), PREFIX_test.h5 (P9–P10)\n"
-      "Pickles are read by scripts/convert_pickle.py with /usr/bin/python3 and numpy (override: MP_PYTHON,\n"
+      "Pickles are read by scripts/convert_pickle.py with /usr/bin/python3 and numpy (override: "
+      "MP_PYTHON,\n"
       "MP_CONVERTER). --compat reproduces the original's preparation (method.md D10, D11).");
   // clang-format off
   options.add_options()
@@ -110,21 +118,27 @@ int run_import(int argc, char** argv) {
   options.parse_positional({"dataset", "source"});
   options.positional_help("dip|totalcapture|imuposer SOURCE_DIR");
   cxxopts::ParseResult result;
-  if (!parse(options, argc, argv, "mobileposer import dip ~/data/DIP_IMU --out data/dip", result)) return 0;
+  if (!parse(options, argc, argv, "mobileposer import dip ~/data/DIP_IMU --out data/dip", result))
+    return 0;
   const auto common = apply_common(result);
-  MP_CHECK_INPUT(result.count("dataset"),
-                 "import: which dataset? dip, totalcapture or imuposer (see 'mobileposer import --help')");
+  MP_CHECK_INPUT(
+      result.count("dataset"),
+      "import: which dataset? dip, totalcapture or imuposer (see 'mobileposer import --help')");
   const auto dataset = result["dataset"].as<std::string>();
-  MP_CHECK_INPUT(dataset == "dip" || dataset == "totalcapture" || dataset == "imuposer",
-                 "import: unknown dataset '" + dataset + "'; expected dip, totalcapture or imuposer");
-  MP_CHECK_INPUT(result.count("source"), "import " + dataset + ": the dataset's folder is required");
+  MP_CHECK_INPUT(
+      dataset == "dip" || dataset == "totalcapture" || dataset == "imuposer",
+      "import: unknown dataset '" + dataset + "'; expected dip, totalcapture or imuposer");
+  MP_CHECK_INPUT(result.count("source"),
+                 "import " + dataset + ": the dataset's folder is required");
   MP_CHECK_INPUT(result.count("out"), "import " + dataset + ": --out PREFIX is required");
   const auto source = result["source"].as<std::string>();
   const auto out = result["out"].as<std::string>();
-  const auto body_model = result.count("body-model") ? result["body-model"].as<std::string>() : std::string();
+  const auto body_model =
+      result.count("body-model") ? result["body-model"].as<std::string>() : std::string();
   const bool tc = dataset == "totalcapture", imuposer = dataset == "imuposer";
   for (const char* flag : {"vicon", "sensor-order"}) reject_unless(tc, result, flag, dataset);
-  for (const char* flag : {"source-fps", "imu-frame"}) reject_unless(imuposer, result, flag, dataset);
+  for (const char* flag : {"source-fps", "imu-frame"})
+    reject_unless(imuposer, result, flag, dataset);
 
   data::ImportSummary summary;
   if (dataset == "dip") {
@@ -141,7 +155,8 @@ int run_import(int argc, char** argv) {
     o.body_model = body_model;
     o.compat = common.compat;
     if (result.count("vicon")) o.vicon_dir = result["vicon"].as<std::string>();
-    if (result.count("sensor-order")) o.sensor_order = parse_sensor_order(result["sensor-order"].as<std::string>());
+    if (result.count("sensor-order"))
+      o.sensor_order = parse_sensor_order(result["sensor-order"].as<std::string>());
     summary = data::import_totalcapture(o);
   } else {
     data::ImuPoserImportOptions o;
@@ -150,7 +165,8 @@ int run_import(int argc, char** argv) {
     o.body_model = body_model;
     o.compat = common.compat;
     if (result.count("source-fps")) o.source_fps = result["source-fps"].as<double>();
-    if (result.count("imu-frame")) o.imu_frame = data::parse_imu_frame(result["imu-frame"].as<std::string>());
+    if (result.count("imu-frame"))
+      o.imu_frame = data::parse_imu_frame(result["imu-frame"].as<std::string>());
     summary = data::import_imuposer(o);
   }
   print_import_summary(summary, std::cout);

@@ -15,24 +15,31 @@ int run_infer(int argc, char** argv) {
       "Run the trained networks on every sequence of a dataset (or one with --sequence), or on a\n"
       "raw IMU recording (--imu, CSV layout in src/infer/imu_csv.h), and write the predictions.");
   add_config_options(options);
-  options.add_options()
-      ("weights", "model weights: our model.pth or the original's weights.pth (or an .npz)", cxxopts::value<std::string>())
-      ("data", "dataset file (.h5)", cxxopts::value<std::string>())
-      ("imu", "raw recording (.csv: t, then per slot lw rw lp rp h: acc xyz m/s², quaternion wxyz)", cxxopts::value<std::string>())
-      ("combo", "device combo, one of the 12 trained (e.g. lw_rp; default for --imu: the slots with data)", cxxopts::value<std::string>())
-      ("sequence", "dataset sequence index (default: all)", cxxopts::value<int64_t>())
-      ("out", "output file", cxxopts::value<std::string>())
-      ("format", "npz (pose_local, joints, tran, contact_prob), bvh (Blender) or amass (AMASS-style npz)",
-       cxxopts::value<std::string>()->default_value("npz"))
-      ("body-model", "SMPL-layout body model .npz (default: the built-in body)", cxxopts::value<std::string>())
-      ("online", "use the streaming pipeline (46-frame window, 5 frames latency) instead of offline")
-      ("low-latency", "with --online: stateful mode without window (latency 0, lower accuracy)")
-      ("physics", "refine each frame with the physics optimizer (config section [physics])")
-      ("physics-translation", "with --physics: keep the fused or the physics translation",
-       cxxopts::value<std::string>()->default_value("fused"));
+  options.add_options()(
+      "weights", "model weights: our model.pth or the original's weights.pth (or an .npz)",
+      cxxopts::value<std::string>())("data", "dataset file (.h5)", cxxopts::value<std::string>())(
+      "imu", "raw recording (.csv: t, then per slot lw rw lp rp h: acc xyz m/s², quaternion wxyz)",
+      cxxopts::value<std::string>())(
+      "combo",
+      "device combo, one of the 12 trained (e.g. lw_rp; default for --imu: the slots with data)",
+      cxxopts::value<std::string>())("sequence", "dataset sequence index (default: all)",
+                                     cxxopts::value<int64_t>())("out", "output file",
+                                                                cxxopts::value<std::string>())(
+      "format",
+      "npz (pose_local, joints, tran, contact_prob), bvh (Blender) or amass (AMASS-style npz)",
+      cxxopts::value<std::string>()->default_value("npz"))(
+      "body-model", "SMPL-layout body model .npz (default: the built-in body)",
+      cxxopts::value<std::string>())(
+      "online",
+      "use the streaming pipeline (46-frame window, 5 frames latency) instead of offline")(
+      "low-latency", "with --online: stateful mode without window (latency 0, lower accuracy)")(
+      "physics", "refine each frame with the physics optimizer (config section [physics])")(
+      "physics-translation", "with --physics: keep the fused or the physics translation",
+      cxxopts::value<std::string>()->default_value("fused"));
   cxxopts::ParseResult result;
   if (!parse(options, argc, argv,
-             "mobileposer infer --weights model.pth --data test.h5 --combo lw_rp --out pred.npz", result)) {
+             "mobileposer infer --weights model.pth --data test.h5 --combo lw_rp --out pred.npz",
+             result)) {
     return 0;
   }
   const auto common = apply_common(result);
@@ -55,12 +62,14 @@ int run_infer(int argc, char** argv) {
     throw Error::bad_input("--physics-translation " + translation + ": expected fused or physics");
   }
   if (result.count("physics-translation")) {
-    opts.physics_options.physics_translation =
-        translation == "physics" ? physics::TranslationSource::kPhysics : physics::TranslationSource::kFused;
+    opts.physics_options.physics_translation = translation == "physics"
+                                                   ? physics::TranslationSource::kPhysics
+                                                   : physics::TranslationSource::kFused;
   }
   const auto summary = infer::run_infer(opts);
   char details[256];
-  std::snprintf(details, sizeof details, "%s, %lld sequence%s, %lld frames, combo %s, %s, %.0f frames/s",
+  std::snprintf(details, sizeof details,
+                "%s, %lld sequence%s, %lld frames, combo %s, %s, %.0f frames/s",
                 summary.format.c_str(), static_cast<long long>(summary.sequences),
                 summary.sequences == 1 ? "" : "s", static_cast<long long>(summary.frames),
                 summary.combo.c_str(), summary.mode.c_str(),

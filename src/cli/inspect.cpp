@@ -9,15 +9,19 @@
 namespace mp::cli {
 
 int run_inspect(int argc, char** argv) {
-  auto options = make_options("inspect", "Print a summary of a dataset file: attributes, per-sequence frames,\n"
-                                         "acceleration level, contact ratio and path length.");
+  auto options =
+      make_options("inspect",
+                   "Print a summary of a dataset file: attributes, per-sequence frames,\n"
+                   "acceleration level, contact ratio and path length.");
   options.add_options()("file", "dataset file (.h5)", cxxopts::value<std::string>());
   options.parse_positional({"file"});
   options.positional_help("FILE.h5");
   cxxopts::ParseResult result;
   if (!parse(options, argc, argv, "mobileposer inspect train.h5", result)) return 0;
   apply_common(result);
-  if (!result.count("file")) throw Error::bad_input("inspect: a dataset file is required (see 'mobileposer inspect --help')");
+  if (!result.count("file"))
+    throw Error::bad_input(
+        "inspect: a dataset file is required (see 'mobileposer inspect --help')");
   print_dataset_summary(result["file"].as<std::string>(), std::cout);
   return 0;
 }

@@ -22,27 +22,40 @@ struct Command {
 };
 
 const Command kCommands[] = {
-    {"motions", mp::cli::run_motions, "write generated AMASS-format motion clips (no download needed)"},
-    {"synth", mp::cli::run_synth, "synthesize IMU training data from AMASS files into an HDF5 dataset"},
-    {"import", mp::cli::run_import, "convert DIP-IMU, TotalCapture or IMUPoser downloads into HDF5 datasets"},
+    {"motions", mp::cli::run_motions,
+     "write generated AMASS-format motion clips (no download needed)"},
+    {"synth", mp::cli::run_synth,
+     "synthesize IMU training data from AMASS files into an HDF5 dataset"},
+    {"import", mp::cli::run_import,
+     "convert DIP-IMU, TotalCapture or IMUPoser downloads into HDF5 datasets"},
     {"train", mp::cli::run_train, "train the four modules (or fine-tune them) on dataset files"},
-    {"eval", mp::cli::run_eval, "evaluate weights on a dataset: metrics per device combo, tables and plots"},
-    {"infer", mp::cli::run_infer, "run weights on a dataset or IMU recording; write npz, BVH or AMASS npz"},
-    {"export", mp::cli::run_export, "write an ONNX model of the whole pipeline (offline or streaming step)"},
-    {"view", mp::cli::run_view, "write a browser viewer of truth vs prediction (file:// or any static server)"},
-    {"stream", mp::cli::run_stream, "replay a recording through the streaming pipeline with per-frame latency"},
-    {"live", mp::cli::run_live, "calibrate and stream poses from the phone app's UDP packets (phone, watch, earbuds)"},
-    {"replay", mp::cli::run_replay, "send a live recording, or a dataset sequence as app packets, to `live`"},
+    {"eval", mp::cli::run_eval,
+     "evaluate weights on a dataset: metrics per device combo, tables and plots"},
+    {"infer", mp::cli::run_infer,
+     "run weights on a dataset or IMU recording; write npz, BVH or AMASS npz"},
+    {"export", mp::cli::run_export,
+     "write an ONNX model of the whole pipeline (offline or streaming step)"},
+    {"view", mp::cli::run_view,
+     "write a browser viewer of truth vs prediction (file:// or any static server)"},
+    {"stream", mp::cli::run_stream,
+     "replay a recording through the streaming pipeline with per-frame latency"},
+    {"live", mp::cli::run_live,
+     "calibrate and stream poses from the phone app's UDP packets (phone, watch, earbuds)"},
+    {"replay", mp::cli::run_replay,
+     "send a live recording, or a dataset sequence as app packets, to `live`"},
     {"inspect", mp::cli::run_inspect, "print a summary of a dataset file"},
-    {"body", mp::cli::run_body, "describe a body model (or the built-in body) and optionally export it"},
+    {"body", mp::cli::run_body,
+     "describe a body model (or the built-in body) and optionally export it"},
     {"bench", mp::cli::run_bench, "print performance figures (synth, train, infer, physics)"},
     {"demo", mp::cli::run_demo, "run the main job end to end on generated data"},
 };
 
 void print_usage() {
-  std::cout << "usage: mobileposer <command> [options]   ('mobileposer <command> --help' for details)\n\n"
-               "MobilePoser C++: full-body pose and translation from the IMUs of phones, watches and earbuds.\n\n"
-               "commands:\n";
+  std::cout
+      << "usage: mobileposer <command> [options]   ('mobileposer <command> --help' for details)\n\n"
+         "MobilePoser C++: full-body pose and translation from the IMUs of phones, watches and "
+         "earbuds.\n\n"
+         "commands:\n";
   for (const auto& c : kCommands) std::printf("  %-9s %s\n", c.name, c.summary);
 }
 
@@ -59,7 +72,8 @@ std::string one_line(std::string message) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc < 2 || !std::strcmp(argv[1], "--help") || !std::strcmp(argv[1], "-h") || !std::strcmp(argv[1], "help")) {
+  if (argc < 2 || !std::strcmp(argv[1], "--help") || !std::strcmp(argv[1], "-h") ||
+      !std::strcmp(argv[1], "help")) {
     print_usage();
     return argc < 2 ? 2 : 0;
   }
@@ -80,13 +94,15 @@ int main(int argc, char** argv) {
       mp::core::write_stderr_line(one_line(std::string("error: ") + e.what()));
       return e.kind() == mp::Error::Kind::kBadInput ? 2 : 1;
     } catch (const c10::Error& e) {
-      mp::core::write_stderr_line(one_line(std::string("error: internal: ") + e.what_without_backtrace()));
+      mp::core::write_stderr_line(
+          one_line(std::string("error: internal: ") + e.what_without_backtrace()));
       return 1;
     } catch (const std::exception& e) {
       mp::core::write_stderr_line(one_line(std::string("error: internal: ") + e.what()));
       return 1;
     }
   }
-  mp::core::write_stderr_line(std::string("error: unknown command '") + argv[1] + "' (see 'mobileposer --help')");
+  mp::core::write_stderr_line(std::string("error: unknown command '") + argv[1] +
+                              "' (see 'mobileposer --help')");
   return 2;
 }

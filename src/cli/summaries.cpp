@@ -17,8 +17,10 @@ namespace mp::cli {
 void print_synth_summary(const data::SynthSummary& s, std::ostream& out) {
   io::Table table({"item", "count"});
   table.add_row({"files found", io::format_count(s.files_found)});
-  if (s.excluded) table.add_row({"files excluded (test sub-datasets)", io::format_count(s.excluded)});
-  if (s.files_resumed) table.add_row({"files already done (--resume)", io::format_count(s.files_resumed)});
+  if (s.excluded)
+    table.add_row({"files excluded (test sub-datasets)", io::format_count(s.excluded)});
+  if (s.files_resumed)
+    table.add_row({"files already done (--resume)", io::format_count(s.files_resumed)});
   table.add_row({"files read", io::format_count(s.files_read)});
   table.add_row({"  decimated to target rate", io::format_count(s.decimated)});
   table.add_row({"  resampled to target rate", io::format_count(s.resampled)});
@@ -31,35 +33,44 @@ void print_synth_summary(const data::SynthSummary& s, std::ostream& out) {
   out << table.markdown();
   out << "body model: " << s.body_model << "; " << io::format_fixed(s.fps, 0) << " fps; took "
       << core::format_duration(s.seconds) << "\n";
-  print_wrote(s.out, io::format_count(s.sequences) + " sequences, " + io::format_count(s.frames) + " frames, " +
-                         io::format_fixed(s.minutes(), 1) + " min");
+  print_wrote(s.out, io::format_count(s.sequences) + " sequences, " + io::format_count(s.frames) +
+                         " frames, " + io::format_fixed(s.minutes(), 1) + " min");
 }
 
 void print_dataset_summary(const std::string& path, std::ostream& out) {
   const io::DatasetReader reader(path);
   const auto& a = reader.attributes();
-  out << "dataset " << path << ": source " << a.source << ", " << io::format_fixed(a.fps, 0) << " fps, sensors "
-      << a.sensor_set << ", translation " << (a.has_translation ? "yes" : "no") << ", body model " << a.body_model
-      << " (sha256 " << a.body_model_sha256.substr(0, 12) << ")\n\n";
-  io::Table table({"sequence", "frames", "seconds", "acc rms (m/s²)", "contact L/R (%)", "path (m)"});
+  out << "dataset " << path << ": source " << a.source << ", " << io::format_fixed(a.fps, 0)
+      << " fps, sensors " << a.sensor_set << ", translation " << (a.has_translation ? "yes" : "no")
+      << ", body model " << a.body_model << " (sha256 " << a.body_model_sha256.substr(0, 12)
+      << ")\n\n";
+  io::Table table(
+      {"sequence", "frames", "seconds", "acc rms (m/s²)", "contact L/R (%)", "path (m)"});
   const int64_t shown = std::min<int64_t>(reader.num_sequences(), 20);
   for (int64_t i = 0; i < shown; ++i) {
     const int64_t begin = reader.offsets()[i], end = reader.offsets()[i + 1];
     const auto acc = reader.read_frames("acc", begin, end);
     const auto contact = reader.read_frames("contact", begin, end).to(at::kFloat).mean(0) * 100;
     const auto tran = reader.read_frames("tran", begin, end);
-    const double path_m = end - begin > 1 ? (tran.narrow(0, 1, end - begin - 1) - tran.narrow(0, 0, end - begin - 1))
-                                                .norm(2, -1).sum().item<double>()
-                                          : 0.0;
-    table.add_row({reader.names()[i], io::format_count(end - begin), io::format_fixed((end - begin) / a.fps, 1),
+    const double path_m =
+        end - begin > 1 ? (tran.narrow(0, 1, end - begin - 1) - tran.narrow(0, 0, end - begin - 1))
+                              .norm(2, -1)
+                              .sum()
+                              .item<double>()
+                        : 0.0;
+    table.add_row({reader.names()[i], io::format_count(end - begin),
+                   io::format_fixed((end - begin) / a.fps, 1),
                    io::format_fixed(acc.pow(2).mean().sqrt().item<double>(), 2),
-                   io::format_fixed(contact[0].item<double>(), 0) + " / " + io::format_fixed(contact[1].item<double>(), 0),
+                   io::format_fixed(contact[0].item<double>(), 0) + " / " +
+                       io::format_fixed(contact[1].item<double>(), 0),
                    io::format_fixed(path_m, 1)});
   }
   out << table.markdown();
-  if (reader.num_sequences() > shown) out << "(" << reader.num_sequences() - shown << " more sequences)\n";
-  out << "total: " << io::format_count(reader.num_sequences()) << " sequences, " << io::format_count(reader.num_frames())
-      << " frames, " << io::format_fixed(reader.num_frames() / a.fps / 60.0, 1) << " min\n";
+  if (reader.num_sequences() > shown)
+    out << "(" << reader.num_sequences() - shown << " more sequences)\n";
+  out << "total: " << io::format_count(reader.num_sequences()) << " sequences, "
+      << io::format_count(reader.num_frames()) << " frames, "
+      << io::format_fixed(reader.num_frames() / a.fps / 60.0, 1) << " min\n";
 }
 
 namespace {

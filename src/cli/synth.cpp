@@ -11,28 +11,34 @@
 namespace mp::cli {
 
 int run_synth(int argc, char** argv) {
-  auto options = make_options("synth",
-                              "Synthesize IMU data (acceleration + orientation of 5 device slots) from every\n"
-                              "AMASS *_poses.npz / *_stageii.npz under a folder into one HDF5 dataset.");
+  auto options =
+      make_options("synth",
+                   "Synthesize IMU data (acceleration + orientation of 5 device slots) from every\n"
+                   "AMASS *_poses.npz / *_stageii.npz under a folder into one HDF5 dataset.");
   add_config_options(options);
-  options.add_options()
-      ("amass", "AMASS root folder (searched recursively)", cxxopts::value<std::string>())
-      ("body-model", "SMPL-layout body model .npz (default: the built-in body)", cxxopts::value<std::string>())
-      ("out", "output dataset file (.h5)", cxxopts::value<std::string>())
-      ("fps", "target frame rate, Hz", cxxopts::value<double>()->default_value("30"))
-      ("sensors", "sensor set: mobileposer (thigh pockets) or transpose (lower legs)",
-       cxxopts::value<std::string>()->default_value("mobileposer"))
-      ("jobs", "files processed in parallel (0 = one per core)", cxxopts::value<int>()->default_value("0"))
-      ("compression", "output compression: none (largest file, fastest), fast (shuffle + run-length deflate), "
-                      "small (shuffle + deflate 6)",
-       cxxopts::value<std::string>()->default_value("none"))
-      ("resume", "continue an interrupted run; files already in the output are skipped")
+  options.add_options()("amass", "AMASS root folder (searched recursively)",
+                        cxxopts::value<std::string>())(
+      "body-model", "SMPL-layout body model .npz (default: the built-in body)",
+      cxxopts::value<std::string>())("out", "output dataset file (.h5)",
+                                     cxxopts::value<std::string>())(
+      "fps", "target frame rate, Hz", cxxopts::value<double>()->default_value("30"))(
+      "sensors", "sensor set: mobileposer (thigh pockets) or transpose (lower legs)",
+      cxxopts::value<std::string>()->default_value("mobileposer"))(
+      "jobs", "files processed in parallel (0 = one per core)",
+      cxxopts::value<int>()->default_value("0"))(
+      "compression",
+      "output compression: none (largest file, fastest), fast (shuffle + run-length deflate), "
+      "small (shuffle + deflate 6)",
+      cxxopts::value<std::string>()->default_value("none"))(
+      "resume", "continue an interrupted run; files already in the output are skipped")
 
-      ("shard", "I/N: only part I (0-based) of N contiguous parts of the sorted file list, so N machines "
-                "share the job; train --data reads the parts as one (default: 0/1, all files)",
+      ("shard",
+       "I/N: only part I (0-based) of N contiguous parts of the sorted file list, so N machines "
+       "share the job; train --data reads the parts as one (default: 0/1, all files)",
        cxxopts::value<std::string>());
   cxxopts::ParseResult result;
-  if (!parse(options, argc, argv, "mobileposer synth --amass ~/AMASS --body-model smpl_male.npz --out train.h5",
+  if (!parse(options, argc, argv,
+             "mobileposer synth --amass ~/AMASS --body-model smpl_male.npz --out train.h5",
              result)) {
     return 0;
   }

@@ -21,15 +21,16 @@ int run_view(int argc, char** argv) {
       "pred", "prediction .npz written by `mobileposer infer` for that dataset",
       cxxopts::value<std::string>())(
       "out", "output folder (created; an earlier viewer folder there is replaced)",
-      cxxopts::value<std::string>())(
-      "sequence", "dataset sequence index to show (default: every sequence)",
-      cxxopts::value<int64_t>())(
+      cxxopts::value<std::string>())("sequence",
+                                     "dataset sequence index to show (default: every sequence)",
+                                     cxxopts::value<int64_t>())(
       "body-model",
       "SMPL-layout body model .npz: its skeleton, and its mesh drawn in the page (default: the "
       "built-in body, skeleton only)",
       cxxopts::value<std::string>())(
-      "combo", "device combo of the prediction, marked on the bodies (default: the one recorded "
-               "in the npz by infer)",
+      "combo",
+      "device combo of the prediction, marked on the bodies (default: the one recorded "
+      "in the npz by infer)",
       cxxopts::value<std::string>());
   cxxopts::ParseResult result;
   if (!parse(options, argc, argv,
@@ -48,7 +49,8 @@ int run_view(int argc, char** argv) {
   opts.web_dir = viewer_web_dir();
   const auto summary = view::run_view(opts);
   char details[160];
-  std::snprintf(details, sizeof details, "%lld sequence%s, %lld frames, %.1f MB; open %s/index.html",
+  std::snprintf(details, sizeof details,
+                "%lld sequence%s, %lld frames, %.1f MB; open %s/index.html",
                 static_cast<long long>(summary.viewer.items), summary.viewer.items == 1 ? "" : "s",
                 static_cast<long long>(summary.viewer.frames),
                 static_cast<double>(summary.viewer.bytes) / 1e6, summary.viewer.out.c_str());

@@ -38,7 +38,8 @@ AtomicFile::~AtomicFile() {
 void AtomicFile::commit() {
   std::error_code ec;
   fs::rename(temp_path_, path_, ec);
-  if (ec) throw Error::bad_input(path_ + ": cannot rename from " + temp_path_ + ": " + ec.message());
+  if (ec)
+    throw Error::bad_input(path_ + ": cannot rename from " + temp_path_ + ": " + ec.message());
   committed_ = true;
 }
 

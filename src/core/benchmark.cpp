@@ -24,7 +24,8 @@ std::string number(double v) {
 }  // namespace
 
 double BenchmarkFigure::mean() const {
-  return samples.empty() ? NAN : std::accumulate(samples.begin(), samples.end(), 0.0) / samples.size();
+  return samples.empty() ? NAN
+                         : std::accumulate(samples.begin(), samples.end(), 0.0) / samples.size();
 }
 
 double BenchmarkFigure::sd() const {
@@ -37,10 +38,11 @@ double BenchmarkFigure::sd() const {
 
 std::string BenchmarkReport::markdown() const {
   std::ostringstream out;
-  out << title << " — " << machine << "\n\n| figure | mean ± sd | unit | runs | target |\n|---|---|---|---|---|\n";
+  out << title << " — " << machine
+      << "\n\n| figure | mean ± sd | unit | runs | target |\n|---|---|---|---|---|\n";
   for (const auto& f : figures) {
-    out << "| " << f.name << " | " << number(f.mean()) << " ± " << number(f.sd()) << " | " << f.unit << " | "
-        << f.samples.size() << " | " << (f.target.empty() ? "" : f.target) << " |\n";
+    out << "| " << f.name << " | " << number(f.mean()) << " ± " << number(f.sd()) << " | " << f.unit
+        << " | " << f.samples.size() << " | " << (f.target.empty() ? "" : f.target) << " |\n";
   }
   if (!notes.empty()) out << "\n" << notes << "\n";
   return out.str();

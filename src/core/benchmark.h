@@ -8,20 +8,20 @@
 namespace mp::core {
 
 struct BenchmarkFigure {
-  std::string name;     // row label, e.g. "synth, 2 jobs"
-  std::string key;      // JSON key with unit, e.g. "synth_2_jobs_frames_per_s"
-  std::string unit;     // "frames/s", "ms"
+  std::string name;             // row label, e.g. "synth, 2 jobs"
+  std::string key;              // JSON key with unit, e.g. "synth_2_jobs_frames_per_s"
+  std::string unit;             // "frames/s", "ms"
   std::vector<double> samples;  // one per repetition
-  std::string target;   // e.g. ">= 100000", printed beside the figure; may be empty
+  std::string target;           // e.g. ">= 100000", printed beside the figure; may be empty
   double mean() const;
-  double sd() const;    // sample standard deviation (0 for one sample)
+  double sd() const;  // sample standard deviation (0 for one sample)
 };
 
 struct BenchmarkReport {
   std::string title;    // "bench synth"
   std::string machine;  // core::machine_description()
   std::vector<BenchmarkFigure> figures;
-  std::string notes;    // free text printed under the table
+  std::string notes;  // free text printed under the table
   std::string markdown() const;
   std::string json() const;
 };

@@ -47,7 +47,8 @@ Config::Value convert(const toml::node& node, const std::string& key, const std:
 void flatten(const toml::table& table, const std::string& prefix, const std::string& source,
              std::map<std::string, Config::Value>& out) {
   for (const auto& [name, node] : table) {
-    const std::string key = prefix.empty() ? std::string(name.str()) : prefix + "." + std::string(name.str());
+    const std::string key =
+        prefix.empty() ? std::string(name.str()) : prefix + "." + std::string(name.str());
     if (const auto* sub = node.as_table()) {
       flatten(*sub, key, source, out);
     } else {
@@ -59,8 +60,12 @@ void flatten(const toml::table& table, const std::string& prefix, const std::str
 std::string render(const Config::Value& value) {
   std::ostringstream out;
   switch (value.type) {
-    case Config::Value::Type::kBool: out << (value.boolean ? "true" : "false"); break;
-    case Config::Value::Type::kInt: out << value.integer; break;
+    case Config::Value::Type::kBool:
+      out << (value.boolean ? "true" : "false");
+      break;
+    case Config::Value::Type::kInt:
+      out << value.integer;
+      break;
     case Config::Value::Type::kFloat: {
       out.precision(17);
       out << value.floating;
@@ -68,10 +73,13 @@ std::string render(const Config::Value& value) {
       if (text.find_first_of(".eEn") == std::string::npos) out << ".0";
       break;
     }
-    case Config::Value::Type::kString: out << toml::value<std::string>(value.string); break;
+    case Config::Value::Type::kString:
+      out << toml::value<std::string>(value.string);
+      break;
     case Config::Value::Type::kArray: {
       out << '[';
-      for (size_t i = 0; i < value.array.size(); ++i) out << (i ? ", " : "") << render(value.array[i]);
+      for (size_t i = 0; i < value.array.size(); ++i)
+        out << (i ? ", " : "") << render(value.array[i]);
       out << ']';
       break;
     }
@@ -79,8 +87,10 @@ std::string render(const Config::Value& value) {
   return out.str();
 }
 
-[[noreturn]] void type_error(const std::string& key, const Config::Value& value, const char* expected) {
-  throw Error::bad_input(value.where + ": " + key + " = " + render(value) + ": expected " + expected);
+[[noreturn]] void type_error(const std::string& key, const Config::Value& value,
+                             const char* expected) {
+  throw Error::bad_input(value.where + ": " + key + " = " + render(value) + ": expected " +
+                         expected);
 }
 
 double as_double(const std::string& key, const Config::Value& value) {
@@ -204,7 +214,8 @@ std::vector<std::string> Config::get_string_list(const std::string& key,
   return out;
 }
 
-void Config::check_known_keys(const std::string& section, const std::vector<std::string>& known) const {
+void Config::check_known_keys(const std::string& section,
+                              const std::vector<std::string>& known) const {
   const std::string prefix = section + ".";
   const std::set<std::string> allowed(known.begin(), known.end());
   for (const auto& [key, value] : entries_) {

@@ -34,8 +34,10 @@ class Config {
   int64_t get_int(const std::string& key, int64_t fallback) const;
   bool get_bool(const std::string& key, bool fallback) const;
   std::string get_string(const std::string& key, const std::string& fallback) const;
-  std::vector<int64_t> get_int_list(const std::string& key, const std::vector<int64_t>& fallback) const;
-  std::vector<double> get_double_list(const std::string& key, const std::vector<double>& fallback) const;
+  std::vector<int64_t> get_int_list(const std::string& key,
+                                    const std::vector<int64_t>& fallback) const;
+  std::vector<double> get_double_list(const std::string& key,
+                                      const std::vector<double>& fallback) const;
   std::vector<std::string> get_string_list(const std::string& key,
                                            const std::vector<std::string>& fallback) const;
 

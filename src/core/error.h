@@ -31,12 +31,12 @@ class Error : public std::runtime_error {
 }  // namespace mp
 
 // Guards an invariant of our own code; failing it is a bug (kInternal).
-#define MP_CHECK(condition, message)                                                       \
-  do {                                                                                     \
-    if (!(condition)) {                                                                    \
-      throw ::mp::Error::internal(std::string("internal check failed: ") + (message) + \
-                                  " (" + __FILE__ + ":" + std::to_string(__LINE__) + ")"); \
-    }                                                                                      \
+#define MP_CHECK(condition, message)                                                          \
+  do {                                                                                        \
+    if (!(condition)) {                                                                       \
+      throw ::mp::Error::internal(std::string("internal check failed: ") + (message) + " (" + \
+                                  __FILE__ + ":" + std::to_string(__LINE__) + ")");           \
+    }                                                                                         \
   } while (false)
 
 // Guards reachable user input (kBadInput); the message says what is wrong.

@@ -18,7 +18,8 @@ bool enabled() {
 }
 bool redraw_in_place() {
   const auto mode = static_cast<ProgressMode>(g_mode.load());
-  return mode == ProgressMode::kAlways || (mode == ProgressMode::kAuto && detail::stderr_is_terminal());
+  return mode == ProgressMode::kAlways ||
+         (mode == ProgressMode::kAuto && detail::stderr_is_terminal());
 }
 }  // namespace
 

@@ -24,7 +24,8 @@ void check_last(const at::Tensor& t, std::initializer_list<int64_t> dims, const 
 at::Tensor skew(const at::Tensor& v) {
   const auto x = v.select(-1, 0), y = v.select(-1, 1), z = v.select(-1, 2);
   const auto o = at::zeros_like(x);
-  return at::stack({at::stack({o, -z, y}, -1), at::stack({z, o, -x}, -1), at::stack({-y, x, o}, -1)}, -2);
+  return at::stack(
+      {at::stack({o, -z, y}, -1), at::stack({z, o, -x}, -1), at::stack({-y, x, o}, -1)}, -2);
 }
 
 }  // namespace
@@ -88,15 +89,16 @@ at::Tensor matrix_to_quaternion(const at::Tensor& matrix) {
   check_last(matrix, {3, 3}, "matrix_to_quaternion");
   const auto m = [&](int i, int j) { return matrix.select(-1, j).select(-1, i); };
   const auto m00 = m(0, 0), m11 = m(1, 1), m22 = m(2, 2);
-  const auto t = at::stack({1 + m00 + m11 + m22, 1 + m00 - m11 - m22, 1 - m00 + m11 - m22,
-                            1 - m00 - m11 + m22}, -1);  // 4w², 4x², 4y², 4z²
+  const auto t = at::stack(
+      {1 + m00 + m11 + m22, 1 + m00 - m11 - m22, 1 - m00 + m11 - m22, 1 - m00 - m11 + m22},
+      -1);  // 4w², 4x², 4y², 4z²
   const auto a = m(2, 1) - m(1, 2), b = m(0, 2) - m(2, 0), c = m(1, 0) - m(0, 1);
   const auto d = m(1, 0) + m(0, 1), e = m(0, 2) + m(2, 0), f = m(2, 1) + m(1, 2);
   // Row k: the quaternion scaled by 4·q_k, i.e. exact when divided by 2·sqrt(t_k).
-  const auto candidates = at::stack({at::stack({t.select(-1, 0), a, b, c}, -1),
-                                     at::stack({a, t.select(-1, 1), d, e}, -1),
-                                     at::stack({b, d, t.select(-1, 2), f}, -1),
-                                     at::stack({c, e, f, t.select(-1, 3)}, -1)}, -2);
+  const auto candidates = at::stack(
+      {at::stack({t.select(-1, 0), a, b, c}, -1), at::stack({a, t.select(-1, 1), d, e}, -1),
+       at::stack({b, d, t.select(-1, 2), f}, -1), at::stack({c, e, f, t.select(-1, 3)}, -1)},
+      -2);
   const auto best = t.argmax(-1, /*keepdim=*/true);  // [...,1]
   auto sizes = candidates.sizes().vec();
   sizes[sizes.size() - 2] = 1;
@@ -111,10 +113,11 @@ at::Tensor quaternion_to_matrix(const at::Tensor& quaternion) {
   check_last(quaternion, {4}, "quaternion_to_matrix");
   const auto q = quaternion / quaternion.norm(2, -1, true);
   const auto w = q.select(-1, 0), x = q.select(-1, 1), y = q.select(-1, 2), z = q.select(-1, 3);
-  return at::stack({at::stack({1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)}, -1),
-                    at::stack({2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)}, -1),
-                    at::stack({2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)}, -1)},
-                   -2);
+  return at::stack(
+      {at::stack({1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)}, -1),
+       at::stack({2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)}, -1),
+       at::stack({2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)}, -1)},
+      -2);
 }
 
 at::Tensor matrix_to_axis_angle(const at::Tensor& matrix) {
@@ -165,7 +168,8 @@ at::Tensor quaternion_slerp(const at::Tensor& q0, const at::Tensor& q1_in, const
 }
 
 at::Tensor matrix_slerp(const at::Tensor& r0, const at::Tensor& r1, const at::Tensor& t) {
-  return quaternion_to_matrix(quaternion_slerp(matrix_to_quaternion(r0), matrix_to_quaternion(r1), t));
+  return quaternion_to_matrix(
+      quaternion_slerp(matrix_to_quaternion(r0), matrix_to_quaternion(r1), t));
 }
 
 at::Tensor rotation_angle(const at::Tensor& matrix) {

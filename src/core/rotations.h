@@ -12,7 +12,8 @@ at::Tensor axis_angle_to_matrix(const at::Tensor& axis_angle);
 // Log map: [...,3,3] -> [...,3] rad, angle in [0, pi]; robust near 0 and pi (via quaternions).
 at::Tensor matrix_to_axis_angle(const at::Tensor& matrix);
 
-// r6d = first two columns one after the other: (R00, R10, R20, R01, R11, R21). [...,3,3] -> [...,6].
+// r6d = first two columns one after the other: (R00, R10, R20, R01, R11, R21). [...,3,3] ->
+// [...,6].
 at::Tensor matrix_to_r6d(const at::Tensor& matrix);
 // Gram-Schmidt back-conversion, columns [c0|c1|c0 x c1]; NaN entries of the result become 0.
 // [...,6] -> [...,3,3].

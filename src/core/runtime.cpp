@@ -1,10 +1,10 @@
 // Thread and seed setup.
 #include "core/runtime.h"
 
-#include <ATen/Parallel.h>
 #include <ATen/Context.h>
-#include <torch/version.h>
+#include <ATen/Parallel.h>
 #include <dlfcn.h>
+#include <torch/version.h>
 #include <unistd.h>
 #if defined(__GLIBC__)
 #include <malloc.h>
@@ -21,7 +21,8 @@ int g_threads = 0;
 // OpenBLAS is found at run time so that a build against another BLAS still links.
 void set_blas_threads(int threads) {
   using SetThreads = void (*)(int);
-  if (auto fn = reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"))) fn(threads);
+  if (auto fn = reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads")))
+    fn(threads);
 }
 
 std::string blas_name() {

@@ -28,7 +28,8 @@ std::string shape_string(const at::Tensor& tensor) {
   return shape_string(std::vector<int64_t>(tensor.sizes().begin(), tensor.sizes().end()));
 }
 
-void check_shape(const at::Tensor& tensor, const std::vector<int64_t>& dims, const std::string& where) {
+void check_shape(const at::Tensor& tensor, const std::vector<int64_t>& dims,
+                 const std::string& where) {
   bool ok = tensor.defined() && tensor.dim() == static_cast<int64_t>(dims.size());
   for (size_t i = 0; ok && i < dims.size(); ++i) {
     if (dims[i] >= 0 && tensor.size(static_cast<int64_t>(i)) != dims[i]) ok = false;

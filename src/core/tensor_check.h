@@ -17,7 +17,8 @@ std::string shape_string(const std::vector<int64_t>& dims);
 std::string shape_string(const at::Tensor& tensor);
 
 // Throws kBadInput "<where>: expected shape [..], found [..]" unless `tensor` matches `dims`.
-void check_shape(const at::Tensor& tensor, const std::vector<int64_t>& dims, const std::string& where);
+void check_shape(const at::Tensor& tensor, const std::vector<int64_t>& dims,
+                 const std::string& where);
 
 }  // namespace mp::core
 

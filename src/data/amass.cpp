@@ -15,7 +15,9 @@ namespace {
 
 // (x, y, z) -> (x, z, -y): AMASS z-up world to the y-up world (method.md §2.4).
 at::Tensor z_up_to_y_up(at::ScalarType dtype) {
-  return at::tensor({1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, -1.0, 0.0}, at::kDouble).reshape({3, 3}).to(dtype);
+  return at::tensor({1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, -1.0, 0.0}, at::kDouble)
+      .reshape({3, 3})
+      .to(dtype);
 }
 
 std::string read_gender(const io::NpzReader& npz) {
@@ -31,21 +33,25 @@ std::string read_gender(const io::NpzReader& npz) {
 at::Tensor smpl_axis_angle(const io::NpzReader& npz) {
   if (npz.has("poses")) {
     const auto poses = npz.read("poses").to_tensor(at::kDouble);
-    MP_CHECK_INPUT(poses.dim() == 2, "poses: expected shape [T,156], found " + core::shape_string(poses));
+    MP_CHECK_INPUT(poses.dim() == 2,
+                   "poses: expected shape [T,156], found " + core::shape_string(poses));
     const int64_t width = poses.size(1);
     const auto joints = poses.reshape({poses.size(0), -1, 3});
     if (width == 156) {
       // SMPL+H: body joints 0-21, SMPL joint 22 <- left index base (22), 23 <- right index base
       // (37) (method.md §2.3).
-      return at::cat({joints.narrow(1, 0, 22), joints.narrow(1, 22, 1), joints.narrow(1, 37, 1)}, 1);
+      return at::cat({joints.narrow(1, 0, 22), joints.narrow(1, 22, 1), joints.narrow(1, 37, 1)},
+                     1);
     }
     if (width == 165) {
       // SMPL-X: 0-21 body, 22 jaw, 23-24 eyes, 25-39 left hand, 40-54 right hand (index first).
-      return at::cat({joints.narrow(1, 0, 22), joints.narrow(1, 25, 1), joints.narrow(1, 40, 1)}, 1);
+      return at::cat({joints.narrow(1, 0, 22), joints.narrow(1, 25, 1), joints.narrow(1, 40, 1)},
+                     1);
     }
     if (width == 72) return joints;  // plain SMPL
-    throw Error::bad_input("poses: expected 156 (SMPL+H), 165 (SMPL-X) or 72 (SMPL) values per frame, found " +
-                           std::to_string(width));
+    throw Error::bad_input(
+        "poses: expected 156 (SMPL+H), 165 (SMPL-X) or 72 (SMPL) values per frame, found " +
+        std::to_string(width));
   }
   if (npz.has("root_orient") && npz.has("pose_body")) {
     const auto root = npz.read("root_orient").to_tensor(at::kDouble);
@@ -62,8 +68,9 @@ at::Tensor smpl_axis_angle(const io::NpzReader& npz) {
   }
   std::string keys;
   for (const auto& k : npz.keys()) keys += (keys.empty() ? "" : ", ") + k;
-  throw Error::bad_input("not an AMASS motion file: missing key 'poses' (or 'root_orient' + 'pose_body'); keys: " +
-                         keys);
+  throw Error::bad_input(
+      "not an AMASS motion file: missing key 'poses' (or 'root_orient' + 'pose_body'); keys: " +
+      keys);
 }
 
 }  // namespace
@@ -76,7 +83,8 @@ AmassMotion read_amass_npz(const std::string& path) {
     if (raw.defined() && raw.dim() == 2 && raw.size(1) == 156) {
       motion.poses = raw;  // SMPL+H as stored: no conversion needed
     } else {
-      // Other layouts are stored in the SMPL+H layout (joint 37 = right hand) so write/read round-trips.
+      // Other layouts are stored in the SMPL+H layout (joint 37 = right hand) so write/read
+      // round-trips.
       const auto aa = smpl_axis_angle(npz);  // [T,24,3]
       motion.poses = at::zeros({aa.size(0), 156}, at::kDouble);
       motion.poses.narrow(1, 0, 69).copy_(aa.narrow(1, 0, 23).reshape({-1, 69}));
@@ -93,7 +101,7 @@ AmassMotion read_amass_npz(const std::string& path) {
     } else {
       motion.betas = at::zeros({16}, at::kDouble);
     }
-    const char* rate_key = npz.has("mocap_framerate") ? "mocap_framerate"
+    const char* rate_key = npz.has("mocap_framerate")    ? "mocap_framerate"
                            : npz.has("mocap_frame_rate") ? "mocap_frame_rate"
                                                          : nullptr;
     MP_CHECK_INPUT(rate_key != nullptr, "mocap_framerate: missing (nor mocap_frame_rate)");
@@ -101,7 +109,8 @@ AmassMotion read_amass_npz(const std::string& path) {
     MP_CHECK_INPUT(std::isfinite(motion.mocap_framerate) && motion.mocap_framerate > 0,
                    std::string(rate_key) + ": must be a positive number, found " +
                        std::to_string(motion.mocap_framerate));
-    MP_CHECK_INPUT(std::isfinite(motion.poses.sum().item<double>()) && std::isfinite(motion.trans.sum().item<double>()),
+    MP_CHECK_INPUT(std::isfinite(motion.poses.sum().item<double>()) &&
+                       std::isfinite(motion.trans.sum().item<double>()),
                    "poses/trans: contain NaN or infinite values");
     motion.gender = read_gender(npz);
     return motion;
@@ -138,8 +147,9 @@ ResampleInfo plan_resampling(double source_fps, const AmassConversionOptions& op
   }
   // Differs from the original (method.md D12): any rate >= the target is used.
   if (source_fps < options.target_fps * 0.995) {
-    throw Error::bad_input("mocap_framerate " + std::to_string(source_fps) + " Hz is below the target " +
-                           std::to_string(options.target_fps) + " fps");
+    throw Error::bad_input("mocap_framerate " + std::to_string(source_fps) +
+                           " Hz is below the target " + std::to_string(options.target_fps) +
+                           " fps");
   }
   const int64_t nearest = std::max<int64_t>(1, std::llround(ratio));
   if (std::abs(ratio / static_cast<double>(nearest) - 1.0) <= 0.005) {
@@ -151,10 +161,12 @@ ResampleInfo plan_resampling(double source_fps, const AmassConversionOptions& op
   return info;
 }
 
-void resample_sequence(const at::Tensor& local_rot, const at::Tensor& tran, double source_fps, double target_fps,
-                       at::Tensor& out_rot, at::Tensor& out_tran) {
+void resample_sequence(const at::Tensor& local_rot, const at::Tensor& tran, double source_fps,
+                       double target_fps, at::Tensor& out_rot, at::Tensor& out_tran) {
   const int64_t t_in = local_rot.size(0);
-  const int64_t t_out = t_in <= 0 ? 0 : static_cast<int64_t>(std::floor((t_in - 1) * target_fps / source_fps + 1e-9)) + 1;
+  const int64_t t_out =
+      t_in <= 0 ? 0
+                : static_cast<int64_t>(std::floor((t_in - 1) * target_fps / source_fps + 1e-9)) + 1;
   const auto k = at::arange(t_out, at::kDouble);
   const auto position = k * (source_fps / target_fps);
   auto i0 = at::clamp(at::floor(position), 0, std::max<int64_t>(0, t_in - 1)).to(at::kLong);
@@ -167,7 +179,8 @@ void resample_sequence(const at::Tensor& local_rot, const at::Tensor& tran, doub
   out_tran = tran.index_select(0, i0) * (1 - a_tran) + tran.index_select(0, i1) * a_tran;
 }
 
-SmplSequence convert_amass(const AmassMotion& motion, const AmassConversionOptions& options, ResampleInfo* info) {
+SmplSequence convert_amass(const AmassMotion& motion, const AmassConversionOptions& options,
+                           ResampleInfo* info) {
   const auto plan = plan_resampling(motion.mocap_framerate, options);
   if (info) *info = plan;
   const int64_t t = motion.poses.size(0);

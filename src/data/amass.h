@@ -11,9 +11,9 @@ namespace mp::data {
 
 // One AMASS file as stored (z up, SMPL+H axis-angle).
 struct AmassMotion {
-  at::Tensor poses;  // [T,156] float64, axis-angle rad, 52 joints
-  at::Tensor trans;  // [T,3] float64, m, z up
-  at::Tensor betas;  // [16] float64 (or [10]); only the first 10 are used
+  at::Tensor poses;            // [T,156] float64, axis-angle rad, 52 joints
+  at::Tensor trans;            // [T,3] float64, m, z up
+  at::Tensor betas;            // [16] float64 (or [10]); only the first 10 are used
   double mocap_framerate = 0;  // Hz
   std::string gender;          // "male", "female", "neutral" or ""
 };

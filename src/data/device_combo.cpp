@@ -24,8 +24,9 @@ std::string name_of(const std::vector<int>& slots) {
 
 const std::vector<DeviceCombo>& default_combos() {
   static const std::vector<DeviceCombo> combos = [] {
-    const std::vector<std::vector<int>> slots = {{0, 3, 4}, {1, 3, 4}, {0, 2, 4}, {1, 2, 4}, {0, 2}, {0, 3},
-                                                 {1, 2},    {1, 3},    {2, 4},    {3, 4},    {2},    {3}};
+    const std::vector<std::vector<int>> slots = {{0, 3, 4}, {1, 3, 4}, {0, 2, 4}, {1, 2, 4},
+                                                 {0, 2},    {0, 3},    {1, 2},    {1, 3},
+                                                 {2, 4},    {3, 4},    {2},       {3}};
     std::vector<DeviceCombo> out;
     for (const auto& s : slots) out.push_back({name_of(s), s});
     return out;
@@ -53,9 +54,10 @@ std::vector<DeviceCombo> up_to_three_device_combos() {
 
 std::vector<DeviceCombo> plausible_combos() {
   std::vector<DeviceCombo> out;
-  for (const char* name : {"lw_rw_h", "rw_lp_rp", "lw_rw_rp", "lw_rp_h", "rw_rp_h", "lw_lp_rp", "lw_rw_lp",
-                           "lw_lp_h", "rw_lp_h", "lw_rw", "lw_lp", "lw_rp", "lw_h", "rw_lp", "rw_rp",
-                           "rw_h", "lp_rp", "lp_h", "rp_h", "lw", "rw", "lp", "rp", "h"}) {
+  for (const char* name :
+       {"lw_rw_h", "rw_lp_rp", "lw_rw_rp", "lw_rp_h", "rw_rp_h", "lw_lp_rp", "lw_rw_lp", "lw_lp_h",
+        "rw_lp_h", "lw_rw",    "lw_lp",    "lw_rp",   "lw_h",    "rw_lp",    "rw_rp",    "rw_h",
+        "lp_rp",   "lp_h",     "rp_h",     "lw",      "rw",      "lp",       "rp",       "h"}) {
     out.push_back(parse_combo(name));
   }
   return out;
@@ -66,9 +68,11 @@ DeviceCombo parse_combo(const std::string& name) {
   std::stringstream parts(name);
   for (std::string part; std::getline(parts, part, '_');) {
     const auto& names = slot_names();
-    const auto it = std::find_if(names.begin(), names.end(), [&](const char* n) { return part == n; });
+    const auto it =
+        std::find_if(names.begin(), names.end(), [&](const char* n) { return part == n; });
     if (it == names.end()) {
-      throw Error::bad_input("device combo '" + name + "': unknown slot '" + part + "' (slots: lw, rw, lp, rp, h)");
+      throw Error::bad_input("device combo '" + name + "': unknown slot '" + part +
+                             "' (slots: lw, rw, lp, rp, h)");
     }
     const int slot = static_cast<int>(it - names.begin());
     if (std::find(slots.begin(), slots.end(), slot) != slots.end()) {

@@ -98,11 +98,13 @@ ConverterCommand find_converter(const std::string& what) {
   command.python = env_or("MP_PYTHON", "/usr/bin/python3");
   // A bare name is looked up on PATH by posix_spawnp; a path must exist.
   if (command.python.find('/') != std::string::npos && access(command.python.c_str(), X_OK) != 0) {
-    throw Error::bad_input(needs_python_message(what, command.python) + "; " + command.python + " not found");
+    throw Error::bad_input(needs_python_message(what, command.python) + "; " + command.python +
+                           " not found");
   }
   const std::string explicit_script = env_or("MP_CONVERTER", "");
   if (!explicit_script.empty()) {
-    MP_CHECK_INPUT(is_file(explicit_script), what + ": MP_CONVERTER=" + explicit_script + ": no such file");
+    MP_CHECK_INPUT(is_file(explicit_script),
+                   what + ": MP_CONVERTER=" + explicit_script + ": no such file");
     command.script = explicit_script;
     return command;
   }
@@ -120,11 +122,13 @@ ConverterCommand find_converter(const std::string& what) {
       return command;
     }
   }
-  throw Error::bad_input(what + ": cannot find scripts/convert_pickle.py next to the binary (set MP_CONVERTER)");
+  throw Error::bad_input(
+      what + ": cannot find scripts/convert_pickle.py next to the binary (set MP_CONVERTER)");
 }
 
-void convert_pickles(const std::string& what, const std::string& root, const std::vector<std::string>& files,
-                     const std::string& work_dir, const std::function<void(const ConvertedFile&)>& on_file) {
+void convert_pickles(const std::string& what, const std::string& root,
+                     const std::vector<std::string>& files, const std::string& work_dir,
+                     const std::function<void(const ConvertedFile&)>& on_file) {
   const auto converter = find_converter(what);
   const std::string list_path = (fs::path(work_dir) / "files.txt").string();
   const std::string npz_dir = (fs::path(work_dir) / "npz").string();
@@ -140,9 +144,17 @@ void convert_pickles(const std::string& what, const std::string& root, const std
   // At most kAhead converted files wait on disk: the converter needs one acknowledgement on its
   // stdin per file taken (a socket, so a converter that died cannot SIGPIPE us).
   constexpr size_t kAhead = 2;
-  std::vector<std::string> args = {
-      converter.python, converter.script,      "--kind", "auto", "--tree", root, npz_dir, "--files-from", list_path,
-      "--ahead",        std::to_string(kAhead)};
+  std::vector<std::string> args = {converter.python,
+                                   converter.script,
+                                   "--kind",
+                                   "auto",
+                                   "--tree",
+                                   root,
+                                   npz_dir,
+                                   "--files-from",
+                                   list_path,
+                                   "--ahead",
+                                   std::to_string(kAhead)};
   std::vector<char*> argv;
   for (auto& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);
@@ -162,7 +174,8 @@ void convert_pickles(const std::string& what, const std::string& root, const std
     posix_spawn_file_actions_addclose(&actions, fd);
   }
   ChildProcess child;
-  const int spawn_error = posix_spawnp(&child.pid, converter.python.c_str(), &actions, nullptr, argv.data(), environ);
+  const int spawn_error =
+      posix_spawnp(&child.pid, converter.python.c_str(), &actions, nullptr, argv.data(), environ);
   posix_spawn_file_actions_destroy(&actions);
   close(pipe_fds[1]);
   close(ack_fds[1]);
@@ -203,26 +216,30 @@ void convert_pickles(const std::string& what, const std::string& root, const std
       converted.error = tab2 == std::string::npos ? "conversion failed" : rest.substr(tab2 + 1);
     }
     on_file(converted);
-    if (next + kAhead <= files.size()) send(ack.fd, "\n", 1, MSG_NOSIGNAL);  // exactly n - kAhead in all
+    if (next + kAhead <= files.size())
+      send(ack.fd, "\n", 1, MSG_NOSIGNAL);  // exactly n - kAhead in all
   }
   in.reset();
   ack.reset();
   const int status = child.wait();
-  const int code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
+  const int code =
+      WIFEXITED(status) ? WEXITSTATUS(status) : 128 + (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
   if (!found || code == 3 || code == 127) {
-    throw Error::bad_input(needs_python_message(what, converter.python) + " (converter " + converter.script +
-                           " exited with status " + std::to_string(code) + ")");
+    throw Error::bad_input(needs_python_message(what, converter.python) + " (converter " +
+                           converter.script + " exited with status " + std::to_string(code) + ")");
   }
   if (code != 0 || next != files.size()) {
-    throw Error::internal(what + ": converter " + converter.script + " stopped after " + std::to_string(next) + " of " +
-                          std::to_string(files.size()) + " files (status " + std::to_string(code) + ")");
+    throw Error::internal(what + ": converter " + converter.script + " stopped after " +
+                          std::to_string(next) + " of " + std::to_string(files.size()) +
+                          " files (status " + std::to_string(code) + ")");
   }
 }
 
 std::vector<std::string> list_pickles(const std::string& root, const std::string& folder) {
   std::vector<std::string> pickles;
   std::error_code ec;
-  for (const auto& entry : std::filesystem::directory_iterator(std::filesystem::path(root) / folder, ec)) {
+  for (const auto& entry :
+       std::filesystem::directory_iterator(std::filesystem::path(root) / folder, ec)) {
     if (entry.is_regular_file(ec) && entry.path().extension() == ".pkl") {
       pickles.push_back(folder + "/" + entry.path().filename().string());
     }
@@ -231,17 +248,20 @@ std::vector<std::string> list_pickles(const std::string& root, const std::string
   return pickles;
 }
 
-std::shared_ptr<const body::BodyModel> load_import_body(const std::string& what, const std::string& path,
+std::shared_ptr<const body::BodyModel> load_import_body(const std::string& what,
+                                                        const std::string& path,
                                                         const std::string& builtin_note) {
   auto model = body::BodyModel::load(path);
   if (model->is_builtin()) {
-    core::log_info(what + ": no --body-model given: " + builtin_note + " use the built-in body (not SMPL)");
+    core::log_info(what + ": no --body-model given: " + builtin_note +
+                   " use the built-in body (not SMPL)");
   }
   return model;
 }
 
 io::DatasetAttributes import_attributes(const std::string& source, bool has_translation,
-                                        const body::BodyModel& model, const std::string& model_path) {
+                                        const body::BodyModel& model,
+                                        const std::string& model_path) {
   io::DatasetAttributes attributes;
   attributes.fps = 30;
   attributes.source = source;
@@ -270,13 +290,14 @@ TempFolder::~TempFolder() {
   fs::remove_all(path_, ec);
 }
 
-at::Tensor read_source_array(const io::NpzReader& npz, const std::string& source, const std::string& key,
-                             const std::vector<int64_t>& dims, const std::string& expected_keys) {
+at::Tensor read_source_array(const io::NpzReader& npz, const std::string& source,
+                             const std::string& key, const std::vector<int64_t>& dims,
+                             const std::string& expected_keys) {
   if (!npz.has(key)) {
     std::string found;
     for (const auto& k : npz.keys()) found += (found.empty() ? "" : ", ") + k;
-    throw Error::bad_input(source + ": " + key + ": missing; expected keys " + expected_keys + ", found [" + found +
-                           "]");
+    throw Error::bad_input(source + ": " + key + ": missing; expected keys " + expected_keys +
+                           ", found [" + found + "]");
   }
   at::Tensor tensor;
   try {
@@ -284,8 +305,9 @@ at::Tensor read_source_array(const io::NpzReader& npz, const std::string& source
   } catch (const Error& e) {
     throw Error::bad_input(source + ": " + key + ": " + e.what());
   }
-  MP_CHECK_INPUT(at::isFloatingType(tensor.scalar_type()) || at::isIntegralType(tensor.scalar_type(), false),
-                 source + ": " + key + ": expected a numeric array");
+  MP_CHECK_INPUT(
+      at::isFloatingType(tensor.scalar_type()) || at::isIntegralType(tensor.scalar_type(), false),
+      source + ": " + key + ": expected a numeric array");
   tensor = tensor.to(at::kDouble);
   if (!dims.empty()) core::check_shape(tensor, dims, source + ": " + key);
   return tensor;
@@ -333,7 +355,8 @@ std::string check_real_imu(const at::Tensor& acc, const at::Tensor& ori) {
   if (!at::isfinite(ori).all().item<bool>()) return "non-finite values in ori";
   const auto ori_d = ori.to(at::kDouble);
   const auto eye = at::eye(3, at::kDouble);
-  const auto error = (at::matmul(ori_d.transpose(-1, -2), ori_d) - eye).abs().amax({-2, -1});  // [N,5]
+  const auto error =
+      (at::matmul(ori_d.transpose(-1, -2), ori_d) - eye).abs().amax({-2, -1});  // [N,5]
   const auto det = at::linalg_det(ori_d);
   const auto bad = (error > 1e-2) | (det <= 0);
   if (bad.any().item<bool>()) {
@@ -345,8 +368,9 @@ std::string check_real_imu(const at::Tensor& acc, const at::Tensor& ori) {
   return "";
 }
 
-io::SequenceRecord make_real_record(const body::BodyModel& model, const std::string& name, const at::Tensor& acc,
-                                    const at::Tensor& ori, const at::Tensor& pose, const at::Tensor& tran, double fps) {
+io::SequenceRecord make_real_record(const body::BodyModel& model, const std::string& name,
+                                    const at::Tensor& acc, const at::Tensor& ori,
+                                    const at::Tensor& pose, const at::Tensor& tran, double fps) {
   const int64_t n = pose.size(0);
   MP_CHECK_SHAPE(pose, {-1, body::kNumJoints, 3, 3}, name + ": pose");
   MP_CHECK_SHAPE(acc, {n, io::kNumSlots, 3}, name + ": acc");
@@ -359,9 +383,11 @@ io::SequenceRecord make_real_record(const body::BodyModel& model, const std::str
   record.tran = tran.defined() ? tran.to(at::kFloat).contiguous() : at::zeros({n, 3}, at::kFloat);
   MP_CHECK_SHAPE(record.tran, {n, 3}, name + ": tran");
   const auto mean_rest = body::rest_shape(model, at::Tensor());
-  record.joints = body::forward_kinematics(record.pose, mean_rest.joints, at::Tensor(), model.parents()).joints;
+  record.joints =
+      body::forward_kinematics(record.pose, mean_rest.joints, at::Tensor(), model.parents()).joints;
   // Contact from the mean-shape body moved by the real translation (zeros where there is none).
-  record.contact = foot_contact_labels(record.joints + record.tran.unsqueeze(1), contact_threshold_m(fps));
+  record.contact =
+      foot_contact_labels(record.joints + record.tran.unsqueeze(1), contact_threshold_m(fps));
   record.present = at::ones({n, io::kNumSlots}, at::kByte);
   record.shape = at::zeros({body::kNumBetas}, at::kFloat);
   return record;
@@ -369,7 +395,8 @@ io::SequenceRecord make_real_record(const body::BodyModel& model, const std::str
 
 // ---- Summary and outputs ----
 
-void ImportSummary::skip(const std::string& file, const std::string& category, const std::string& detail) {
+void ImportSummary::skip(const std::string& file, const std::string& category,
+                         const std::string& detail) {
   ++skip_counts[category];
   skipped.emplace_back(file, category + ": " + detail);
   core::log_warning("skipped " + file + ": " + category + ": " + detail);

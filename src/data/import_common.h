@@ -27,7 +27,8 @@ namespace mp::data {
 
 struct ConverterCommand {
   std::string python;  // interpreter: $MP_PYTHON, else /usr/bin/python3 (Debian's, with numpy)
-  std::string script;  // $MP_CONVERTER, else <exe dir>/../scripts/convert_pickle.py, else the source tree's
+  std::string
+      script;  // $MP_CONVERTER, else <exe dir>/../scripts/convert_pickle.py, else the source tree's
 };
 
 // Resolves the interpreter and the script. `what` ("import dip") starts the kBadInput message
@@ -46,8 +47,9 @@ struct ConvertedFile {
 // `work_dir`, calling `on_file` for each file in order while the converter works on the next.
 // An exception from `on_file` stops the converter and propagates. kBadInput with the
 // find_converter() message when python3 or numpy is missing.
-void convert_pickles(const std::string& what, const std::string& root, const std::vector<std::string>& files,
-                     const std::string& work_dir, const std::function<void(const ConvertedFile&)>& on_file);
+void convert_pickles(const std::string& what, const std::string& root,
+                     const std::vector<std::string>& files, const std::string& work_dir,
+                     const std::function<void(const ConvertedFile&)>& on_file);
 
 // The .pkl files directly in root/folder as "folder/<file>.pkl", sorted by name (the original
 // lists them in file-system order, method.md §12.1).
@@ -67,11 +69,13 @@ class TempFolder {
 };
 
 // The array `key` of a converted pickle as float64, with its shape checked against `dims` (-1 =
-// any size; empty = not checked). kBadInput "<source>: <key>: missing; expected keys <expected>, found [...]" or
+// any size; empty = not checked). kBadInput "<source>: <key>: missing; expected keys <expected>,
+// found [...]" or
 // "<source>: <key>: expected shape [..], found [..]": errors name the original pickle `source`,
 // not the temporary npz.
-at::Tensor read_source_array(const io::NpzReader& npz, const std::string& source, const std::string& key,
-                             const std::vector<int64_t>& dims, const std::string& expected_keys);
+at::Tensor read_source_array(const io::NpzReader& npz, const std::string& source,
+                             const std::string& key, const std::vector<int64_t>& dims,
+                             const std::string& expected_keys);
 
 // ---- Pure steps ----
 
@@ -93,8 +97,9 @@ std::string check_real_imu(const at::Tensor& acc, const at::Tensor& ori);
 // A dataset record from real data: acc [N,5,3], ori [N,5,3,3], pose [N,24,3,3] local, tran
 // [N,3] (undefined = zeros). joints = mean-shape root-at-origin FK (method.md §4.2); contact
 // from mean-shape FK joints plus tran (method.md §2.8) at `fps`; present = 1; shape = zeros.
-io::SequenceRecord make_real_record(const body::BodyModel& model, const std::string& name, const at::Tensor& acc,
-                                    const at::Tensor& ori, const at::Tensor& pose, const at::Tensor& tran, double fps);
+io::SequenceRecord make_real_record(const body::BodyModel& model, const std::string& name,
+                                    const at::Tensor& acc, const at::Tensor& ori,
+                                    const at::Tensor& pose, const at::Tensor& tran, double fps);
 
 // ---- Summary ----
 
@@ -144,12 +149,14 @@ class SplitWriters {
 
 // The body model of an import (`path` empty = the built-in body, logged as "<what>: no
 // --body-model given: <builtin_note> use the built-in body (not SMPL)").
-std::shared_ptr<const body::BodyModel> load_import_body(const std::string& what, const std::string& path,
+std::shared_ptr<const body::BodyModel> load_import_body(const std::string& what,
+                                                        const std::string& path,
                                                         const std::string& builtin_note);
 // Attributes shared by the imports: 30 fps, `source`, `has_translation`, sensor set "mobileposer",
 // the body model's name ("builtin" or `model_path`) and hash; the caller adjusts the rest.
 io::DatasetAttributes import_attributes(const std::string& source, bool has_translation,
-                                        const body::BodyModel& model, const std::string& model_path);
+                                        const body::BodyModel& model,
+                                        const std::string& model_path);
 
 // "<prefix>_<split>.h5"; a trailing ".h5" on the prefix is dropped first.
 std::string split_path(const std::string& prefix, const std::string& split);

@@ -18,7 +18,8 @@ namespace mp::data {
 namespace fs = std::filesystem;
 
 void DipImportOptions::validate() const {
-  MP_CHECK_INPUT(!source_dir.empty(), "import dip: a source folder (the DIP_IMU folder with s_01 … s_10) is required");
+  MP_CHECK_INPUT(!source_dir.empty(),
+                 "import dip: a source folder (the DIP_IMU folder with s_01 … s_10) is required");
   MP_CHECK_INPUT(!out_prefix.empty(), "import dip: --out is required");
 }
 
@@ -28,13 +29,14 @@ at::Tensor dip_frame_indices(int64_t frames) {
   return at::arange(6, frames - 6, 2, at::kLong);
 }
 
-DipSequence prepare_dip_sequence(const at::Tensor& imu_acc, const at::Tensor& imu_ori, const at::Tensor& gt) {
+DipSequence prepare_dip_sequence(const at::Tensor& imu_acc, const at::Tensor& imu_ori,
+                                 const at::Tensor& gt) {
   DipSequence out;
   const int64_t n = imu_acc.size(0);
   if (imu_ori.size(0) != n || gt.size(0) != n) {
     out.skip_category = "length mismatch";
-    out.skip_reason = "imu_acc has " + std::to_string(n) + " frames, imu_ori " + std::to_string(imu_ori.size(0)) +
-                      ", gt " + std::to_string(gt.size(0));
+    out.skip_reason = "imu_acc has " + std::to_string(n) + " frames, imu_ori " +
+                      std::to_string(imu_ori.size(0)) + ", gt " + std::to_string(gt.size(0));
     return out;
   }
   const auto frames = dip_frame_indices(n);
@@ -43,13 +45,15 @@ DipSequence prepare_dip_sequence(const at::Tensor& imu_acc, const at::Tensor& im
     out.skip_reason = std::to_string(n) + " frames at 60 Hz; the crop needs more than 12";
     return out;
   }
-  const auto sensors = at::tensor(std::vector<int64_t>(kDipSensors.begin(), kDipSensors.end()), at::kLong);
+  const auto sensors =
+      at::tensor(std::vector<int64_t>(kDipSensors.begin(), kDipSensors.end()), at::kLong);
   const auto acc = fill_nan_gaps(imu_acc.index_select(1, sensors)).index_select(0, frames);
   const auto ori = fill_nan_gaps(imu_ori.index_select(1, sensors)).index_select(0, frames);
   const auto pose_aa = gt.index_select(0, frames);
   // All 6 selected sensors count, the unused pelvis one included, so the kept sequences are the
   // original's.
-  const auto nan_frames = acc.isnan().flatten(1).any(1) | ori.isnan().flatten(1).any(1) | pose_aa.isnan().any(1);
+  const auto nan_frames =
+      acc.isnan().flatten(1).any(1) | ori.isnan().flatten(1).any(1) | pose_aa.isnan().any(1);
   const int64_t bad = nan_frames.sum().item<int64_t>();
   if (bad > 0) {
     out.skip_category = "NaN remaining after filling";
@@ -83,15 +87,17 @@ std::vector<DipFile> find_dip_files(const std::string& root) {
     if (!entry.is_directory(ec) || !std::regex_match(name, match, subject_pattern)) continue;
     const int subject = std::stoi(match[1].str());
     if (subject < 1 || subject > 10) {
-      core::log_warning("import dip: " + (fs::path(root) / name).string() + ": not one of s_01 … s_10; ignored");
+      core::log_warning("import dip: " + (fs::path(root) / name).string() +
+                        ": not one of s_01 … s_10; ignored");
       continue;
     }
     subjects.emplace_back(name, subject);
   }
   if (subjects.empty()) {
-    throw Error::bad_input(root +
-                           ": no DIP-IMU subject folders s_01 … s_10; expected the raw download's DIP_IMU "
-                           "folder (s_01/01.pkl, …)");
+    throw Error::bad_input(
+        root +
+        ": no DIP-IMU subject folders s_01 … s_10; expected the raw download's DIP_IMU "
+        "folder (s_01/01.pkl, …)");
   }
   // Sorted by name (the original lists folders and files in file-system order, method.md §12.1).
   std::sort(subjects.begin(), subjects.end());
@@ -124,36 +130,39 @@ ImportSummary import_dip(const DipImportOptions& options) {
   TempFolder work("dip");
   core::Progress progress("import dip", summary.files, "files");
   size_t index = 0;
-  convert_pickles("import dip", options.source_dir, relative, work.path(), [&](const ConvertedFile& converted) {
-    const auto& file = files[index++];
-    const std::string source = (fs::path(options.source_dir) / file.relative).string();
-    if (!converted.error.empty()) throw Error::bad_input(converted.error);
-    at::Tensor acc, ori, gt;
-    {
-      const io::NpzReader npz(converted.npz);
-      acc = read_source_array(npz, source, "imu_acc", {-1, 17, 3}, kDipKeys);
-      ori = read_source_array(npz, source, "imu_ori", {-1, 17, 3, 3}, kDipKeys);
-      gt = read_source_array(npz, source, "gt", {-1, 72}, kDipKeys);
-    }
-    std::error_code ec;
-    fs::remove(converted.npz, ec);
-    const std::string split = file.subject <= kDipLastTrainSubject ? "train" : "test";
-    writers.count_file(split);
-    const auto sequence = prepare_dip_sequence(acc, ori, gt);
-    if (!sequence.skip_category.empty()) {
-      summary.skip(file.relative, sequence.skip_category, sequence.skip_reason);
-    } else {
-      // DIP-IMU has no translation (tran = 0), so the contact labels come from the pose alone:
-      // foot motion relative to the root.
-      writers.append(split,
-                     make_real_record(*model, file.relative, sequence.acc.narrow(1, 0, io::kNumSlots),
-                                      sequence.ori.narrow(1, 0, io::kNumSlots), sequence.pose, at::Tensor(), 30));
-    }
-    progress.advance();
-  });
+  convert_pickles(
+      "import dip", options.source_dir, relative, work.path(), [&](const ConvertedFile& converted) {
+        const auto& file = files[index++];
+        const std::string source = (fs::path(options.source_dir) / file.relative).string();
+        if (!converted.error.empty()) throw Error::bad_input(converted.error);
+        at::Tensor acc, ori, gt;
+        {
+          const io::NpzReader npz(converted.npz);
+          acc = read_source_array(npz, source, "imu_acc", {-1, 17, 3}, kDipKeys);
+          ori = read_source_array(npz, source, "imu_ori", {-1, 17, 3, 3}, kDipKeys);
+          gt = read_source_array(npz, source, "gt", {-1, 72}, kDipKeys);
+        }
+        std::error_code ec;
+        fs::remove(converted.npz, ec);
+        const std::string split = file.subject <= kDipLastTrainSubject ? "train" : "test";
+        writers.count_file(split);
+        const auto sequence = prepare_dip_sequence(acc, ori, gt);
+        if (!sequence.skip_category.empty()) {
+          summary.skip(file.relative, sequence.skip_category, sequence.skip_reason);
+        } else {
+          // DIP-IMU has no translation (tran = 0), so the contact labels come from the pose alone:
+          // foot motion relative to the root.
+          writers.append(split, make_real_record(*model, file.relative,
+                                                 sequence.acc.narrow(1, 0, io::kNumSlots),
+                                                 sequence.ori.narrow(1, 0, io::kNumSlots),
+                                                 sequence.pose, at::Tensor(), 30));
+        }
+        progress.advance();
+      });
   progress.finish();
   writers.close(summary);
-  summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  summary.seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   return summary;
 }
 

@@ -42,7 +42,8 @@ struct DipSequence {
 // imu_acc [N,17,3], imu_ori [N,17,3,3], gt [N,72] (float64): selection kDipSensors, NaN filling
 // of acc and ori (4 passes), crop/downsample, then discard if any NaN remains in acc, ori (all
 // 6 selected sensors, as the original) or pose. Mismatched frame counts are a skip reason.
-DipSequence prepare_dip_sequence(const at::Tensor& imu_acc, const at::Tensor& imu_ori, const at::Tensor& gt);
+DipSequence prepare_dip_sequence(const at::Tensor& imu_acc, const at::Tensor& imu_ori,
+                                 const at::Tensor& gt);
 
 // The whole import. kBadInput naming the folder, file or key for a wrong layout (no s_XX
 // folders, no pickles, unreadable pickle, missing key, wrong shape); nothing is written then.

@@ -50,7 +50,8 @@ struct ImuFrameCheck {
 ImuFrameCheck check_imu_frame(const at::Tensor& head_global, const at::Tensor& head_sensor);
 // The consistent hypothesis (the smaller dispersion, which must be below threshold_rad);
 // kBadInput "<where>: IMU frame check: neither ... consistent (as stored 40.1°, rotated 52.3°)".
-ImuFrame choose_imu_frame(const ImuFrameCheck& check, double threshold_rad, const std::string& where);
+ImuFrame choose_imu_frame(const ImuFrameCheck& check, double threshold_rad,
+                          const std::string& where);
 
 // The whole import. kBadInput for a wrong layout (no P<k> folders, no pickles, missing keys,
 // wrong shapes, neither IMU frame consistent); unusable sequences are counted skips.

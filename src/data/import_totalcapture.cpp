@@ -37,7 +37,8 @@ constexpr double kRadToDeg = 180.0 / M_PI;
 constexpr std::array<int, 8> kCandidateBones = {18, 19, 1, 2, 4, 5, 15, 0};
 
 std::string lower(std::string s) {
-  std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  std::transform(s.begin(), s.end(), s.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
   return s;
 }
 
@@ -46,12 +47,14 @@ std::vector<std::string> split_tabs(const std::string& line) {
   size_t start = 0;
   for (;;) {
     const auto tab = line.find('\t', start);
-    fields.push_back(line.substr(start, tab == std::string::npos ? std::string::npos : tab - start));
+    fields.push_back(
+        line.substr(start, tab == std::string::npos ? std::string::npos : tab - start));
     if (tab == std::string::npos) break;
     start = tab + 1;
   }
   // Trailing TAB (and stray whitespace) give empty last fields.
-  while (!fields.empty() && fields.back().find_first_not_of(" \r") == std::string::npos) fields.pop_back();
+  while (!fields.empty() && fields.back().find_first_not_of(" \r") == std::string::npos)
+    fields.pop_back();
   return fields;
 }
 
@@ -65,16 +68,19 @@ std::string trim(const std::string& s) {
 }  // namespace
 
 void TotalCaptureImportOptions::validate() const {
-  MP_CHECK_INPUT(!source_dir.empty(),
-                 "import totalcapture: a source folder (the DIP-format s<k>_<motion>.pkl files) is required");
+  MP_CHECK_INPUT(
+      !source_dir.empty(),
+      "import totalcapture: a source folder (the DIP-format s<k>_<motion>.pkl files) is required");
   MP_CHECK_INPUT(!out_prefix.empty(), "import totalcapture: --out is required");
   std::array<int64_t, 6> sorted = sensor_order;
   std::sort(sorted.begin(), sorted.end());
   for (int i = 0; i < 6; ++i) {
-    MP_CHECK_INPUT(sorted[i] == i, "import totalcapture: --sensor-order must be a permutation of 0..5, found " +
-                                       std::to_string(sensor_order[0]) + "," + std::to_string(sensor_order[1]) + "," +
-                                       std::to_string(sensor_order[2]) + "," + std::to_string(sensor_order[3]) + "," +
-                                       std::to_string(sensor_order[4]) + "," + std::to_string(sensor_order[5]));
+    MP_CHECK_INPUT(sorted[i] == i,
+                   "import totalcapture: --sensor-order must be a permutation of 0..5, found " +
+                       std::to_string(sensor_order[0]) + "," + std::to_string(sensor_order[1]) +
+                       "," + std::to_string(sensor_order[2]) + "," +
+                       std::to_string(sensor_order[3]) + "," + std::to_string(sensor_order[4]) +
+                       "," + std::to_string(sensor_order[5]));
   }
 }
 
@@ -107,16 +113,18 @@ ViconPositions parse_vicon_positions(const std::string& text, const std::string&
     ++line_number;
     if (trim(line).empty()) continue;
     const auto fields = split_tabs(line);
-    MP_CHECK_INPUT(fields.size() == num_joints, where + ": line " + std::to_string(line_number) + ": expected " +
-                                                    std::to_string(num_joints) + " joints, found " +
+    MP_CHECK_INPUT(fields.size() == num_joints, where + ": line " + std::to_string(line_number) +
+                                                    ": expected " + std::to_string(num_joints) +
+                                                    " joints, found " +
                                                     std::to_string(fields.size()));
     for (const auto& field : fields) {
       const char* p = field.c_str();
       for (int k = 0; k < 3; ++k) {
         char* end = nullptr;
         const double v = std::strtod(p, &end);
-        MP_CHECK_INPUT(end != p && std::isfinite(v), where + ": line " + std::to_string(line_number) +
-                                                         ": expected 3 numbers per joint, found '" + field + "'");
+        MP_CHECK_INPUT(end != p && std::isfinite(v),
+                       where + ": line " + std::to_string(line_number) +
+                           ": expected 3 numbers per joint, found '" + field + "'");
         values.push_back(v);
         p = end;
       }
@@ -126,7 +134,8 @@ ViconPositions parse_vicon_positions(const std::string& text, const std::string&
     ++frames;
   }
   MP_CHECK_INPUT(frames > 0, where + ": no frames after the header");
-  out.positions = at::tensor(values, at::kDouble).reshape({frames, static_cast<int64_t>(num_joints), 3});
+  out.positions =
+      at::tensor(values, at::kDouble).reshape({frames, static_cast<int64_t>(num_joints), 3});
   return out;
 }
 
@@ -154,7 +163,8 @@ at::Tensor correct_acc_bias(const at::Tensor& acc_real, const at::Tensor& acc_sy
 
 bool PlacementCheck::ok() const {
   for (int i = 0; i < 6; ++i) {
-    if (best_joint[i] != expected_joint[i] || expected_dispersion[i] > kPlacementLimitRad) return false;
+    if (best_joint[i] != expected_joint[i] || expected_dispersion[i] > kPlacementLimitRad)
+      return false;
   }
   return true;
 }
@@ -165,9 +175,9 @@ std::string PlacementCheck::describe() const {
   std::ostringstream s;
   for (int i = 0; i < 6; ++i) {
     s << "  slot " << kSlots[i] << ": expected " << names[expected_joint[i]] << " (" << std::fixed
-      << std::setprecision(1) << expected_dispersion[i] * kRadToDeg << "°), best match " << names[best_joint[i]] << " ("
-      << best_dispersion[i] * kRadToDeg << "°)" << (best_joint[i] == expected_joint[i] ? "" : "  <-- differs")
-      << (i < 5 ? "\n" : "");
+      << std::setprecision(1) << expected_dispersion[i] * kRadToDeg << "°), best match "
+      << names[best_joint[i]] << " (" << best_dispersion[i] * kRadToDeg << "°)"
+      << (best_joint[i] == expected_joint[i] ? "" : "  <-- differs") << (i < 5 ? "\n" : "");
   }
   return s.str();
 }
@@ -180,7 +190,8 @@ PlacementCheck check_sensor_placement(const at::Tensor& ori, const at::Tensor& g
   for (int slot = 0; slot < 6; ++slot) {
     const auto sensor = ori.select(1, slot);
     check.expected_joint[slot] = expected_joints[slot];
-    check.expected_dispersion[slot] = rotation_dispersion(global_rot.select(1, expected_joints[slot]), sensor);
+    check.expected_dispersion[slot] =
+        rotation_dispersion(global_rot.select(1, expected_joints[slot]), sensor);
     check.best_joint[slot] = expected_joints[slot];
     check.best_dispersion[slot] = check.expected_dispersion[slot];
     for (const int bone : kCandidateBones) {
@@ -212,15 +223,18 @@ struct TotalCaptureFile {
 };
 
 bool is_excluded(int subject, const std::string& motion) {
-  return subject == 5 && motion == "acting3";  // no SMPL poses; every consumer skips it (formats.md §4.2)
+  return subject == 5 &&
+         motion == "acting3";  // no SMPL poses; every consumer skips it (formats.md §4.2)
 }
 
-std::vector<TotalCaptureFile> find_totalcapture_files(const std::string& root, ImportSummary& summary) {
+std::vector<TotalCaptureFile> find_totalcapture_files(const std::string& root,
+                                                      ImportSummary& summary) {
   std::error_code ec;
   MP_CHECK_INPUT(fs::is_directory(root, ec), root + ": not a folder");
   std::vector<TotalCaptureFile> files;
   int64_t ignored = 0;
-  for (auto it = fs::recursive_directory_iterator(root, fs::directory_options::follow_directory_symlink, ec);
+  for (auto it = fs::recursive_directory_iterator(
+           root, fs::directory_options::follow_directory_symlink, ec);
        it != fs::recursive_directory_iterator(); it.increment(ec)) {
     if (ec) break;
     if (!it->is_regular_file(ec) || it->path().extension() != ".pkl") continue;
@@ -231,21 +245,25 @@ std::vector<TotalCaptureFile> find_totalcapture_files(const std::string& root, I
       continue;
     }
     if (is_excluded(subject, motion)) {
-      summary.notes.push_back(relative + " left out (s5/acting3 has no SMPL poses; every consumer skips it)");
+      summary.notes.push_back(relative +
+                              " left out (s5/acting3 has no SMPL poses; every consumer skips it)");
       continue;
     }
     files.push_back({relative, subject, motion});
   }
   if (ignored > 0) {
-    summary.notes.push_back(std::to_string(ignored) + " .pkl files not named s<k>_<motion>.pkl were ignored");
+    summary.notes.push_back(std::to_string(ignored) +
+                            " .pkl files not named s<k>_<motion>.pkl were ignored");
   }
   if (files.empty()) {
-    throw Error::bad_input(root +
-                           ": no TotalCapture pickles named s<k>_<motion>.pkl (the DIP-format release, "
-                           "e.g. s1_acting1.pkl) found");
+    throw Error::bad_input(
+        root +
+        ": no TotalCapture pickles named s<k>_<motion>.pkl (the DIP-format release, "
+        "e.g. s1_acting1.pkl) found");
   }
-  std::sort(files.begin(), files.end(),
-            [](const TotalCaptureFile& a, const TotalCaptureFile& b) { return a.relative < b.relative; });
+  std::sort(files.begin(), files.end(), [](const TotalCaptureFile& a, const TotalCaptureFile& b) {
+    return a.relative < b.relative;
+  });
   return files;
 }
 
@@ -264,7 +282,8 @@ ViconIndex index_vicon(const std::string& root) {
   for (const auto& subject_dir : fs::directory_iterator(root, ec)) {
     std::smatch match;
     const std::string subject_name = subject_dir.path().filename().string();
-    if (!subject_dir.is_directory(ec) || !std::regex_match(subject_name, match, subject_pattern)) continue;
+    if (!subject_dir.is_directory(ec) || !std::regex_match(subject_name, match, subject_pattern))
+      continue;
     const int subject = std::stoi(match[1].str());
     for (const auto& motion_dir : fs::directory_iterator(subject_dir.path(), ec)) {
       const auto file = motion_dir.path() / "gt_skel_gbl_pos.txt";
@@ -272,11 +291,13 @@ ViconIndex index_vicon(const std::string& root) {
       const std::string motion = lower(motion_dir.path().filename().string());
       if (is_excluded(subject, motion)) continue;
       index.by_name[{subject, motion}] = file.string();
-      sorted.emplace_back(subject_name + "/" + motion_dir.path().filename().string(), file.string());
+      sorted.emplace_back(subject_name + "/" + motion_dir.path().filename().string(),
+                          file.string());
     }
   }
-  MP_CHECK_INPUT(!index.by_name.empty(),
-                 root + ": no S<k>/<motion>/gt_skel_gbl_pos.txt files (the official TotalCapture Vicon ground truth)");
+  MP_CHECK_INPUT(!index.by_name.empty(), root +
+                                             ": no S<k>/<motion>/gt_skel_gbl_pos.txt files (the "
+                                             "official TotalCapture Vicon ground truth)");
   std::sort(sorted.begin(), sorted.end());
   for (auto& s : sorted) index.sorted.push_back(std::move(s.second));
   return index;
@@ -311,7 +332,8 @@ ImportSummary import_totalcapture(const TotalCaptureImportOptions& options) {
 
   // Default (D10): reorder into (lw, rw, left leg, right leg, head, pelvis), bias at 60 Hz with
   // the lower-leg vertices, then 30 fps. Compat: the original's (a)-(d), (f).
-  const auto order = options.compat ? std::array<int64_t, 6>{0, 1, 2, 3, 4, 5} : options.sensor_order;
+  const auto order =
+      options.compat ? std::array<int64_t, 6>{0, 1, 2, 3, 4, 5} : options.sensor_order;
   const auto& bias_sensors = sensor_set(options.compat ? "mobileposer" : "transpose");
   const double bias_fps = options.compat ? 30 : kTotalCaptureFps;  // s = 900 (compat) or 3600
   const double out_fps = options.compat ? kTotalCaptureFps : 30;
@@ -322,9 +344,10 @@ ImportSummary import_totalcapture(const TotalCaptureImportOptions& options) {
         "compat (D10): no sensor reordering, bias with s = 900 and thigh vertices, 60 fps "
         "stored, pickles and Vicon folders paired by list position");
   } else {
-    summary.notes.push_back("sensor order " + order_string(order) +
-                            "; the pocket slots (lp, rp) hold the lower-leg sensors (no thigh sensors in "
-                            "TotalCapture), sensor_set = transpose");
+    summary.notes.push_back(
+        "sensor order " + order_string(order) +
+        "; the pocket slots (lp, rp) hold the lower-leg sensors (no thigh sensors in "
+        "TotalCapture), sensor_set = transpose");
   }
 
   auto attributes = import_attributes("totalcapture", has_vicon, *model, options.body_model);
@@ -342,7 +365,8 @@ ImportSummary import_totalcapture(const TotalCaptureImportOptions& options) {
   core::Progress progress("import totalcapture", summary.files, "files");
   size_t index = 0;
   convert_pickles(
-      "import totalcapture", options.source_dir, relative, work.path(), [&](const ConvertedFile& converted) {
+      "import totalcapture", options.source_dir, relative, work.path(),
+      [&](const ConvertedFile& converted) {
         const size_t position = index++;
         const auto& file = files[position];
         const std::string source = (fs::path(options.source_dir) / file.relative).string();
@@ -373,8 +397,8 @@ ImportSummary import_totalcapture(const TotalCaptureImportOptions& options) {
           }
           if (vicon_file.empty()) {
             summary.skip(file.relative, "no Vicon file",
-                         "no S" + std::to_string(file.subject) + "/" + file.motion + "/gt_skel_gbl_pos.txt under " +
-                             options.vicon_dir);
+                         "no S" + std::to_string(file.subject) + "/" + file.motion +
+                             "/gt_skel_gbl_pos.txt under " + options.vicon_dir);
             return;
           }
           const auto positions = read_vicon_positions(vicon_file);
@@ -392,7 +416,8 @@ ImportSummary import_totalcapture(const TotalCaptureImportOptions& options) {
         }
         ori = ori.narrow(0, 0, n).index_select(1, order_index);
         acc = acc.narrow(0, 0, n).index_select(1, order_index);
-        const auto pose = core::axis_angle_to_matrix(gt.narrow(0, 0, n).reshape({n, body::kNumJoints, 3}));
+        const auto pose =
+            core::axis_angle_to_matrix(gt.narrow(0, 0, n).reshape({n, body::kNumJoints, 3}));
         if (!at::isfinite(ori).all().item<bool>() || !at::isfinite(acc).all().item<bool>() ||
             !at::isfinite(pose).all().item<bool>()) {
           summary.skip(file.relative, "non-finite values", "NaN or infinity in ori, acc or gt");
@@ -405,13 +430,17 @@ ImportSummary import_totalcapture(const TotalCaptureImportOptions& options) {
           placement_checked = true;
           const auto check = check_sensor_placement(ori, posed.kinematics.global_rot, expected);
           if (check.ok()) {
-            summary.notes.push_back("sensor placement check on " + file.relative + ": every slot matches its bone");
+            summary.notes.push_back("sensor placement check on " + file.relative +
+                                    ": every slot matches its bone");
           } else {
-            core::log_warning("import totalcapture: SENSOR PLACEMENT CHECK FAILED on " + file.relative +
-                              " (sensor order " + order_string(order) +
-                              "): R_bone(t)ᵀ·R_sensor(t) is not constant for the expected bones:\n" + check.describe() +
-                              "\n  the slots may hold the wrong sensors; check --sensor-order");
-            summary.notes.push_back("sensor placement check FAILED on " + file.relative + " (see the warning)");
+            core::log_warning(
+                "import totalcapture: SENSOR PLACEMENT CHECK FAILED on " + file.relative +
+                " (sensor order " + order_string(order) +
+                "): R_bone(t)ᵀ·R_sensor(t) is not constant for the expected bones:\n" +
+                check.describe() +
+                "\n  the slots may hold the wrong sensors; check --sensor-order");
+            summary.notes.push_back("sensor placement check FAILED on " + file.relative +
+                                    " (see the warning)");
           }
         }
         const auto synthetic = synthesize_acceleration(posed.vertices.to(at::kDouble), bias_fps);
@@ -424,21 +453,25 @@ ImportSummary import_totalcapture(const TotalCaptureImportOptions& options) {
           pose_out = pose.index_select(0, keep);
           tran_out = tran.index_select(0, keep);
         }
-        writers.append("all", make_real_record(*model, file.relative, acc.narrow(1, 0, io::kNumSlots),
-                                               ori.narrow(1, 0, io::kNumSlots), pose_out,
-                                               has_vicon ? tran_out : at::Tensor(), out_fps));
+        writers.append("all",
+                       make_real_record(*model, file.relative, acc.narrow(1, 0, io::kNumSlots),
+                                        ori.narrow(1, 0, io::kNumSlots), pose_out,
+                                        has_vicon ? tran_out : at::Tensor(), out_fps));
       });
   progress.finish();
   if (truncated > 0) {
-    summary.notes.push_back(std::to_string(truncated) +
-                            " sequences with length mismatches (IMU, GT pose, Vicon) cut to the shorter length");
+    summary.notes.push_back(
+        std::to_string(truncated) +
+        " sequences with length mismatches (IMU, GT pose, Vicon) cut to the shorter length");
   }
   if (options.compat && has_vicon && vicon.sorted.size() != files.size()) {
-    summary.notes.push_back("compat pairing by list position: " + std::to_string(files.size()) + " pickles but " +
-                            std::to_string(vicon.sorted.size()) + " Vicon folders");
+    summary.notes.push_back("compat pairing by list position: " + std::to_string(files.size()) +
+                            " pickles but " + std::to_string(vicon.sorted.size()) +
+                            " Vicon folders");
   }
   writers.close(summary);
-  summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  summary.seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   return summary;
 }
 

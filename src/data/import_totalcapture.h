@@ -19,7 +19,8 @@ constexpr double kInchToMetre = 0.0254;
 constexpr double kTotalCaptureFps = 60;  // Hz, IMU, SMPL GT and Vicon (formats.md §4)
 
 struct TotalCaptureImportOptions {
-  std::string source_dir;  // folder with the DIP-format s<k>_<motion>.pkl files (searched recursively)
+  std::string
+      source_dir;  // folder with the DIP-format s<k>_<motion>.pkl files (searched recursively)
   std::string vicon_dir;   // folder with S<k>/<motion>/gt_skel_gbl_pos.txt; "" = no translation
   std::string out_prefix;  // writes <prefix>.h5
   std::string body_model;  // SMPL-layout .npz for bias correction and joints; "" = built-in body
@@ -37,8 +38,9 @@ struct TotalCaptureImportOptions {
 // frame one "x y z" field per joint, TAB-separated, trailing TAB allowed, empty lines ignored.
 struct ViconPositions {
   std::vector<std::string> joints;
-  at::Tensor positions;                                                       // [T,J,3] float64, inches, Vicon frame
-  at::Tensor joint(const std::string& name, const std::string& where) const;  // [T,3]; kBadInput if absent
+  at::Tensor positions;  // [T,J,3] float64, inches, Vicon frame
+  at::Tensor joint(const std::string& name,
+                   const std::string& where) const;  // [T,3]; kBadInput if absent
 };
 // `where` names the source in kBadInput errors ("<file>: line 7: expected 21 joints, found 20").
 ViconPositions parse_vicon_positions(const std::string& text, const std::string& where);
@@ -48,8 +50,8 @@ ViconPositions read_vicon_positions(const std::string& path);
 // x and z (180° about y), minus the first frame.
 at::Tensor vicon_translation(const at::Tensor& spine_inches);
 
-// PIP's bias removal (formats.md §4.3): acc_real [N,K,3] + mean_t(acc_synthetic) − mean_t(acc_real),
-// per sensor and axis. acc_synthetic [N,K,3].
+// PIP's bias removal (formats.md §4.3): acc_real [N,K,3] + mean_t(acc_synthetic) −
+// mean_t(acc_real), per sensor and axis. acc_synthetic [N,K,3].
 at::Tensor correct_acc_bias(const at::Tensor& acc_real, const at::Tensor& acc_synthetic);
 
 // Placement check of D10 on one sequence: for each of the 6 slots (after reordering), the
@@ -60,8 +62,8 @@ struct PlacementCheck {
   std::array<double, 6> expected_dispersion{};  // rad
   std::array<int, 6> best_joint{};
   std::array<double, 6> best_dispersion{};  // rad
-  bool ok() const;                          // every slot's expected bone is the best one and below 25°
-  std::string describe() const;             // one line per slot
+  bool ok() const;               // every slot's expected bone is the best one and below 25°
+  std::string describe() const;  // one line per slot
 };
 // ori [N,6,3,3] after reordering, global_rot [N,24,3,3] of the GT pose; expected joints per slot.
 PlacementCheck check_sensor_placement(const at::Tensor& ori, const at::Tensor& global_rot,

@@ -28,9 +28,11 @@ const SensorSet& sensor_set(const std::string& name) {
   throw Error::bad_input("unknown sensor set '" + name + "' (known: " + known + ")");
 }
 
-std::vector<int64_t> sensor_vertices(const body::BodyModel& model, const SensorSet& set, bool with_pelvis) {
+std::vector<int64_t> sensor_vertices(const body::BodyModel& model, const SensorSet& set,
+                                     bool with_pelvis) {
   std::vector<int64_t> ids;
-  for (int i = 0; i < kNumSlots + (with_pelvis ? 1 : 0); ++i) ids.push_back(model.sensor_vertex(set.sites[i]));
+  for (int i = 0; i < kNumSlots + (with_pelvis ? 1 : 0); ++i)
+    ids.push_back(model.sensor_vertex(set.sites[i]));
   return ids;
 }
 

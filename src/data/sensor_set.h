@@ -25,7 +25,8 @@ const std::vector<SensorSet>& sensor_sets();
 const SensorSet& sensor_set(const std::string& name);
 
 // Vertex ids of the 5 slots (or 6 with the pelvis) on `model`.
-std::vector<int64_t> sensor_vertices(const body::BodyModel& model, const SensorSet& set, bool with_pelvis = false);
+std::vector<int64_t> sensor_vertices(const body::BodyModel& model, const SensorSet& set,
+                                     bool with_pelvis = false);
 std::vector<int64_t> sensor_joints(const SensorSet& set, bool with_pelvis = false);
 
 // Slot short names: "lw", "rw", "lp", "rp", "h".

@@ -32,7 +32,8 @@ void SynthBenchmarkOptions::validate() const {
   MP_CHECK_INPUT(!jobs.empty(), "bench: no job counts");
   for (int j : jobs) MP_CHECK_INPUT(j >= 1, "bench: job counts must be >= 1");
   MP_CHECK_INPUT(files >= 1, "bench.files = " + std::to_string(files) + ": must be >= 1");
-  MP_CHECK_INPUT(reference_every >= 1, "bench.reference_every = " + std::to_string(reference_every) + ": must be >= 1");
+  MP_CHECK_INPUT(reference_every >= 1,
+                 "bench.reference_every = " + std::to_string(reference_every) + ": must be >= 1");
 }
 
 BenchmarkCorpusSummary write_benchmark_corpus(const std::string& dir, int files) {
@@ -52,13 +53,15 @@ BenchmarkCorpusSummary write_benchmark_corpus(const std::string& dir, int files)
     // Durations 1.5-6.5 s spread by the golden ratio, so lengths and rates do not correlate.
     const double fraction = std::fmod(0.6180339887 * (i + 1), 1.0);
     const int64_t length = std::min<int64_t>(available, std::llround((1.5 + 5.0 * fraction) * 120));
-    const int64_t start = (static_cast<int64_t>(i) * 997) % std::max<int64_t>(1, available - length);
+    const int64_t start =
+        (static_cast<int64_t>(i) * 997) % std::max<int64_t>(1, available - length);
     const bool at_120 = i % 2 == 0;
     const int64_t step = at_120 ? 1 : 2;
     const auto index = at::arange(start, start + length, step, at::kLong);
     const at::Tensor poses = source.poses.index_select(0, index).contiguous();
     const int64_t n = poses.size(0);
-    const std::string folder = dir + "/" + sub_datasets[i % 4] + "/subject" + std::to_string(i / 20);
+    const std::string folder =
+        dir + "/" + sub_datasets[i % 4] + "/subject" + std::to_string(i / 20);
     fs::create_directories(folder);
     io::NpzWriter npz(folder + "/" + library[c].name + "_" + std::to_string(i) + "_poses.npz");
     npz.add("trans", source.trans.index_select(0, index).contiguous());
@@ -67,11 +70,13 @@ BenchmarkCorpusSummary write_benchmark_corpus(const std::string& dir, int files)
     npz.add_string("gender", gender, i % 3 == 1);
     npz.add("mocap_framerate", at::scalar_tensor(at_120 ? 120.0 : 60.0, at::kDouble));
     npz.add("betas", (at::sin(at::arange(16, at::kDouble) + i) * 0.3).contiguous());
-    npz.add("dmpls", (at::cos(at::arange(n * 8, at::kDouble).reshape({n, 8}) * 0.01) * 0.1).contiguous());
+    npz.add("dmpls",
+            (at::cos(at::arange(n * 8, at::kDouble).reshape({n, 8}) * 0.01) * 0.1).contiguous());
     npz.add("poses", poses);
     // Some sub-datasets ship their markers too: large, and never needed for synthesis.
     if (i % 6 == 5) {
-      npz.add("marker_data", at::sin(at::arange(n * 67 * 3, at::kDouble).reshape({n, 67, 3})).contiguous());
+      npz.add("marker_data",
+              at::sin(at::arange(n * 67 * 3, at::kDouble).reshape({n, 67, 3})).contiguous());
     }
     npz.close();
     ++summary.files;
@@ -88,12 +93,15 @@ struct EndToEnd {
   int64_t frames = 0, bytes = 0;
 };
 
-EndToEnd measure_end_to_end(const std::string& dir, int jobs, const std::string& compression, int repetitions,
-                            const std::string& target) {
+EndToEnd measure_end_to_end(const std::string& dir, int jobs, const std::string& compression,
+                            int repetitions, const std::string& target) {
   EndToEnd result;
-  result.figure = {"synth end to end (npz -> h5), " + std::to_string(jobs) + " job" + (jobs > 1 ? "s" : "") +
-                       ", compression " + compression,
-                   "synth_" + std::to_string(jobs) + "_jobs_" + compression + "_frames_per_s", "frames/s", {}, target};
+  result.figure = {"synth end to end (npz -> h5), " + std::to_string(jobs) + " job" +
+                       (jobs > 1 ? "s" : "") + ", compression " + compression,
+                   "synth_" + std::to_string(jobs) + "_jobs_" + compression + "_frames_per_s",
+                   "frames/s",
+                   {},
+                   target};
   for (int rep = 0; rep <= repetitions; ++rep) {
     SynthOptions synth;
     synth.amass_dir = dir + "/amass";
@@ -102,23 +110,30 @@ EndToEnd measure_end_to_end(const std::string& dir, int jobs, const std::string&
     synth.compression = compression;
     const auto start = std::chrono::steady_clock::now();
     const auto summary = synthesize_dataset(synth);
-    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const double seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     result.frames = summary.frames;
-    if (rep > 0) result.figure.samples.push_back(static_cast<double>(summary.frames) / seconds);  // rep 0 warms up
+    if (rep > 0)
+      result.figure.samples.push_back(static_cast<double>(summary.frames) /
+                                      seconds);  // rep 0 warms up
   }
   result.bytes = static_cast<int64_t>(fs::file_size(dir + "/bench.h5"));
   return result;
 }
 
-double ratio_of_means(const core::BenchmarkFigure& a, const core::BenchmarkFigure& b) { return a.mean() / b.mean(); }
+double ratio_of_means(const core::BenchmarkFigure& a, const core::BenchmarkFigure& b) {
+  return a.mean() / b.mean();
+}
 
 }  // namespace
 
 core::BenchmarkReport benchmark_synth(const SynthBenchmarkOptions& options) {
   options.validate();
-  const std::string dir = options.work_dir.empty()
-                              ? (fs::temp_directory_path() / ("mobileposer-bench-synth-" + std::to_string(::getpid()))).string()
-                              : options.work_dir;
+  const std::string dir =
+      options.work_dir.empty()
+          ? (fs::temp_directory_path() / ("mobileposer-bench-synth-" + std::to_string(::getpid())))
+                .string()
+          : options.work_dir;
   fs::create_directories(dir);
   const auto corpus = write_benchmark_corpus(dir + "/amass", options.files);
 
@@ -134,7 +149,10 @@ core::BenchmarkReport benchmark_synth(const SynthBenchmarkOptions& options) {
     for (const auto& spec : default_motion_library()) clips.push_back(generate_motion(spec, 0));
     at::set_num_threads(1);
     core::BenchmarkFigure figure{"conversion + synthesis in memory (generated library), 1 thread",
-                                 "compute_1_thread_frames_per_s", "frames/s", {}, ""};
+                                 "compute_1_thread_frames_per_s",
+                                 "frames/s",
+                                 {},
+                                 ""};
     for (int rep = 0; rep <= options.repetitions; ++rep) {
       const auto start = std::chrono::steady_clock::now();
       int64_t frames = 0;
@@ -142,7 +160,8 @@ core::BenchmarkReport benchmark_synth(const SynthBenchmarkOptions& options) {
         const auto seq = convert_amass(clip, AmassConversionOptions{});
         frames += synthesize_sequence(*model, sensors, seq, "bench").frames();
       }
-      const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      const double seconds =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       if (rep > 0) figure.samples.push_back(frames / seconds);  // rep 0 is the warm-up
     }
     at::set_num_threads(saved_mode_threads);
@@ -164,7 +183,8 @@ core::BenchmarkReport benchmark_synth(const SynthBenchmarkOptions& options) {
   for (const char* compression : {"none", "fast", "small"}) {
     if (compression == default_compression) continue;
     other_names.push_back(compression);
-    other_compressions.push_back(measure_end_to_end(dir, most_jobs, compression, options.repetitions, ""));
+    other_compressions.push_back(
+        measure_end_to_end(dir, most_jobs, compression, options.repetitions, ""));
   }
   core::set_progress_mode(core::ProgressMode::kAuto);
   for (const auto& run : runs) report.figures.push_back(run.figure);
@@ -178,21 +198,25 @@ core::BenchmarkReport benchmark_synth(const SynthBenchmarkOptions& options) {
   }
   for (size_t i = 1; i < runs.size(); ++i) {
     report.figures.push_back({"scaling: " + std::to_string(options.jobs[i]) + " jobs / " +
-                                  std::to_string(options.jobs[0]) + " job" + (options.jobs[0] > 1 ? "s" : ""),
-                              "scaling_" + std::to_string(options.jobs[i]) + "_over_" + std::to_string(options.jobs[0]) +
-                                  "_jobs",
+                                  std::to_string(options.jobs[0]) + " job" +
+                                  (options.jobs[0] > 1 ? "s" : ""),
+                              "scaling_" + std::to_string(options.jobs[i]) + "_over_" +
+                                  std::to_string(options.jobs[0]) + "_jobs",
                               "x",
                               {ratio_of_means(runs[i].figure, runs[0].figure)},
                               options.jobs[i] == 2 && options.jobs[0] == 1 ? ">= 1.6" : ""});
   }
 
   // The original algorithm (PyTorch, full-mesh skinning) on the same files, one thread.
-  std::string reference_note = "reference not run (needs " + options.python + " with torch and --reference-script)";
+  std::string reference_note =
+      "reference not run (needs " + options.python + " with torch and --reference-script)";
   if (!options.reference_script.empty() && fs::exists(options.reference_script) &&
       std::system((options.python + " -c 'import torch' >/dev/null 2>&1").c_str()) == 0) {
     const std::string out = dir + "/reference.json";
-    const std::string command = options.python + " " + options.reference_script + " " + dir + "/amass --threads 1 --every " +
-                                std::to_string(options.reference_every) + " >" + out + " 2>/dev/null";
+    const std::string command = options.python + " " + options.reference_script + " " + dir +
+                                "/amass --threads 1 --every " +
+                                std::to_string(options.reference_every) + " >" + out +
+                                " 2>/dev/null";
     if (std::system(command.c_str()) == 0) {
       std::ifstream in(out);
       std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
@@ -200,12 +224,15 @@ core::BenchmarkReport benchmark_synth(const SynthBenchmarkOptions& options) {
       const auto frames_key = text.find("\"frames\": ");
       if (key != std::string::npos) {
         const double fps = std::stod(text.substr(key + 16));
-        report.figures.push_back({"original algorithm in PyTorch (reference), 1 thread", "reference_1_thread_frames_per_s",
-                                  "frames/s", {fps}, ""});
+        report.figures.push_back({"original algorithm in PyTorch (reference), 1 thread",
+                                  "reference_1_thread_frames_per_s",
+                                  "frames/s",
+                                  {fps},
+                                  ""});
         for (size_t i = 0; i < runs.size(); ++i) {
           const int jobs = options.jobs[i];
-          report.figures.push_back({"speed-up: ours end to end, " + std::to_string(jobs) + " job" + (jobs > 1 ? "s" : "") +
-                                        " / reference",
+          report.figures.push_back({"speed-up: ours end to end, " + std::to_string(jobs) + " job" +
+                                        (jobs > 1 ? "s" : "") + " / reference",
                                     "speedup_" + std::to_string(jobs) + "_jobs",
                                     "x",
                                     {runs[i].figure.mean() / fps},
@@ -213,7 +240,9 @@ core::BenchmarkReport benchmark_synth(const SynthBenchmarkOptions& options) {
         }
         reference_note = "reference: bench/reference/original_synth.py on every " +
                          std::to_string(options.reference_every) + ". file (" +
-                         (frames_key == std::string::npos ? std::string("?") : std::to_string(std::stoll(text.substr(frames_key + 10)))) +
+                         (frames_key == std::string::npos
+                              ? std::string("?")
+                              : std::to_string(std::stoll(text.substr(frames_key + 10)))) +
                          " output frames), run once";
       }
     }
@@ -221,11 +250,13 @@ core::BenchmarkReport benchmark_synth(const SynthBenchmarkOptions& options) {
   report.machine = core::machine_description();
   report.notes = "input: " + std::to_string(corpus.files) + " AMASS-layout *_poses.npz files (" +
                  std::to_string(static_cast<int>(corpus.duration_s)) +
-                 " s of motion, half at 120 Hz and half at 60 Hz, with dmpls and, in every 6th, marker data), cut "
+                 " s of motion, half at 120 Hz and half at 60 Hz, with dmpls and, in every 6th, "
+                 "marker data), cut "
                  "from the generated motion library; " +
                  std::to_string(frames) + " output frames at 30 fps; built-in body (" +
                  std::to_string(body::BodyModel::builtin()->num_vertices()) +
-                 " vertices; synthesis skins only the 5 sensor vertices, so the SMPL mesh size does not matter); " +
+                 " vertices; synthesis skins only the 5 sensor vertices, so the SMPL mesh size "
+                 "does not matter); " +
                  sizes + "; " + reference_note;
   std::error_code ec;
   if (options.work_dir.empty()) fs::remove_all(dir, ec);

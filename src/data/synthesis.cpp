@@ -49,20 +49,25 @@ io::SequenceRecord synthesize_sequence(const body::BodyModel& model, const Senso
                                        const SmplSequence& sequence, const std::string& name) {
   MP_CHECK_SHAPE(sequence.local_rot, {-1, body::kNumJoints, 3, 3}, name + ": pose");
   const auto vertex_ids = sensor_vertices(model, sensors);
-  const auto posed = body::pose_body(model, sequence.local_rot, sequence.betas, sequence.tran, vertex_ids);
+  const auto posed =
+      body::pose_body(model, sequence.local_rot, sequence.betas, sequence.tran, vertex_ids);
   io::SequenceRecord record;
   record.name = name;
   record.acc = synthesize_acceleration(posed.vertices, sequence.fps);
-  record.ori = posed.kinematics.global_rot.index_select(1, at::tensor(sensor_joints(sensors), at::kLong));
+  record.ori =
+      posed.kinematics.global_rot.index_select(1, at::tensor(sensor_joints(sensors), at::kLong));
   record.pose = sequence.local_rot;
   record.tran = sequence.tran;
   record.contact = foot_contact_labels(posed.kinematics.joints, contact_threshold_m(sequence.fps));
   // Training joints: mean shape, no translation, root rotation included (method.md §4.2).
   const auto mean_rest = body::rest_shape(model, at::Tensor());
-  record.joints = body::forward_kinematics(sequence.local_rot, mean_rest.joints, at::Tensor(), model.parents()).joints;
+  record.joints =
+      body::forward_kinematics(sequence.local_rot, mean_rest.joints, at::Tensor(), model.parents())
+          .joints;
   record.present = at::ones({sequence.local_rot.size(0), kNumSlots}, at::kByte);
-  record.shape = sequence.betas.defined() ? sequence.betas.reshape({-1}).narrow(0, 0, body::kNumBetas)
-                                          : at::zeros({body::kNumBetas});
+  record.shape = sequence.betas.defined()
+                     ? sequence.betas.reshape({-1}).narrow(0, 0, body::kNumBetas)
+                     : at::zeros({body::kNumBetas});
   return record;
 }
 

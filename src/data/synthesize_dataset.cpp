@@ -31,15 +31,17 @@ namespace fs = std::filesystem;
 void SynthOptions::validate() const {
   MP_CHECK_INPUT(!amass_dir.empty(), "synth: --amass is required");
   MP_CHECK_INPUT(!out.empty(), "synth: --out is required");
-  MP_CHECK_INPUT(fps > 0 && fps <= 1000, "synth.fps = " + std::to_string(fps) + ": must be in (0, 1000]");
+  MP_CHECK_INPUT(fps > 0 && fps <= 1000,
+                 "synth.fps = " + std::to_string(fps) + ": must be in (0, 1000]");
   MP_CHECK_INPUT(jobs >= 0, "synth.jobs = " + std::to_string(jobs) + ": must be >= 0");
-  MP_CHECK_INPUT(min_frames >= 1, "synth.min_frames = " + std::to_string(min_frames) + ": must be >= 1");
+  MP_CHECK_INPUT(min_frames >= 1,
+                 "synth.min_frames = " + std::to_string(min_frames) + ": must be >= 1");
   compression_level(compression);
   MP_CHECK_INPUT(!patterns.empty(), "synth.patterns: must not be empty");
   sensor_set(sensors);
   MP_CHECK_INPUT(shard_count >= 1 && shard_index >= 0 && shard_index < shard_count,
-                 "synth: --shard " + std::to_string(shard_index) + "/" + std::to_string(shard_count) +
-                     ": expected I/N with 0 <= I < N");
+                 "synth: --shard " + std::to_string(shard_index) + "/" +
+                     std::to_string(shard_count) + ": expected I/N with 0 <= I < N");
 }
 
 std::vector<std::string> shard_files(const std::vector<std::string>& files, int index, int count) {
@@ -50,8 +52,8 @@ std::vector<std::string> shard_files(const std::vector<std::string>& files, int 
 
 SynthOptions SynthOptions::from_config(const core::Config& config) {
   SynthOptions d;
-  config.check_known_keys("synth", {"fps", "sensors", "jobs", "compat", "min_frames", "exclude", "patterns",
-                                    "compression", "body_model"});
+  config.check_known_keys("synth", {"fps", "sensors", "jobs", "compat", "min_frames", "exclude",
+                                    "patterns", "compression", "body_model"});
   d.fps = config.get_double("synth.fps", d.fps);
   d.sensors = config.get_string("synth.sensors", d.sensors);
   d.jobs = static_cast<int>(config.get_int("synth.jobs", d.jobs));
@@ -72,17 +74,20 @@ int compression_level(const std::string& compression) {
   throw Error::bad_input("synth.compression = " + compression + ": expected none, fast or small");
 }
 
-std::vector<std::string> find_motion_files(const std::string& root, const std::vector<std::string>& patterns) {
+std::vector<std::string> find_motion_files(const std::string& root,
+                                           const std::vector<std::string>& patterns) {
   std::error_code ec;
   if (!fs::is_directory(root, ec)) throw Error::bad_input(root + ": not a folder");
   std::vector<std::string> files;
-  for (auto it = fs::recursive_directory_iterator(root, fs::directory_options::follow_directory_symlink, ec);
+  for (auto it = fs::recursive_directory_iterator(
+           root, fs::directory_options::follow_directory_symlink, ec);
        it != fs::recursive_directory_iterator(); it.increment(ec)) {
     if (ec) break;
     if (!it->is_regular_file(ec)) continue;
     const std::string name = it->path().filename().string();
     for (const auto& pattern : patterns) {
-      if (name.size() >= pattern.size() && name.compare(name.size() - pattern.size(), pattern.size(), pattern) == 0) {
+      if (name.size() >= pattern.size() &&
+          name.compare(name.size() - pattern.size(), pattern.size(), pattern) == 0) {
         files.push_back(fs::relative(it->path(), root, ec).generic_string());
         break;
       }
@@ -104,8 +109,9 @@ struct FileResult {
   int64_t step = 1;
 };
 
-FileResult process_file(const std::string& root, const std::string& relative, const body::BodyModel& model,
-                        const SensorSet& sensors, const SynthOptions& options) {
+FileResult process_file(const std::string& root, const std::string& relative,
+                        const body::BodyModel& model, const SensorSet& sensors,
+                        const SynthOptions& options) {
   FileResult result;
   const std::string path = (fs::path(root) / relative).string();
   AmassMotion motion;
@@ -174,16 +180,19 @@ SynthSummary synthesize_dataset(const SynthOptions& options) {
   }
   if (summary.excluded > 0) {
     core::log_info("synth: left out " + std::to_string(summary.excluded) +
-                   " files of excluded sub-datasets (test sets; use --compat or synth.exclude = [] to include)");
+                   " files of excluded sub-datasets (test sets; use --compat or synth.exclude = [] "
+                   "to include)");
   }
   if (options.shard_count > 1) {
     const auto all = files.size();
     files = shard_files(files, options.shard_index, options.shard_count);
-    core::log_info("synth: part " + std::to_string(options.shard_index) + "/" + std::to_string(options.shard_count) +
-                   ": " + std::to_string(files.size()) + " of " + std::to_string(all) + " files");
-    MP_CHECK_INPUT(!files.empty(), options.amass_dir + ": --shard " + std::to_string(options.shard_index) + "/" +
-                                       std::to_string(options.shard_count) + ": this part has no files (only " +
-                                       std::to_string(all) + " in all)");
+    core::log_info("synth: part " + std::to_string(options.shard_index) + "/" +
+                   std::to_string(options.shard_count) + ": " + std::to_string(files.size()) +
+                   " of " + std::to_string(all) + " files");
+    MP_CHECK_INPUT(!files.empty(),
+                   options.amass_dir + ": --shard " + std::to_string(options.shard_index) + "/" +
+                       std::to_string(options.shard_count) + ": this part has no files (only " +
+                       std::to_string(all) + " in all)");
   }
   if (files.empty()) {
     std::string patterns;
@@ -192,7 +201,9 @@ SynthSummary synthesize_dataset(const SynthOptions& options) {
   }
 
   if (model->is_builtin()) {
-    core::log_info("synth: no --body-model given: using the built-in body (not SMPL; results differ from SMPL-based data)");
+    core::log_info(
+        "synth: no --body-model given: using the built-in body (not SMPL; results differ from "
+        "SMPL-based data)");
   }
   io::DatasetAttributes attributes;
   attributes.fps = options.fps;
@@ -217,12 +228,14 @@ SynthSummary synthesize_dataset(const SynthOptions& options) {
       }
     }
     if (summary.files_resumed > 0) {
-      core::log_info("synth: --resume: " + std::to_string(summary.files_resumed) + " files already done");
+      core::log_info("synth: --resume: " + std::to_string(summary.files_resumed) +
+                     " files already done");
     }
   }
 
   const int jobs = std::max(1, options.jobs > 0 ? options.jobs : core::hardware_threads());
-  // Parallelism across files, not inside ops: one intra-op thread per worker avoids oversubscription.
+  // Parallelism across files, not inside ops: one intra-op thread per worker avoids
+  // oversubscription.
   const int saved_threads = at::get_num_threads();
   if (jobs > 1) at::set_num_threads(1);
 
@@ -296,9 +309,10 @@ SynthSummary synthesize_dataset(const SynthOptions& options) {
           summary.skipped.emplace_back(todo[index], result.reason);
           break;
       }
-      progress.set_note(std::to_string(new_frames) + " frames, " +
-                        std::to_string(static_cast<int64_t>(new_frames / std::max(progress.elapsed_s(), 1e-9))) +
-                        " frames/s");
+      progress.set_note(
+          std::to_string(new_frames) + " frames, " +
+          std::to_string(static_cast<int64_t>(new_frames / std::max(progress.elapsed_s(), 1e-9))) +
+          " frames/s");
       progress.advance();
     }
   } catch (...) {
@@ -318,11 +332,13 @@ SynthSummary synthesize_dataset(const SynthOptions& options) {
   summary.sequences = writer.num_sequences();
   summary.frames = writer.num_frames();
   if (summary.sequences == 0) {
-    throw Error::bad_input(options.amass_dir + ": no usable sequences (" + std::to_string(summary.files_read) +
+    throw Error::bad_input(options.amass_dir + ": no usable sequences (" +
+                           std::to_string(summary.files_read) +
                            " files read, all skipped); nothing written");
   }
   writer.close();
-  summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  summary.seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   return summary;
 }
 

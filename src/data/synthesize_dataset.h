@@ -14,15 +14,15 @@ class Config;
 namespace mp::data {
 
 struct SynthOptions {
-  std::string amass_dir;      // root folder, searched recursively
-  std::string body_model;     // SMPL-layout .npz; empty = the built-in body
-  std::string out;            // output .h5
-  double fps = 30;            // target rate, Hz (method.md §1.1); > 0
+  std::string amass_dir;                // root folder, searched recursively
+  std::string body_model;               // SMPL-layout .npz; empty = the built-in body
+  std::string out;                      // output .h5
+  double fps = 30;                      // target rate, Hz (method.md §1.1); > 0
   std::string sensors = "mobileposer";  // sensor set (data/sensor_set.h)
-  int jobs = 0;               // worker threads; 0 = one per core
-  bool resume = false;        // skip files already in <out> or <out>.tmp
-  bool compat = false;        // original frame-rate filter and sub-dataset list (D12, D17)
-  int min_frames = 13;        // sequences with fewer output frames are skipped (≤ 12, method.md §2.5)
+  int jobs = 0;                         // worker threads; 0 = one per core
+  bool resume = false;                  // skip files already in <out> or <out>.tmp
+  bool compat = false;  // original frame-rate filter and sub-dataset list (D12, D17)
+  int min_frames = 13;  // sequences with fewer output frames are skipped (≤ 12, method.md §2.5)
   // Top-level sub-dataset folders left out; TotalCapture is a test set (D17). Ignored with compat.
   std::vector<std::string> exclude = {"TotalCapture"};
   std::vector<std::string> patterns = {"_poses.npz", "_stageii.npz"};  // file name endings
@@ -65,6 +65,7 @@ std::vector<std::string> shard_files(const std::vector<std::string>& files, int 
 int compression_level(const std::string& compression);
 
 // Matching files under `root`, sorted, as paths relative to root.
-std::vector<std::string> find_motion_files(const std::string& root, const std::vector<std::string>& patterns);
+std::vector<std::string> find_motion_files(const std::string& root,
+                                           const std::vector<std::string>& patterns);
 
 }  // namespace mp::data

@@ -34,7 +34,8 @@ namespace {
 bool natural_less(const std::string& a, const std::string& b) {
   size_t i = 0, j = 0;
   while (i < a.size() && j < b.size()) {
-    if (std::isdigit(static_cast<unsigned char>(a[i])) && std::isdigit(static_cast<unsigned char>(b[j]))) {
+    if (std::isdigit(static_cast<unsigned char>(a[i])) &&
+        std::isdigit(static_cast<unsigned char>(b[j]))) {
       size_t ie = i, je = j;
       while (ie < a.size() && std::isdigit(static_cast<unsigned char>(a[ie]))) ++ie;
       while (je < b.size() && std::isdigit(static_cast<unsigned char>(b[je]))) ++je;
@@ -67,7 +68,8 @@ std::vector<std::string> expand_dataset_paths(const std::vector<std::string>& pa
     }
     std::vector<std::string> files;
     for (const auto& entry : fs::directory_iterator(path, ec)) {
-      if (entry.is_regular_file(ec) && entry.path().extension() == ".h5") files.push_back(entry.path().string());
+      if (entry.is_regular_file(ec) && entry.path().extension() == ".h5")
+        files.push_back(entry.path().string());
     }
     MP_CHECK_INPUT(!files.empty(), path + ": a folder without dataset files (*.h5)");
     std::sort(files.begin(), files.end(), natural_less);
@@ -76,7 +78,8 @@ std::vector<std::string> expand_dataset_paths(const std::vector<std::string>& pa
   return out;
 }
 
-at::Tensor velocity_targets(const at::Tensor& joints, const at::Tensor& tran, double fps, double vel_scale) {
+at::Tensor velocity_targets(const at::Tensor& joints, const at::Tensor& tran, double fps,
+                            double vel_scale) {
   const int64_t n = joints.size(0);
   auto vel = at::zeros_like(joints);
   if (n > 1) {
@@ -92,7 +95,8 @@ at::Tensor imu_input(const at::Tensor& acc, const at::Tensor& ori, const at::Ten
   return at::cat({(acc * m).reshape({n, 15}), (ori.reshape({n, 5, 9}) * m).reshape({n, 45})}, 1);
 }
 
-TrainingData::TrainingData(const std::vector<std::string>& paths, const TrainingDataOptions& options)
+TrainingData::TrainingData(const std::vector<std::string>& paths,
+                           const TrainingDataOptions& options)
     : options_(options), combos_(combos_from_names(options.combos)) {
   options.validate();
   MP_CHECK_INPUT(!paths.empty(), "train: no dataset file given (--data)");
@@ -103,14 +107,17 @@ TrainingData::TrainingData(const std::vector<std::string>& paths, const Training
       fps_ = reader.attributes().fps;
       first = false;
     } else if (reader.attributes().fps != fps_) {
-      throw Error::bad_input(path + ": fps " + std::to_string(reader.attributes().fps) + " differs from " +
-                             std::to_string(fps_) + " of the first dataset");
+      throw Error::bad_input(path + ": fps " + std::to_string(reader.attributes().fps) +
+                             " differs from " + std::to_string(fps_) + " of the first dataset");
     }
     if (options.with_velocity && !reader.attributes().has_translation) {
-      throw Error::bad_input(path + ": has no translation, so it has no velocity targets (train Joints/Poser "
-                                    "only, as fine-tuning does)");
+      throw Error::bad_input(
+          path +
+          ": has no translation, so it has no velocity targets (train Joints/Poser "
+          "only, as fine-tuning does)");
     }
-    const auto reduced = at::tensor(std::vector<int64_t>(body::kReducedJoints.begin(), body::kReducedJoints.end()));
+    const auto reduced =
+        at::tensor(std::vector<int64_t>(body::kReducedJoints.begin(), body::kReducedJoints.end()));
     for (int64_t s = 0; s < reader.num_sequences(); ++s) {
       const auto r = reader.read_sequence(s);
       io::require_finite(r, path, s, {"acc", "ori", "pose", "tran", "joints"});
@@ -137,7 +144,8 @@ TrainingData::TrainingData(const std::vector<std::string>& paths, const Training
     const int64_t n = sequences_[s].acc.size(0);
     for (size_t c = 0; c < combos_.size(); ++c) {
       for (int64_t begin = 0; begin < n; begin += options.window) {
-        items.push_back({static_cast<int32_t>(s), static_cast<int32_t>(c), begin, std::min(options.window, n - begin)});
+        items.push_back({static_cast<int32_t>(s), static_cast<int32_t>(c), begin,
+                         std::min(options.window, n - begin)});
       }
     }
   }
@@ -148,21 +156,22 @@ TrainingData::TrainingData(const std::vector<std::string>& paths, const Training
     std::vector<int32_t> order(num_sequences);
     std::iota(order.begin(), order.end(), 0);
     std::shuffle(order.begin(), order.end(), rng);
-    const int64_t val_count =
-        std::clamp<int64_t>(std::llround(options.val_fraction * num_sequences), 1, num_sequences - 1);
+    const int64_t val_count = std::clamp<int64_t>(
+        std::llround(options.val_fraction * num_sequences), 1, num_sequences - 1);
     std::vector<bool> is_val(num_sequences, false);
     for (int64_t i = 0; i < val_count; ++i) is_val[order[i]] = true;
     for (int32_t s = 0; s < num_sequences; ++s) {
       if (is_val[s]) val_sequences_.push_back(s);
     }
-    for (const auto& item : items) (is_val[item.sequence] ? val_items_ : train_items_).push_back(item);
+    for (const auto& item : items)
+      (is_val[item.sequence] ? val_items_ : train_items_).push_back(item);
   } else {
     if (options.by_sequence && options.val_fraction > 0) {
       core::log_warning("train: only one sequence: validation uses a window-level split");
     }
     std::shuffle(items.begin(), items.end(), rng);
-    const auto train_count =
-        static_cast<size_t>(std::floor((1.0 - options.val_fraction) * static_cast<double>(items.size())));
+    const auto train_count = static_cast<size_t>(
+        std::floor((1.0 - options.val_fraction) * static_cast<double>(items.size())));
     train_items_.assign(items.begin(), items.begin() + static_cast<std::ptrdiff_t>(train_count));
     val_items_.assign(items.begin() + static_cast<std::ptrdiff_t>(train_count), items.end());
   }
@@ -193,7 +202,8 @@ Batch TrainingData::make_batch(const std::vector<WindowItem>& items) const {
     const auto& seq = sequences_[item.sequence];
     const auto& combo = combos_[item.combo];
     const auto slots = combo.mask();
-    const auto combo_mask = at::tensor(std::vector<uint8_t>(slots.begin(), slots.end()), at::kByte).to(at::kBool);
+    const auto combo_mask =
+        at::tensor(std::vector<uint8_t>(slots.begin(), slots.end()), at::kByte).to(at::kBool);
     const auto range = [&](const at::Tensor& x) { return x.narrow(0, item.begin, item.length); };
     const auto mask = range(seq.present) & combo_mask.unsqueeze(0);
     batch.imu[i].narrow(0, 0, item.length).copy_(imu_input(range(seq.acc), range(seq.ori), mask));
@@ -218,13 +228,14 @@ std::vector<std::vector<WindowItem>> batch_groups(std::vector<WindowItem> items,
   for (size_t i = 0; i < items.size(); i += static_cast<size_t>(batch_size)) {
     const size_t end = std::min(items.size(), i + static_cast<size_t>(batch_size));
     if (drop_last && end - i < static_cast<size_t>(batch_size)) break;
-    groups.emplace_back(items.begin() + static_cast<std::ptrdiff_t>(i), items.begin() + static_cast<std::ptrdiff_t>(end));
+    groups.emplace_back(items.begin() + static_cast<std::ptrdiff_t>(i),
+                        items.begin() + static_cast<std::ptrdiff_t>(end));
   }
   return groups;
 }
 
-BatchLoader::BatchLoader(const TrainingData& data, std::vector<WindowItem> items, int64_t batch_size, bool shuffle,
-                         bool drop_last, uint64_t seed)
+BatchLoader::BatchLoader(const TrainingData& data, std::vector<WindowItem> items,
+                         int64_t batch_size, bool shuffle, bool drop_last, uint64_t seed)
     : BatchLoader(data, batch_groups(std::move(items), batch_size, shuffle, drop_last, seed)) {}
 
 BatchLoader::BatchLoader(const TrainingData& data, std::vector<std::vector<WindowItem>> groups)

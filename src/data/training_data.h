@@ -21,10 +21,11 @@
 namespace mp::data {
 
 struct TrainingDataOptions {
-  int64_t window = 125;      // frames per item (method.md §4.4); > 0
-  double acc_scale = 30;     // network input = acc / acc_scale (method.md §1.6); > 0
-  double vel_scale = 2;      // velocity target = displacement × fps / vel_scale (×15 at 30 fps)
-  std::vector<std::string> combos = {"default"};  // "default" (12), "plausible" (24), "up_to_3" (25) or names
+  int64_t window = 125;   // frames per item (method.md §4.4); > 0
+  double acc_scale = 30;  // network input = acc / acc_scale (method.md §1.6); > 0
+  double vel_scale = 2;   // velocity target = displacement × fps / vel_scale (×15 at 30 fps)
+  std::vector<std::string> combos = {
+      "default"};             // "default" (12), "plausible" (24), "up_to_3" (25) or names
   double val_fraction = 0.1;  // in [0, 0.5]
   uint64_t split_seed = 42;
   bool by_sequence = true;    // split by sequence (D15); false = the original's window-level split
@@ -98,7 +99,8 @@ class TrainingData {
 
 // Per-sequence targets (exposed for tests): velocity ×(fps/vel_scale) per method.md §4.5 from
 // root-at-origin joints [N,24,3] and translation [N,3] -> [N,24,3]; vel[0] = 0.
-at::Tensor velocity_targets(const at::Tensor& joints, const at::Tensor& tran, double fps, double vel_scale);
+at::Tensor velocity_targets(const at::Tensor& joints, const at::Tensor& tran, double fps,
+                            double vel_scale);
 // Network input [N,60] from acc [N,5,3] (already scaled), ori [N,5,3,3] or [N,5,9] and a slot
 // mask [N,5] bool (slots outside it become zeros, the whole 3×3 included).
 at::Tensor imu_input(const at::Tensor& acc, const at::Tensor& ori, const at::Tensor& slot_mask);
@@ -112,8 +114,8 @@ std::vector<std::vector<WindowItem>> batch_groups(std::vector<WindowItem> items,
 // never waits on data (queue depth 2).
 class BatchLoader {
  public:
-  BatchLoader(const TrainingData& data, std::vector<WindowItem> items, int64_t batch_size, bool shuffle,
-              bool drop_last, uint64_t seed);
+  BatchLoader(const TrainingData& data, std::vector<WindowItem> items, int64_t batch_size,
+              bool shuffle, bool drop_last, uint64_t seed);
   // The given batches in order (each non-empty), e.g. one rank's share of batch_groups().
   BatchLoader(const TrainingData& data, std::vector<std::vector<WindowItem>> groups);
   ~BatchLoader();

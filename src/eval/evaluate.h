@@ -25,7 +25,8 @@ namespace mp::eval {
 struct ItemResult;
 
 struct EvalOptions {
-  // Device combos: names ("lw_rp"), "default" (the method's 12, in its order), "plausible" (IMUPoser's 24) or "up_to_3" (25).
+  // Device combos: names ("lw_rp"), "default" (the method's 12, in its order), "plausible"
+  // (IMUPoser's 24) or "up_to_3" (25).
   std::vector<std::string> combos = {"default"};
   // Streaming pipeline instead of the offline forward (method.md §10.6; D3 alignment by
   // run_stream).

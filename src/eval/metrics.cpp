@@ -173,16 +173,14 @@ void add_extras(std::vector<Definition>& d, bool compat) {
          0.01});
   }
   // Plausibility of the ground truth, as the reference for the predicted values in the table.
-  d.push_back({{"gt_foot_skating_cm_s", "GT foot skating (cm/s)", false, false},
-               Quantity::kGtSkating,
-               1});
+  d.push_back(
+      {{"gt_foot_skating_cm_s", "GT foot skating (cm/s)", false, false}, Quantity::kGtSkating, 1});
   d.push_back({{"gt_ground_penetration_cm", "GT ground penetration (cm)", false, false},
                Quantity::kGtPenetration,
                1});
-  d.push_back(
-      {{"gt_ground_penetration_frames_pct", "GT penetrating frames (%)", false, false},
-       Quantity::kGtPenetrationFrames,
-       1});
+  d.push_back({{"gt_ground_penetration_frames_pct", "GT penetrating frames (%)", false, false},
+               Quantity::kGtPenetrationFrames,
+               1});
   d.push_back({{"gt_jitter_pose_100m_s3", "GT jitter, pose (100 m/s³)", false, false},
                Quantity::kJktPose,
                0.01});
@@ -399,12 +397,12 @@ void MetricOptions::validate() const {
                    "metrics: joint_mask: joint " + std::to_string(j) + ": expected 0..23");
   }
   MP_CHECK_INPUT(!std::isinf(floor_y), "metrics: floor_y = " + number(floor_y) +
-                                            ": must be finite (or NaN for the lowest foot)");
+                                           ": must be finite (or NaN for the lowest foot)");
   MP_CHECK_INPUT(std::isfinite(contact_height_m) && contact_height_m > 0,
                  "metrics: contact_height_m = " + number(contact_height_m) + ": must be > 0");
-  MP_CHECK_INPUT(std::isfinite(penetration_tolerance_m) && penetration_tolerance_m >= 0,
-                 "metrics: penetration_tolerance_m = " + number(penetration_tolerance_m) +
-                     ": must be >= 0");
+  MP_CHECK_INPUT(
+      std::isfinite(penetration_tolerance_m) && penetration_tolerance_m >= 0,
+      "metrics: penetration_tolerance_m = " + number(penetration_tolerance_m) + ": must be >= 0");
   MP_CHECK_INPUT(chunk_frames >= 1,
                  "metrics: chunk_frames = " + std::to_string(chunk_frames) + ": must be >= 1");
   for (const double w : distances_m) {
@@ -475,13 +473,14 @@ ItemErrors evaluate_item(const body::BodyModel& model, const at::Tensor& pose_p,
 
   // Plausibility on what the pipeline outputs: the raw pose (root orientation included) with the
   // translation, not the evaluator's root-reset pose.
-  const auto feet = at::tensor(std::vector<int64_t>(body::kFootJoints.begin(), body::kFootJoints.end()));
-  const auto feet_p =
-      body::forward_kinematics(raw_p, rest_joints, tp, model.parents()).joints.index_select(1, feet);
-  const auto feet_t =
-      body::forward_kinematics(raw_t, rest_joints, tt, model.parents()).joints.index_select(1, feet);
-  e.plausibility = foot_plausibility(feet_p, options.floor_y, options.fps,
-                                     options.contact_height_m, options.penetration_tolerance_m);
+  const auto feet =
+      at::tensor(std::vector<int64_t>(body::kFootJoints.begin(), body::kFootJoints.end()));
+  const auto feet_p = body::forward_kinematics(raw_p, rest_joints, tp, model.parents())
+                          .joints.index_select(1, feet);
+  const auto feet_t = body::forward_kinematics(raw_t, rest_joints, tt, model.parents())
+                          .joints.index_select(1, feet);
+  e.plausibility = foot_plausibility(feet_p, options.floor_y, options.fps, options.contact_height_m,
+                                     options.penetration_tolerance_m);
   e.gt_plausibility = foot_plausibility(feet_t, kNaN, options.fps, options.contact_height_m,
                                         options.penetration_tolerance_m);
 

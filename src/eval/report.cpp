@@ -306,7 +306,6 @@ std::string line_chart(const EvalReport& r, const std::string& title, const std:
   return o.str();
 }
 
-
 }  // namespace
 
 std::string report_markdown(const EvalReport& r) {

@@ -83,16 +83,18 @@ std::string write_model(const models::MobilePoserNet& net, ExportMode mode, bool
   o.half = half;
   o.floor_y = -0.9;
   const auto model = build_onnx_model(net, o);
-  std::ofstream(path, std::ios::binary).write(model.bytes.data(),
-                                              static_cast<std::streamsize>(model.bytes.size()));
+  std::ofstream(path, std::ios::binary)
+      .write(model.bytes.data(), static_cast<std::streamsize>(model.bytes.size()));
   return path.string();
 }
 
 }  // namespace
 
 void ExportBenchmarkOptions::validate() const {
-  MP_CHECK_INPUT(repetitions >= 1, "bench export: repetitions = " + std::to_string(repetitions) + ": must be >= 1");
-  MP_CHECK_INPUT(window_frames >= 1, "bench export: window_frames = " + std::to_string(window_frames) + ": must be >= 1");
+  MP_CHECK_INPUT(repetitions >= 1,
+                 "bench export: repetitions = " + std::to_string(repetitions) + ": must be >= 1");
+  MP_CHECK_INPUT(window_frames >= 1, "bench export: window_frames = " +
+                                         std::to_string(window_frames) + ": must be >= 1");
   MP_CHECK_INPUT(calls >= 5, "bench export: calls = " + std::to_string(calls) + ": must be >= 5");
 }
 
@@ -120,23 +122,28 @@ core::BenchmarkReport benchmark_export(const ExportBenchmarkOptions& options) {
 
   // Ours: predict_offline on the window, the window-mode streaming step, the low-latency step.
   infer::predict_offline(model.net, window, floor_y, {});
-  add_figures(report, "ours: offline on one " + w + "-frame window", "ours_window",
-              time_calls(R * N, [&](int) { infer::predict_offline(model.net, window, floor_y, {}); }), N);
+  add_figures(
+      report, "ours: offline on one " + w + "-frame window", "ours_window",
+      time_calls(R * N, [&](int) { infer::predict_offline(model.net, window, floor_y, {}); }), N);
   infer::StreamingOptions window_options;
   const infer::StreamingPipeline window_pipeline(model, floor_y, window_options);
   infer::StreamState window_state(window_pipeline);
   for (int t = 0; t < 50; ++t) infer::step(window_pipeline, window_state, imu[t % imu.size(0)]);
-  add_figures(report, "ours: window-mode streaming step (46-frame window, cached terms)",
-              "ours_window_step",
-              time_calls(R * N, [&](int i) { infer::step(window_pipeline, window_state, imu[i % imu.size(0)]); }),
-              N);
+  add_figures(
+      report, "ours: window-mode streaming step (46-frame window, cached terms)",
+      "ours_window_step",
+      time_calls(R * N,
+                 [&](int i) { infer::step(window_pipeline, window_state, imu[i % imu.size(0)]); }),
+      N);
   infer::StreamingOptions low_options;
   low_options.low_latency = true;
   const infer::StreamingPipeline low_pipeline(model, floor_y, low_options);
   infer::StreamState low_state(low_pipeline);
   for (int t = 0; t < 10; ++t) infer::step(low_pipeline, low_state, imu[t]);
-  add_figures(report, "ours: low-latency step", "ours_step",
-              time_calls(R * N, [&](int i) { infer::step(low_pipeline, low_state, imu[i % imu.size(0)]); }), N);
+  add_figures(
+      report, "ours: low-latency step", "ours_step",
+      time_calls(R * N, [&](int i) { infer::step(low_pipeline, low_state, imu[i % imu.size(0)]); }),
+      N);
 
   // ONNX Runtime: one session per model, timed inside the script (session.run only).
   std::vector<bool> precisions = {false};
@@ -144,8 +151,10 @@ core::BenchmarkReport benchmark_export(const ExportBenchmarkOptions& options) {
   for (bool half : precisions) {
     const std::string tag = half ? " (fp16 weights)" : "";
     const std::string key = half ? "_fp16" : "";
-    const auto offline_path = write_model(model.net, ExportMode::kOffline, half, folder / ("offline" + key + ".onnx"));
-    const auto step_path = write_model(model.net, ExportMode::kStep, half, folder / ("step" + key + ".onnx"));
+    const auto offline_path =
+        write_model(model.net, ExportMode::kOffline, half, folder / ("offline" + key + ".onnx"));
+    const auto step_path =
+        write_model(model.net, ExportMode::kStep, half, folder / ("step" + key + ".onnx"));
     OnnxRuntimeRequest offline_request;
     offline_request.model = offline_path;
     offline_request.inputs = {{"imu", window.unsqueeze(0)}};
@@ -170,12 +179,16 @@ core::BenchmarkReport benchmark_export(const ExportBenchmarkOptions& options) {
   std::error_code ignored;
   fs::remove_all(folder, ignored);
   core::configure_threads(restore_threads);
-  report.notes = "One thread on both sides (LibTorch pool 1, ONNX Runtime intraOpNumThreads 1); random "
-                 "weights; " + std::to_string(N) + " timed calls per repetition. ONNX Runtime 1.31.1 "
-                 "(onnxruntime-node, CPU), timed around session.run inside node, excluding load and "
-                 "process start. CPU time: our calling thread, the node process; unlike wall time it "
-                 "leaves out time other processes held the cores. The offline model on a window is what an app without our "
-                 "per-frame caching runs for window-mode streaming (one window per frame).";
+  report.notes =
+      "One thread on both sides (LibTorch pool 1, ONNX Runtime intraOpNumThreads 1); random "
+      "weights; " +
+      std::to_string(N) +
+      " timed calls per repetition. ONNX Runtime 1.31.1 "
+      "(onnxruntime-node, CPU), timed around session.run inside node, excluding load and "
+      "process start. CPU time: our calling thread, the node process; unlike wall time it "
+      "leaves out time other processes held the cores. The offline model on a window is what an "
+      "app without our "
+      "per-frame caching runs for window-mode streaming (one window per frame).";
   return report;
 }
 

@@ -79,7 +79,9 @@ at::Tensor check_input(int64_t frames) {
   }
   auto ori = core::axis_angle_to_matrix(axis_angle).reshape({frames, 5, 9});
   for (int64_t slot : {1, 2, 4}) ori.select(1, slot).zero_();
-  return at::cat({acc.reshape({frames, 15}), ori.reshape({frames, 45})}, 1).to(at::kFloat).contiguous();
+  return at::cat({acc.reshape({frames, 15}), ori.reshape({frames, 45})}, 1)
+      .to(at::kFloat)
+      .contiguous();
 }
 
 NamedTensors libtorch_reference(const models::MobilePoserNet& net, const at::Tensor& imu,
@@ -92,8 +94,8 @@ NamedTensors libtorch_reference(const models::MobilePoserNet& net, const at::Ten
   if (mode == ExportMode::kOffline) {
     auto out = net.ptr()->forward(x.unsqueeze(0));
     const auto joints = out.joints[0].reshape({T, 24, 3});
-    const auto tran = infer::fuse_translation(joints, out.contact[0], out.velocity[0], floor_y,
-                                              translation);
+    const auto tran =
+        infer::fuse_translation(joints, out.contact[0], out.velocity[0], floor_y, translation);
     return {{"pose_local", out.pose[0]},
             {"joints", joints},
             {"contact_prob", torch::sigmoid(out.contact[0])},
@@ -108,7 +110,8 @@ NamedTensors libtorch_reference(const models::MobilePoserNet& net, const at::Ten
     const auto j = block_step(*modules.joints->joints, frame, state[0]);
     const auto unit = torch::cat({j, frame}, -1);
     const auto r6d = block_step(*modules.pose->pose, unit, state[1]);
-    const auto c = block_step(*modules.foot_contact->footcontact, unit, state[2]).reshape({2}).contiguous();
+    const auto c =
+        block_step(*modules.foot_contact->footcontact, unit, state[2]).reshape({2}).contiguous();
     const auto v = block_step(*modules.velocity->vel, unit, state[3]).reshape({72}).contiguous();
     const auto jf = j.reshape({72}).contiguous();
     const auto root = infer::online_translation_step(translation, floor_y, translation_state,

@@ -17,12 +17,12 @@
 namespace mp::exporting {
 
 struct ExportOptions {
-  std::string weights;      // our model.pth or the original's weights.pth (or .npz); required
-  std::string out;          // .onnx file to write; required
+  std::string weights;           // our model.pth or the original's weights.pth (or .npz); required
+  std::string out;               // .onnx file to write; required
   std::string mode = "offline";  // offline (whole sequence) | step (low-latency streaming step)
-  bool half = false;        // float16 weights, float32 inputs and outputs
-  int opset = 0;            // 0 = default_opset(); else [kMinOpset, ONNX library's highest]
-  std::string body_model;   // SMPL-layout .npz for the floor height (§7); "" = built-in, as infer
+  bool half = false;             // float16 weights, float32 inputs and outputs
+  int opset = 0;                 // 0 = default_opset(); else [kMinOpset, ONNX library's highest]
+  std::string body_model;  // SMPL-layout .npz for the floor height (§7); "" = built-in, as infer
   // web/tools/run_onnx.mjs for the check in ONNX Runtime; "" or unusable = check skipped (said so
   // in the summary).
   std::string onnx_runtime_script;
@@ -68,7 +68,8 @@ NamedTensors libtorch_reference(const models::MobilePoserNet& net, const at::Ten
 // ONNX Runtime on `model_path` for imu [T,60]: offline as [1,T,60]; step looped over the frames
 // from initial_step_state(net). Frame outputs only (no state).
 NamedTensors run_exported(const OnnxRuntime& runtime, const std::string& model_path,
-                          const models::MobilePoserNet& net, ExportMode mode, const at::Tensor& imu);
+                          const models::MobilePoserNet& net, ExportMode mode,
+                          const at::Tensor& imu);
 
 // Tested bounds (README): fp32 1e-4 on every output; fp16 1e-2 on rotations and contact
 // probabilities, 1 cm on joints and translation.

@@ -46,8 +46,8 @@ std::string slice(GraphBuilder& g, const std::string& x, int64_t axis, int64_t s
 }
 
 struct BlockOutput {
-  std::string y;                       // [T,1,n_out]
-  std::string forward_h, forward_c;    // step mode: [2,1,H] forward-direction state of both layers
+  std::string y;                     // [T,1,n_out]
+  std::string forward_h, forward_c;  // step mode: [2,1,H] forward-direction state of both layers
 };
 
 // Linear1 → ReLU → 2-layer LSTM → Linear2 (method.md §5.1) on x [T,1,n_in]. With `state_h`
@@ -88,9 +88,10 @@ BlockOutput rnn_block(GraphBuilder& g, const models::Rnn& rnn, const std::string
       };
       inputs.insert(inputs.end(), {"", initial(state_h), initial(state_c)});
     }
-    const auto out = g.nodes("LSTM", inputs, 3,
-                             {attr_int("hidden_size", H),
-                              attr_string("direction", directions == 2 ? "bidirectional" : "forward")});
+    const auto out =
+        g.nodes("LSTM", inputs, 3,
+                {attr_int("hidden_size", H),
+                 attr_string("direction", directions == 2 ? "bidirectional" : "forward")});
     // Y [T,dirs,1,H] -> [T,1,dirs·H]: forward then reverse features, as LibTorch concatenates.
     input = g.node("Reshape", {g.node("Transpose", {out[0]}, {attr_ints("perm", {0, 2, 1, 3})}),
                                g.ints({0, 0, -1})});
@@ -119,8 +120,8 @@ std::string post_process(GraphBuilder& g, const std::string& r6d) {
   };
   const auto a = slice(g, r6d, 2, 0, 3), b = slice(g, r6d, 2, 3, 6);
   const auto c0 = g.node("Div", {a, norm(a)});
-  const auto dot = g.node("ReduceSum", {g.node("Mul", {c0, b}), g.ints({-1})},
-                          {attr_int("keepdims", 1)});
+  const auto dot =
+      g.node("ReduceSum", {g.node("Mul", {c0, b}), g.ints({-1})}, {attr_int("keepdims", 1)});
   const auto p = g.node("Sub", {b, g.node("Mul", {dot, c0})});
   const auto c1 = g.node("Div", {p, norm(p)});
   auto permute = [&](const std::string& v, std::vector<int64_t> order) {
@@ -135,9 +136,10 @@ std::string post_process(GraphBuilder& g, const std::string& r6d) {
   m = g.node("Where", {g.node("IsNaN", {m}), g.constant("zero_f32", at::zeros({1})), m});
 
   const auto frames = g.node("Gather", {g.node("Shape", {m}), g.ints({0})}, {attr_int("axis", 0)});
-  const auto eye = g.node("Expand", {g.constant("eye3", at::eye(3).reshape({1, 1, 3, 3})),
-                                     g.node("Concat", {frames, g.ints({1, 3, 3})},
-                                            {attr_int("axis", 0)})});  // [T,1,3,3]
+  const auto eye =
+      g.node("Expand",
+             {g.constant("eye3", at::eye(3).reshape({1, 1, 3, 3})),
+              g.node("Concat", {frames, g.ints({1, 3, 3})}, {attr_int("axis", 0)})});  // [T,1,3,3]
   // Index 16 of [reduced 16, identity] / 24 of [24 joints, identity] is the identity slot.
   std::vector<int64_t> global_index(body::kNumJoints, 16), parent_index(body::kNumJoints),
       final_index(body::kNumJoints);
@@ -159,8 +161,8 @@ std::string post_process(GraphBuilder& g, const std::string& r6d) {
   };
   const auto global = with_eye(m, global_index);
   const auto parent = with_eye(global, parent_index);
-  const auto local = g.node(
-      "MatMul", {g.node("Transpose", {parent}, {attr_ints("perm", {0, 1, 3, 2})}), global});
+  const auto local =
+      g.node("MatMul", {g.node("Transpose", {parent}, {attr_ints("perm", {0, 1, 3, 2})}), global});
   return with_eye(local, final_index);
 }
 
@@ -181,8 +183,8 @@ ContactTerms contact_terms(GraphBuilder& g, const std::string& joints, const std
   const auto low = g.scalar_double(o.contact_low);
   const auto clamped = g.node("Min", {g.node("Max", {p, low}), g.scalar_double(o.contact_high)});
   ContactTerms t;
-  t.weight = g.node("Div", {g.node("Sub", {clamped, low}),
-                            g.scalar_double(o.contact_high - o.contact_low)});
+  t.weight = g.node(
+      "Div", {g.node("Sub", {clamped, low}), g.scalar_double(o.contact_high - o.contact_low)});
   t.right = g.node("Greater", {right, left});  // argmax picks the first maximum: left on ties
   const int64_t lf = body::kFootJoints[0] * 3, rf = body::kFootJoints[1] * 3;
   t.left_foot = slice(g, j, 1, lf, lf + 3);
@@ -213,9 +215,9 @@ std::string lowest_foot(GraphBuilder& g, const ContactTerms& t) {
 
 // Offline fusion (§7, infer::fuse_translation). The floor rule is sequential in the root height
 // only, so x and z are cumulative sums and y runs through a Scan.
-std::string offline_translation(GraphBuilder& g, const std::string& joints, const std::string& logits,
-                                const std::string& velocity, double floor_y,
-                                const infer::TranslationOptions& o) {
+std::string offline_translation(GraphBuilder& g, const std::string& joints,
+                                const std::string& logits, const std::string& velocity,
+                                double floor_y, const infer::TranslationOptions& o) {
   const auto t = contact_terms(g, joints, logits, velocity, o);
   // The same foot at t−1 and t; frame 0 has no previous frame and uses itself (difference 0).
   auto previous = [&](const std::string& v) {
@@ -260,7 +262,8 @@ std::string step_translation(GraphBuilder& g, const std::string& joints, const s
                              const infer::TranslationOptions& o) {
   const auto t = contact_terms(g, joints, logits, velocity, o);
   const auto last = g.node("Cast", {"tran_last_feet"}, {attr_int("to", kDouble)});
-  const auto last_foot = g.node("Where", {t.right, slice(g, last, 1, 3, 6), slice(g, last, 1, 0, 3)});
+  const auto last_foot =
+      g.node("Where", {t.right, slice(g, last, 1, 3, 6), slice(g, last, 1, 0, 3)});
   const auto g_vec = gravity(g, o);
   // The first frame after a reset has no previous feet: v_c = g (D4, default).
   const auto has_last =
@@ -274,8 +277,8 @@ std::string step_translation(GraphBuilder& g, const std::string& joints, const s
   const auto vy_raw = slice(g, v, 1, 1, 2);
   const auto through = g.node("LessOrEqual", {g.node("Add", {foot_y, vy_raw}), floor});
   const auto vy = g.node("Where", {through, g.node("Sub", {floor, foot_y}), vy_raw});
-  const auto step = g.node("Concat", {slice(g, v, 1, 0, 1), vy, slice(g, v, 1, 2, 3)},
-                           {attr_int("axis", 1)});
+  const auto step =
+      g.node("Concat", {slice(g, v, 1, 0, 1), vy, slice(g, v, 1, 2, 3)}, {attr_int("axis", 1)});
   const auto root_next =
       g.node("Cast", {g.node("Add", {root, step})}, {attr_int("to", kFloat)}, "tran_root_next");
   g.node("Cast", {g.node("Concat", {t.left_foot, t.right_foot}, {attr_int("axis", 1)})},
@@ -394,7 +397,8 @@ void OnnxModelOptions::validate() const {
   translation.validate();
 }
 
-std::vector<std::pair<std::string, at::Tensor>> initial_step_state(const models::MobilePoserNet& net) {
+std::vector<std::pair<std::string, at::Tensor>> initial_step_state(
+    const models::MobilePoserNet& net) {
   std::vector<std::pair<std::string, at::Tensor>> out;
   for (const auto& s : step_state_specs(net)) out.emplace_back(s.name, at::zeros(s.shape));
   return out;
@@ -432,9 +436,9 @@ OnnxModel build_onnx_model(const models::MobilePoserNet& net, const OnnxModelOpt
   const auto joints_imu = g.node("Concat", {joints.y, x}, {attr_int("axis", 2)});
   const auto pose = rnn_block(g, net->pose->pose, joints_imu, "pose.pose", state("pose", "h"),
                               state("pose", "c"));
-  const auto contact = rnn_block(g, net->foot_contact->footcontact, joints_imu,
-                                 "foot_contact.footcontact", state("contact", "h"),
-                                 state("contact", "c"));
+  const auto contact =
+      rnn_block(g, net->foot_contact->footcontact, joints_imu, "foot_contact.footcontact",
+                state("contact", "h"), state("contact", "c"));
   const auto velocity = rnn_block(g, net->velocity->vel, joints_imu, "velocity.vel",
                                   state("velocity", "h"), state("velocity", "c"));
 
@@ -463,7 +467,8 @@ OnnxModel build_onnx_model(const models::MobilePoserNet& net, const OnnxModelOpt
       g.node("Identity", {block->forward_h}, {}, name + "_h_next");
       g.node("Identity", {block->forward_c}, {}, name + "_c_next");
     }
-    for (const auto& s : step_state_specs(net)) g.output(s.name + "_next", kFloat, dims_of(s.shape));
+    for (const auto& s : step_state_specs(net))
+      g.output(s.name + "_next", kFloat, dims_of(s.shape));
   }
 
   check(model);

@@ -14,7 +14,8 @@
 namespace mp::exporting {
 
 enum class ExportMode {
-  kOffline,  // imu [1,T,60] -> pose_local [T,24,3,3], joints [T,24,3], contact_prob [T,2], tran [T,3]
+  kOffline,  // imu [1,T,60] -> pose_local [T,24,3,3], joints [T,24,3], contact_prob [T,2], tran
+             // [T,3]
   kStep,     // imu [1,60] + carried state -> the frame's outputs ([1,...]) + state "<name>_next"
 };
 
@@ -60,6 +61,7 @@ OnnxModel build_onnx_model(const models::MobilePoserNet& net, const OnnxModelOpt
 // a stream: all zeros, tran_has_last_feet = 0): joints_h, joints_c, pose_h, pose_c, contact_h,
 // contact_c ([2,1,H]: the forward direction of both layers), velocity_h, velocity_c ([2,1,H]),
 // tran_root [1,3], tran_last_feet [1,6], tran_has_last_feet [1,1].
-std::vector<std::pair<std::string, at::Tensor>> initial_step_state(const models::MobilePoserNet& net);
+std::vector<std::pair<std::string, at::Tensor>> initial_step_state(
+    const models::MobilePoserNet& net);
 
 }  // namespace mp::exporting

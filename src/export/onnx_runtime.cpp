@@ -63,8 +63,9 @@ OnnxRuntime::OnnxRuntime(std::string script) : script_(std::move(script)) {
   const auto package = fs::path(script_).parent_path().parent_path() / "node_modules" /
                        "onnxruntime-node" / "package.json";
   if (!fs::exists(package)) {
-    unavailable_ = "onnxruntime-node is not installed (cd web && ONNXRUNTIME_NODE_INSTALL=skip npm ci "
-                   "--ignore-scripts)";
+    unavailable_ =
+        "onnxruntime-node is not installed (cd web && ONNXRUNTIME_NODE_INSTALL=skip npm ci "
+        "--ignore-scripts)";
     return;
   }
   if (std::system((shell_quote(node_) + " --version >/dev/null 2>&1").c_str()) != 0) {
@@ -90,7 +91,8 @@ OnnxRuntimeResult OnnxRuntime::run(const OnnxRuntimeRequest& request) const {
     const auto values = tensor.to(at::kCPU, at::kFloat).contiguous();
     const auto file = folder.path() / ("input_" + std::to_string(index++) + ".bin");
     std::ofstream out(file, std::ios::binary);
-    out.write(static_cast<const char*>(values.data_ptr()), static_cast<std::streamsize>(values.nbytes()));
+    out.write(static_cast<const char*>(values.data_ptr()),
+              static_cast<std::streamsize>(values.nbytes()));
     MP_CHECK(out.good(), "cannot write " + file.string());
     json["inputs"][name] = {{"file", file.string()}, {"shape", values.sizes().vec()}};
   }
@@ -102,8 +104,10 @@ OnnxRuntimeResult OnnxRuntime::run(const OnnxRuntimeRequest& request) const {
                               shell_quote(errors.string());
   if (std::system(command.c_str()) != 0) {
     auto message = read_text(errors);
-    while (!message.empty() && (message.back() == '\n' || message.back() == '\r')) message.pop_back();
-    throw Error::internal("ONNX Runtime (" + script_ + ") failed on " + request.model + ": " + message);
+    while (!message.empty() && (message.back() == '\n' || message.back() == '\r'))
+      message.pop_back();
+    throw Error::internal("ONNX Runtime (" + script_ + ") failed on " + request.model + ": " +
+                          message);
   }
   const auto result = nlohmann::json::parse(read_text(folder.path() / "result.json"));
   OnnxRuntimeResult out;

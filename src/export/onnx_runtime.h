@@ -26,7 +26,7 @@ struct OnnxRuntimeRequest {
 };
 
 struct OnnxRuntimeResult {
-  NamedTensors outputs;   // float32, by graph output name (of the last call)
+  NamedTensors outputs;        // float32, by graph output name (of the last call)
   std::vector<double> ms;      // wall time of each timed call (session.run only), ms
   std::vector<double> cpu_ms;  // CPU time of the node process in each timed call, ms
 };

@@ -36,7 +36,8 @@ double thread_cpu_ms() {
 
 double percentile(std::vector<double> values, double q) {
   std::sort(values.begin(), values.end());
-  const auto index = static_cast<size_t>(std::min<double>(values.size() - 1, q * (values.size() - 1) + 0.5));
+  const auto index =
+      static_cast<size_t>(std::min<double>(values.size() - 1, q * (values.size() - 1) + 0.5));
   return values[index];
 }
 
@@ -63,12 +64,17 @@ std::vector<double> stream_latencies(const StreamingPipeline& pipeline, const at
 }  // namespace
 
 void InferBenchmarkOptions::validate() const {
-  MP_CHECK_INPUT(repetitions >= 1, "bench infer: repetitions = " + std::to_string(repetitions) + ": must be >= 1");
-  MP_CHECK_INPUT(offline_frames >= 1, "bench infer: offline_frames = " + std::to_string(offline_frames) + ": must be >= 1");
-  MP_CHECK_INPUT(stream_frames >= 10, "bench infer: stream_frames = " + std::to_string(stream_frames) + ": must be >= 10");
-  MP_CHECK_INPUT(reference_frames >= 0, "bench infer: reference_frames = " + std::to_string(reference_frames) + ": must be >= 0");
+  MP_CHECK_INPUT(repetitions >= 1,
+                 "bench infer: repetitions = " + std::to_string(repetitions) + ": must be >= 1");
+  MP_CHECK_INPUT(offline_frames >= 1, "bench infer: offline_frames = " +
+                                          std::to_string(offline_frames) + ": must be >= 1");
+  MP_CHECK_INPUT(stream_frames >= 10, "bench infer: stream_frames = " +
+                                          std::to_string(stream_frames) + ": must be >= 10");
+  MP_CHECK_INPUT(reference_frames >= 0, "bench infer: reference_frames = " +
+                                            std::to_string(reference_frames) + ": must be >= 0");
   MP_CHECK_INPUT(!threads.empty(), "bench infer: threads: expected at least one thread count");
-  for (int t : threads) MP_CHECK_INPUT(t >= 1, "bench infer: threads = " + std::to_string(t) + ": must be >= 1");
+  for (int t : threads)
+    MP_CHECK_INPUT(t >= 1, "bench infer: threads = " + std::to_string(t) + ": must be >= 1");
 }
 
 core::BenchmarkReport benchmark_infer(const InferBenchmarkOptions& options) {
@@ -89,18 +95,26 @@ core::BenchmarkReport benchmark_infer(const InferBenchmarkOptions& options) {
     const std::string tk = t + (threads == 1 ? "_thread" : "_threads");
     const std::string tl = t + (threads == 1 ? " thread" : " threads");
 
-    core::BenchmarkFigure offline{"offline, " + tl + " (frames/s)", "offline_" + tk + "_frames_per_s",
-                                  "frames/s", {}, ">= 3000"};
+    core::BenchmarkFigure offline{"offline, " + tl + " (frames/s)",
+                                  "offline_" + tk + "_frames_per_s",
+                                  "frames/s",
+                                  {},
+                                  ">= 3000"};
     const auto sequence = imu.narrow(0, 0, options.offline_frames);
-    predict_offline(model.net, sequence.narrow(0, 0, std::min<int64_t>(64, sequence.size(0))), floor_y, {});
+    predict_offline(model.net, sequence.narrow(0, 0, std::min<int64_t>(64, sequence.size(0))),
+                    floor_y, {});
     core::BenchmarkFigure offline_cpu{"offline, 1 thread, per second of CPU time (frames/s)",
-                                      "offline_cpu_frames_per_s", "frames/s", {}, ">= 3000"};
+                                      "offline_cpu_frames_per_s",
+                                      "frames/s",
+                                      {},
+                                      ">= 3000"};
     for (int r = 0; r < options.repetitions; ++r) {
       const double cpu_start = thread_cpu_ms();
       const auto start = Clock::now();
       predict_offline(model.net, sequence, floor_y, {});
       offline.samples.push_back(options.offline_frames / (ms_since(start) / 1000));
-      offline_cpu.samples.push_back(options.offline_frames / ((thread_cpu_ms() - cpu_start) / 1000));
+      offline_cpu.samples.push_back(options.offline_frames /
+                                    ((thread_cpu_ms() - cpu_start) / 1000));
     }
 
     StreamingOptions window_options;
@@ -109,19 +123,32 @@ core::BenchmarkReport benchmark_infer(const InferBenchmarkOptions& options) {
     low_options.low_latency = true;
     const StreamingPipeline low(model, floor_y, low_options);
     core::BenchmarkFigure window_median{"window mode (46 frames, exact), median, " + tl,
-                                        "window_" + tk + "_ms_median", "ms", {},
+                                        "window_" + tk + "_ms_median",
+                                        "ms",
+                                        {},
                                         threads >= 2 ? "<= 16.7" : "original: 52"};
     core::BenchmarkFigure window_p99{"window mode (46 frames, exact), p99, " + tl,
-                                     "window_" + tk + "_ms_p99", "ms", {},
+                                     "window_" + tk + "_ms_p99",
+                                     "ms",
+                                     {},
                                      threads >= 2 ? "" : "original: 73"};
     core::BenchmarkFigure low_median{"low-latency mode (stateful), median, " + tl,
-                                     "low_latency_" + tk + "_ms_median", "ms", {}, "<= 3"};
-    core::BenchmarkFigure low_p99{"low-latency mode (stateful), p99, " + tl,
-                                  "low_latency_" + tk + "_ms_p99", "ms", {}, ""};
+                                     "low_latency_" + tk + "_ms_median",
+                                     "ms",
+                                     {},
+                                     "<= 3"};
+    core::BenchmarkFigure low_p99{
+        "low-latency mode (stateful), p99, " + tl, "low_latency_" + tk + "_ms_p99", "ms", {}, ""};
     core::BenchmarkFigure window_cpu{"window mode, CPU time per frame, median, 1 thread",
-                                     "window_cpu_ms_median", "ms", {}, "<= 16.7"};
+                                     "window_cpu_ms_median",
+                                     "ms",
+                                     {},
+                                     "<= 16.7"};
     core::BenchmarkFigure low_cpu{"low-latency mode, CPU time per frame, median, 1 thread",
-                                  "low_latency_cpu_ms_median", "ms", {}, "<= 3"};
+                                  "low_latency_cpu_ms_median",
+                                  "ms",
+                                  {},
+                                  "<= 3"};
     stream_latencies(window, imu, 10);
     stream_latencies(low, imu, 10);
     for (int r = 0; r < options.repetitions; ++r) {
@@ -138,31 +165,38 @@ core::BenchmarkReport benchmark_infer(const InferBenchmarkOptions& options) {
     report.figures.insert(report.figures.end(),
                           {offline, window_median, window_p99, low_median, low_p99});
     // CPU time is the work itself only with one thread (with two, the caller's share).
-    if (threads == 1) report.figures.insert(report.figures.end(), {offline_cpu, window_cpu, low_cpu});
+    if (threads == 1)
+      report.figures.insert(report.figures.end(), {offline_cpu, window_cpu, low_cpu});
 
     if (options.reference_frames > 0 && threads == options.threads.front()) {
       StreamingOptions reference_options;
       reference_options.optimized = false;
       const StreamingPipeline reference(model, floor_y, reference_options);
-      core::BenchmarkFigure ref{"window mode, straightforward (full LibTorch net per window), median, " + tl,
-                                "window_reference_" + tk + "_ms_median", "ms", {}, ""};
+      core::BenchmarkFigure ref{
+          "window mode, straightforward (full LibTorch net per window), median, " + tl,
+          "window_reference_" + tk + "_ms_median",
+          "ms",
+          {},
+          ""};
       for (int r = 0; r < options.repetitions; ++r) {
-        ref.samples.push_back(percentile(stream_latencies(reference, imu, std::max(10, options.reference_frames)), 0.5));
+        ref.samples.push_back(percentile(
+            stream_latencies(reference, imu, std::max(10, options.reference_frames)), 0.5));
       }
       report.figures.push_back(ref);
     }
   }
   core::configure_threads(restore_threads);
   report.machine = core::machine_description();
-  report.notes = std::string("Random weights; input ") + std::to_string(options.offline_frames) +
-                 " frames offline, " + std::to_string(options.stream_frames) +
-                 " streamed frames per repetition. Window mode: default §8.2 semantics (46-frame "
-                 "window, bidirectional LSTMs re-run from zero state on every window, per-frame "
-                 "terms cached). Low-latency mode: one carried step per frame, no window. Kernels: " +
-                 (detail::uses_avx512() ? "AVX-512 products, AVX2 cells"
-                                        : (detail::uses_avx2() ? "AVX2/FMA" : "portable")) +
-                 ". Wall-clock figures include time other processes held the cores; the CPU-time "
-                 "rows do not.";
+  report.notes =
+      std::string("Random weights; input ") + std::to_string(options.offline_frames) +
+      " frames offline, " + std::to_string(options.stream_frames) +
+      " streamed frames per repetition. Window mode: default §8.2 semantics (46-frame "
+      "window, bidirectional LSTMs re-run from zero state on every window, per-frame "
+      "terms cached). Low-latency mode: one carried step per frame, no window. Kernels: " +
+      (detail::uses_avx512() ? "AVX-512 products, AVX2 cells"
+                             : (detail::uses_avx2() ? "AVX2/FMA" : "portable")) +
+      ". Wall-clock figures include time other processes held the cores; the CPU-time "
+      "rows do not.";
   return report;
 }
 

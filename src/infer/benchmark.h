@@ -12,9 +12,9 @@
 namespace mp::infer {
 
 struct InferBenchmarkOptions {
-  int repetitions = 5;           // timed repetitions per figure after one warm-up; >= 1
-  int offline_frames = 3000;     // frames of the offline sequence; >= 1
-  int stream_frames = 120;       // streamed frames per repetition (latency percentiles); >= 10
+  int repetitions = 5;                // timed repetitions per figure after one warm-up; >= 1
+  int offline_frames = 3000;          // frames of the offline sequence; >= 1
+  int stream_frames = 120;            // streamed frames per repetition (latency percentiles); >= 10
   std::vector<int> threads = {1, 2};  // thread counts measured; each >= 1
   // Frames per repetition of the straightforward window path (the full LibTorch network on every
   // 46-frame window, our equivalent of the original's call); 0 skips it. >= 0.

@@ -48,7 +48,8 @@ std::array<std::string, 36> imu_csv_columns() {
   names[0] = "t";
   const char* fields[7] = {"ax", "ay", "az", "qw", "qx", "qy", "qz"};
   for (int s = 0; s < 5; ++s) {
-    for (int f = 0; f < 7; ++f) names[1 + s * 7 + f] = std::string(data::slot_names()[s]) + "_" + fields[f];
+    for (int f = 0; f < 7; ++f)
+      names[1 + s * 7 + f] = std::string(data::slot_names()[s]) + "_" + fields[f];
   }
   return names;
 }
@@ -85,9 +86,9 @@ ImuRecording read_imu_csv(const std::string& path) {
     }
     MP_CHECK_INPUT(std::isfinite(row[0]), where + ": t: expected a number, found an empty cell");
     if (!rows.empty()) {
-      MP_CHECK_INPUT(row[0] > rows.back()[0],
-                     where + ": t: expected increasing times, found " + std::to_string(row[0]) +
-                         " after " + std::to_string(rows.back()[0]));
+      MP_CHECK_INPUT(row[0] > rows.back()[0], where + ": t: expected increasing times, found " +
+                                                  std::to_string(row[0]) + " after " +
+                                                  std::to_string(rows.back()[0]));
     }
     rows.push_back(row);
   }
@@ -107,8 +108,8 @@ ImuRecording read_imu_csv(const std::string& path) {
         all = all && std::isfinite(row[first + f]);
         any = any || std::isfinite(row[first + f]);
       }
-      MP_CHECK_INPUT(all || !any, path + ": line " + std::to_string(2 + (&row - rows.data())) + ": " +
-                                      names[first] + "..: expected all 7 values of slot " +
+      MP_CHECK_INPUT(all || !any, path + ": line " + std::to_string(2 + (&row - rows.data())) +
+                                      ": " + names[first] + "..: expected all 7 values of slot " +
                                       data::slot_names()[s] + " or none");
       filled += all ? 1 : 0;
     }

@@ -19,9 +19,9 @@
 namespace mp::infer {
 
 struct ImuRecording {
-  at::Tensor time;        // [T] float64, s
-  at::Tensor acc;         // [T,5,3] float32, m/s² (unscaled; zeros for absent slots)
-  at::Tensor ori;         // [T,5,3,3] float32 (zeros for absent slots)
+  at::Tensor time;  // [T] float64, s
+  at::Tensor acc;   // [T,5,3] float32, m/s² (unscaled; zeros for absent slots)
+  at::Tensor ori;   // [T,5,3,3] float32 (zeros for absent slots)
   std::array<bool, 5> present{};
 };
 

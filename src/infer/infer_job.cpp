@@ -36,7 +36,8 @@ InferSummary run_infer(const InferOptions& options) {
   const auto model = load_model(options.weights);
   const auto body = body::BodyModel::load(options.body_model);
   MP_CHECK_INPUT(options.format == "npz" || inputs.sequences.size() == 1,
-                 options.input.data + ": --format " + options.format + " holds one sequence, the file has " +
+                 options.input.data + ": --format " + options.format +
+                     " holds one sequence, the file has " +
                      std::to_string(inputs.sequences.size()) + "; pick one with --sequence");
   std::unique_ptr<physics::PhysicsOptimizer> optimizer;
   if (options.physics) optimizer = make_physics_optimizer(*body, options.physics_options);
@@ -46,8 +47,8 @@ InferSummary run_infer(const InferOptions& options) {
   summary.out = options.out;
   summary.format = options.format;
   summary.combo = inputs.combo;
-  summary.mode = options.online ? (options.low_latency ? "online, low latency" : "online, window")
-                                : "offline";
+  summary.mode =
+      options.online ? (options.low_latency ? "online, low latency" : "online, window") : "offline";
   if (options.compat) summary.mode += ", compat";
   if (options.physics) summary.mode += ", physics";
 
@@ -62,9 +63,10 @@ InferSummary run_infer(const InferOptions& options) {
     std::optional<physics::PhysicsState> physics_state;
     if (optimizer) physics_state.emplace(*optimizer);  // carried unless reset_per_sequence (D18(c))
     for (const auto& sequence : inputs.sequences) {
-      predictions.push_back({sequence.name, predict_offline(model.net, sequence.imu, floor_y, offline,
-                                                            &velocity_state,
-                                                            physics_state ? &*physics_state : nullptr)});
+      predictions.push_back(
+          {sequence.name,
+           predict_offline(model.net, sequence.imu, floor_y, offline, &velocity_state,
+                           physics_state ? &*physics_state : nullptr)});
       summary.frames += sequence.imu.size(0);
       progress.advance();
     }
@@ -79,7 +81,8 @@ InferSummary run_infer(const InferOptions& options) {
     for (const auto& sequence : inputs.sequences) {
       // One stream per sequence; the reset is partial under compat, as the original's (D1, D4).
       state.reset();
-      predictions.push_back({sequence.name, stack_outputs(run_stream(pipeline, state, sequence.imu))});
+      predictions.push_back(
+          {sequence.name, stack_outputs(run_stream(pipeline, state, sequence.imu))});
       summary.frames += sequence.imu.size(0);
       progress.advance();
     }

@@ -12,17 +12,17 @@
 namespace mp::infer {
 
 struct InferOptions {
-  std::string weights;          // model.pth (ours or the original's weights.pth) or .npz
-  InputSelection input;         // --data / --imu, --combo, --sequence
-  std::string out;              // output file
-  std::string format = "npz";   // npz | bvh | amass (bvh and amass: exactly one sequence)
-  std::string body_model;       // SMPL-layout .npz for floor height, BVH offsets, physics; "" = built-in
-  bool online = false;          // streaming pipeline (window mode, §8.2) instead of offline
-  bool low_latency = false;     // with online: the stateful low-latency mode
-  bool physics = false;         // physics refinement (§9)
+  std::string weights;         // model.pth (ours or the original's weights.pth) or .npz
+  InputSelection input;        // --data / --imu, --combo, --sequence
+  std::string out;             // output file
+  std::string format = "npz";  // npz | bvh | amass (bvh and amass: exactly one sequence)
+  std::string body_model;  // SMPL-layout .npz for floor height, BVH offsets, physics; "" = built-in
+  bool online = false;     // streaming pipeline (window mode, §8.2) instead of offline
+  bool low_latency = false;                   // with online: the stateful low-latency mode
+  bool physics = false;                       // physics refinement (§9)
   physics::OptimizerOptions physics_options;  // D18 fixes by default; pip_compat() under compat
-  bool compat = false;          // D1–D4 (and the caller sets physics_options for D18)
-  void validate() const;        // kBadInput naming the option
+  bool compat = false;    // D1–D4 (and the caller sets physics_options for D18)
+  void validate() const;  // kBadInput naming the option
 };
 
 struct InferSummary {

@@ -30,7 +30,8 @@ data::DeviceCombo trained_combo(const std::string& name, const std::string& wher
                          "' is not one of the 12 trained combos; expected one of " + known);
 }
 
-at::Tensor masked_input(const at::Tensor& acc, const at::Tensor& ori, const data::DeviceCombo& combo) {
+at::Tensor masked_input(const at::Tensor& acc, const at::Tensor& ori,
+                        const data::DeviceCombo& combo) {
   const int64_t frames = acc.size(0);
   auto mask = at::zeros({frames, 5}, at::kBool);
   for (int s : combo.slots) mask.select(1, s).fill_(true);
@@ -44,7 +45,8 @@ at::Tensor masked_input(const at::Tensor& acc, const at::Tensor& ori, const data
 void InputSelection::validate() const {
   MP_CHECK_INPUT(data.empty() != imu_csv.empty(),
                  "infer: give exactly one input: --data <dataset.h5> or --imu <recording.csv>");
-  MP_CHECK_INPUT(sequence >= -1, "infer: sequence = " + std::to_string(sequence) + ": must be >= 0");
+  MP_CHECK_INPUT(sequence >= -1,
+                 "infer: sequence = " + std::to_string(sequence) + ": must be >= 0");
 }
 
 InputSet load_inputs(const InputSelection& selection) {
@@ -53,7 +55,8 @@ InputSet load_inputs(const InputSelection& selection) {
   if (!selection.data.empty()) {
     set.source = selection.data;
     MP_CHECK_INPUT(!selection.combo.empty(),
-                   selection.data + ": which devices? give --combo (e.g. lw_rp; one of the 12 trained combos)");
+                   selection.data +
+                       ": which devices? give --combo (e.g. lw_rp; one of the 12 trained combos)");
     const auto combo = trained_combo(selection.combo, selection.data);
     set.combo = combo.name;
     const io::DatasetReader reader(selection.data);
@@ -70,9 +73,9 @@ InputSet load_inputs(const InputSelection& selection) {
       const auto present = record.present.to(at::kBool);
       for (int slot : combo.slots) {
         if (!present.select(1, slot).all().item<bool>()) {
-          core::log_warning(selection.data + ": sequence " + std::to_string(s) + " (" + record.name +
-                      "): slot " + data::slot_names()[slot] +
-                      " of the combo has frames without a real sensor signal");
+          core::log_warning(selection.data + ": sequence " + std::to_string(s) + " (" +
+                            record.name + "): slot " + data::slot_names()[slot] +
+                            " of the combo has frames without a real sensor signal");
         }
       }
       set.sequences.push_back({record.name, masked_input(record.acc, record.ori, combo)});
@@ -84,7 +87,8 @@ InputSet load_inputs(const InputSelection& selection) {
   const auto recording = read_imu_csv(selection.imu_csv);
   std::string present_name;
   for (int s = 0; s < 5; ++s) {
-    if (recording.present[s]) present_name += (present_name.empty() ? "" : "_") + std::string(data::slot_names()[s]);
+    if (recording.present[s])
+      present_name += (present_name.empty() ? "" : "_") + std::string(data::slot_names()[s]);
   }
   const std::string name = selection.combo.empty() ? present_name : selection.combo;
   MP_CHECK_INPUT(!name.empty(), selection.imu_csv + ": no slot has data");
@@ -101,11 +105,12 @@ InputSet load_inputs(const InputSelection& selection) {
                       static_cast<double>(recording.time.size(0) - 1);
     if (std::abs(dt * 30 - 1) > 0.05) {
       core::log_warning(selection.imu_csv + ": t: mean frame interval " + std::to_string(dt) +
-                  " s, but the networks run at 30 Hz (1/30 s); resample the recording first");
+                        " s, but the networks run at 30 Hz (1/30 s); resample the recording first");
     }
   }
   std::string stem = selection.imu_csv;
-  if (const auto slash = stem.find_last_of('/'); slash != std::string::npos) stem = stem.substr(slash + 1);
+  if (const auto slash = stem.find_last_of('/'); slash != std::string::npos)
+    stem = stem.substr(slash + 1);
   set.sequences.push_back({stem, masked_input(recording.acc, recording.ori, combo)});
   return set;
 }

@@ -28,9 +28,9 @@ struct InputSequence {
 
 struct InputSet {
   std::vector<InputSequence> sequences;
-  double fps = 30;    // Hz, of the dataset (the recording is assumed to be at 30 Hz)
-  std::string combo;  // the combo used
-  std::string source; // the file read
+  double fps = 30;     // Hz, of the dataset (the recording is assumed to be at 30 Hz)
+  std::string combo;   // the combo used
+  std::string source;  // the file read
 };
 
 // kBadInput for an unknown or untrained combo, a sequence index out of range, a combo slot the

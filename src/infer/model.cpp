@@ -19,12 +19,14 @@ namespace {
 void read_sidecar(const std::string& path, LoadedModel& model) {
   if (!std::ifstream(path)) return;
   const auto sidecar = core::read_json_file(path);
-  MP_CHECK_INPUT(sidecar.is_object(), path + ": expected a JSON object, found " + sidecar.type_name());
+  MP_CHECK_INPUT(sidecar.is_object(),
+                 path + ": expected a JSON object, found " + sidecar.type_name());
   if (sidecar.contains("fps")) {
     model.fps = core::json_number(sidecar, "fps", path);
     MP_CHECK_INPUT(model.fps > 0, path + ": fps: expected > 0, found " + std::to_string(model.fps));
   }
-  if (sidecar.contains("sensor_set")) model.sensor_set = core::json_string(sidecar, "sensor_set", path);
+  if (sidecar.contains("sensor_set"))
+    model.sensor_set = core::json_string(sidecar, "sensor_set", path);
 }
 
 }  // namespace

@@ -14,9 +14,9 @@ namespace mp::infer {
 // A loaded network in eval() mode. Treated as immutable after load_model (shared by streams).
 struct LoadedModel {
   models::MobilePoserNet net{nullptr};
-  std::string path;                       // the weight file
-  double fps = 30;                        // Hz, from the sidecar when present (method.md §1.1)
-  std::string sensor_set = "mobileposer"; // from the sidecar when present
+  std::string path;                        // the weight file
+  double fps = 30;                         // Hz, from the sidecar when present (method.md §1.1)
+  std::string sensor_set = "mobileposer";  // from the sidecar when present
 };
 
 // `weights_path`: a PyTorch state dict (.pth/.pt, ours or the original's) or an .npz whose

@@ -10,15 +10,14 @@
 #include "core/tensor_check.h"
 #include "infer/detail/network_kernel.h"
 #include "infer/physics_hook.h"
-#include "models/post_process.h"
 #include "models/network_sizes.h"
+#include "models/post_process.h"
 #include "physics/optimizer.h"
 
 namespace mp::infer {
 
-Prediction predict_offline(const models::MobilePoserNet& net, const at::Tensor& imu,
-                           double floor_y, const OfflineOptions& options,
-                           models::LstmState* carried_velocity_state,
+Prediction predict_offline(const models::MobilePoserNet& net, const at::Tensor& imu, double floor_y,
+                           const OfflineOptions& options, models::LstmState* carried_velocity_state,
                            physics::PhysicsState* carried_physics_state) {
   options.translation.validate();
   MP_CHECK_SHAPE(imu, {-1, models::kImuInputSize}, "imu");

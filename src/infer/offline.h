@@ -48,8 +48,8 @@ struct Prediction {
 // default; with options.compat and a non-null `carried_velocity_state` it starts from *that state
 // and leaves the final state there (D1). Physics: a fresh state per call unless the optimizer's
 // options say reset_per_sequence = false and `carried_physics_state` is given (D18(c)).
-Prediction predict_offline(const models::MobilePoserNet& net, const at::Tensor& imu,
-                           double floor_y, const OfflineOptions& options,
+Prediction predict_offline(const models::MobilePoserNet& net, const at::Tensor& imu, double floor_y,
+                           const OfflineOptions& options,
                            models::LstmState* carried_velocity_state = nullptr,
                            physics::PhysicsState* carried_physics_state = nullptr);
 

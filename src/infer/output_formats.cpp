@@ -101,9 +101,10 @@ void write_bvh(const std::string& path, const Prediction& prediction, const body
                        : "3 Xrotation Yrotation Zrotation")
         << "\n";
     if (children[joint].empty()) {
-      out << indent << "  End Site\n" << indent << "  {\n" << indent << "    OFFSET "
-          << format_number(0.5 * offset[0]) << " " << format_number(0.5 * offset[1]) << " "
-          << format_number(0.5 * offset[2]) << "\n"
+      out << indent << "  End Site\n"
+          << indent << "  {\n"
+          << indent << "    OFFSET " << format_number(0.5 * offset[0]) << " "
+          << format_number(0.5 * offset[1]) << " " << format_number(0.5 * offset[2]) << "\n"
           << indent << "  }\n";
     }
     for (int child : children[joint]) write_joint(child, depth + 1);

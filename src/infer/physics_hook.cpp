@@ -74,7 +74,8 @@ void refine_frame(const physics::PhysicsOptimizer& optimizer, physics::PhysicsSt
   }
 }
 
-at::Tensor refined_joints(const physics::PhysicsOptimizer& optimizer, const at::Tensor& pose_local) {
+at::Tensor refined_joints(const physics::PhysicsOptimizer& optimizer,
+                          const at::Tensor& pose_local) {
   const auto& rest = optimizer.model().rest_joints();
   auto rest_joints = at::empty({24, 3}, at::kDouble);
   double* r = rest_joints.data_ptr<double>();

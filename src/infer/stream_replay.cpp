@@ -20,7 +20,8 @@ namespace mp::infer {
 
 void StreamReplayOptions::validate() const {
   MP_CHECK_INPUT(!weights.empty(), "stream: --weights: missing; give a model file (.pth or .npz)");
-  MP_CHECK_INPUT(!(low_latency && compat), "stream: --low-latency cannot be combined with --compat");
+  MP_CHECK_INPUT(!(low_latency && compat),
+                 "stream: --low-latency cannot be combined with --compat");
   input.validate();
   if (physics) physics_options.validate();
 }
@@ -50,7 +51,8 @@ StreamReplaySummary replay_stream(const StreamReplayOptions& options,
   StreamReplaySummary summary;
   summary.source = inputs.source;
   summary.combo = inputs.combo;
-  summary.mode = options.low_latency ? "low latency" : (options.compat ? "window, compat" : "window");
+  summary.mode =
+      options.low_latency ? "low latency" : (options.compat ? "window, compat" : "window");
   if (options.physics) summary.mode += ", physics";
   summary.latency_frames = pipeline.latency_frames();
   std::vector<double> latencies;
@@ -80,7 +82,8 @@ StreamReplaySummary replay_stream(const StreamReplayOptions& options,
   auto sorted = latencies;
   std::sort(sorted.begin(), sorted.end());
   auto at_quantile = [&](double q) {
-    return sorted[static_cast<size_t>(std::min<double>(sorted.size() - 1, q * (sorted.size() - 1) + 0.5))];
+    return sorted[static_cast<size_t>(
+        std::min<double>(sorted.size() - 1, q * (sorted.size() - 1) + 0.5))];
   };
   summary.median_ms = at_quantile(0.5);
   summary.p99_ms = at_quantile(0.99);

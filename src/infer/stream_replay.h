@@ -15,13 +15,13 @@ namespace mp::infer {
 
 struct StreamReplayOptions {
   std::string weights;
-  InputSelection input;       // one sequence: a dataset needs --sequence (default 0)
-  std::string body_model;     // "" = built-in
+  InputSelection input;    // one sequence: a dataset needs --sequence (default 0)
+  std::string body_model;  // "" = built-in
   bool low_latency = false;
   bool compat = false;
   bool physics = false;
   physics::OptimizerOptions physics_options;
-  std::string out;            // optional prediction npz (output_formats.h); "" = none
+  std::string out;  // optional prediction npz (output_formats.h); "" = none
   // Wait so that calls arrive every 1/fps s, as from a live device; false replays at full speed.
   bool realtime = false;
   void validate() const;

@@ -12,8 +12,8 @@
 #include "core/tensor_check.h"
 #include "infer/detail/frame_math.h"
 #include "infer/detail/network_kernel.h"
-#include "models/network_sizes.h"
 #include "infer/physics_hook.h"
+#include "models/network_sizes.h"
 #include "physics/optimizer.h"
 
 namespace mp::infer {
@@ -23,7 +23,7 @@ namespace detail {
 struct StreamBuffers {
   std::optional<WindowBuffers> window;
   std::optional<LowLatencyState> low_latency;
-  VelocityState velocity;              // kernel path
+  VelocityState velocity;                // kernel path
   models::LstmState reference_velocity;  // straightforward path
   OnlineTranslationState translation;
   std::optional<physics::PhysicsState> physics;
@@ -63,9 +63,7 @@ int StreamingPipeline::window_frames() const {
 
 int StreamingPipeline::output_position() const { return options_.low_latency ? 0 : options_.past; }
 
-int StreamingPipeline::latency_frames() const {
-  return window_frames() - 1 - output_position();
-}
+int StreamingPipeline::latency_frames() const { return window_frames() - 1 - output_position(); }
 
 int StreamingPipeline::warmup_calls() const {
   return options_.low_latency || options_.compat ? 0 : options_.future;
@@ -116,12 +114,13 @@ detail::FrameValues reference_window(const StreamingPipeline& pipeline, detail::
   const auto& options = pipeline.options();
   const int64_t W = pipeline.window_frames(), O = pipeline.output_position();
   const auto& ring = *b.window;
-  const auto window = at::from_blob(const_cast<float*>(ring.imu.data()) + ring.head * 60,
-                                    {1, W, 60}, at::kFloat)
-                          .clone();
+  const auto window =
+      at::from_blob(const_cast<float*>(ring.imu.data()) + ring.head * 60, {1, W, 60}, at::kFloat)
+          .clone();
   auto& net = *pipeline.model().net.ptr();
   const auto device = pipeline.model().net->parameters().front().device();
-  auto out = net.forward(window.to(device), {}, options.compat ? b.reference_velocity : models::LstmState{});
+  auto out = net.forward(window.to(device), {},
+                         options.compat ? b.reference_velocity : models::LstmState{});
   detail::FrameValues values;
   auto copy = [](const at::Tensor& t, float* dst, int64_t n) {
     const auto c = t.to(at::kCPU, at::kFloat).contiguous();
@@ -177,11 +176,11 @@ std::optional<FrameOutput> step(const StreamingPipeline& pipeline, StreamState& 
   detail::post_process_frame(values.pose_r6d.data(), out.pose_local.data_ptr<float>());
   out.joints = at::from_blob(values.joints.data(), {24, 3}, at::kFloat).clone();
   out.contact_logits = at::from_blob(values.contact.data(), {2}, at::kFloat).clone();
-  const auto root = online_translation_step(options.translation, pipeline.floor_y(), b.translation,
-                                            values.joints.data(), values.contact.data(),
-                                            values.velocity.data());
-  out.tran = at::tensor({static_cast<float>(root[0]), static_cast<float>(root[1]),
-                         static_cast<float>(root[2])});
+  const auto root =
+      online_translation_step(options.translation, pipeline.floor_y(), b.translation,
+                              values.joints.data(), values.contact.data(), values.velocity.data());
+  out.tran = at::tensor(
+      {static_cast<float>(root[0]), static_cast<float>(root[1]), static_cast<float>(root[2])});
   if (b.physics) {
     // §9: the optimizer refines the emitted frame; its translation replaces the fused one only
     // with physics_translation = physics (D18(d)).

@@ -105,8 +105,7 @@ class StreamState {
   int64_t calls() const { return calls_; }
 
  private:
-  friend std::optional<FrameOutput> step(const StreamingPipeline&, StreamState&,
-                                         const at::Tensor&);
+  friend std::optional<FrameOutput> step(const StreamingPipeline&, StreamState&, const at::Tensor&);
   const StreamingPipeline* pipeline_;
   int64_t calls_ = 0;
   std::unique_ptr<detail::StreamBuffers> buffers_;

@@ -41,17 +41,15 @@ at::Tensor as_joints(const at::Tensor& t, const char* what) {
 }  // namespace
 
 void TranslationOptions::validate() const {
-  MP_CHECK_INPUT(std::isfinite(gravity_velocity),
-                 "translation: gravity_velocity = " + std::to_string(gravity_velocity) +
-                     ": must be finite");
-  MP_CHECK_INPUT(std::isfinite(contact_low) && std::isfinite(contact_high) &&
-                     contact_low < contact_high,
-                 "translation: contact_low = " + std::to_string(contact_low) +
-                     ", contact_high = " + std::to_string(contact_high) +
-                     ": must be finite with contact_low < contact_high");
+  MP_CHECK_INPUT(
+      std::isfinite(gravity_velocity),
+      "translation: gravity_velocity = " + std::to_string(gravity_velocity) + ": must be finite");
+  MP_CHECK_INPUT(
+      std::isfinite(contact_low) && std::isfinite(contact_high) && contact_low < contact_high,
+      "translation: contact_low = " + std::to_string(contact_low) + ", contact_high = " +
+          std::to_string(contact_high) + ": must be finite with contact_low < contact_high");
   MP_CHECK_INPUT(vel_scale_fps > 0 && std::isfinite(vel_scale_fps),
-                 "translation: vel_scale_fps = " + std::to_string(vel_scale_fps) +
-                     ": must be > 0");
+                 "translation: vel_scale_fps = " + std::to_string(vel_scale_fps) + ": must be > 0");
 }
 
 double floor_height(const body::BodyModel& model) {
@@ -111,8 +109,8 @@ at::Tensor fuse_translation(const at::Tensor& joints, const at::Tensor& contact_
 }
 
 std::array<double, 3> online_translation_step(const TranslationOptions& options, double floor_y,
-                                              OnlineTranslationState& state,
-                                              const float* joints, const float* contact_logits,
+                                              OnlineTranslationState& state, const float* joints,
+                                              const float* contact_logits,
                                               const float* root_velocity) {
   const double left = contact_logits[0], right = contact_logits[1];
   const double best = std::max(left, right);

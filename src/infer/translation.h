@@ -43,10 +43,10 @@ at::Tensor fuse_translation(const at::Tensor& joints, const at::Tensor& contact_
 
 // Per-stream state of the online fusion (§8.1 / §8.2 table).
 struct OnlineTranslationState {
-  bool has_last_feet = false;          // default: false until the first emitted frame (v_c = g)
-  std::array<double, 6> last_feet{};   // joints 10 and 11 of the previous emitted frame, m
-  double root_y = 0;                   // current_root_y, m
-  std::array<double, 3> root{};        // last_root_pos, m
+  bool has_last_feet = false;         // default: false until the first emitted frame (v_c = g)
+  std::array<double, 6> last_feet{};  // joints 10 and 11 of the previous emitted frame, m
+  double root_y = 0;                  // current_root_y, m
+  std::array<double, 3> root{};       // last_root_pos, m
   // Clears everything (default reset). Under compat (D4) the stream instead starts with
   // has_last_feet = true, last_feet = rest_feet(...) and keeps the feet across resets.
   void reset() { *this = OnlineTranslationState{}; }
@@ -56,8 +56,8 @@ struct OnlineTranslationState {
 // Velocity output of joint 0, ×15), all float32 CPU contiguous values. Updates `state` and returns
 // the new root position (m). Default: sigmoid weight; first frame v_c = g. compat: raw logits.
 std::array<double, 3> online_translation_step(const TranslationOptions& options, double floor_y,
-                                              OnlineTranslationState& state,
-                                              const float* joints, const float* contact_logits,
+                                              OnlineTranslationState& state, const float* joints,
+                                              const float* contact_logits,
                                               const float* root_velocity);
 
 }  // namespace mp::infer

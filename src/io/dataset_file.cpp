@@ -34,8 +34,9 @@ struct FieldSpec {
 
 const std::vector<FieldSpec>& field_specs() {
   static const std::vector<FieldSpec> specs = {
-      {"acc", {kNumSlots, 3}, false},  {"ori", {kNumSlots, 3, 3}, false}, {"pose", {24, 3, 3}, false},
-      {"tran", {3}, false},            {"joints", {24, 3}, false},        {"contact", {2}, true},
+      {"acc", {kNumSlots, 3}, false}, {"ori", {kNumSlots, 3, 3}, false},
+      {"pose", {24, 3, 3}, false},    {"tran", {3}, false},
+      {"joints", {24, 3}, false},     {"contact", {2}, true},
       {"present", {kNumSlots}, true}};
   return specs;
 }
@@ -119,7 +120,8 @@ std::string describe_type(hid_t type) {
   const size_t size = H5Tget_size(type);
   switch (type_class) {
     case H5T_INTEGER:
-      return std::string(H5Tget_sign(type) == H5T_SGN_NONE ? "uint" : "int") + std::to_string(8 * size);
+      return std::string(H5Tget_sign(type) == H5T_SGN_NONE ? "uint" : "int") +
+             std::to_string(8 * size);
     case H5T_FLOAT:
       return "float" + std::to_string(8 * size);
     case H5T_STRING: {
@@ -131,13 +133,20 @@ std::string describe_type(hid_t type) {
       const Handle base(H5Tget_super(type), H5Tclose);
       return "enum of " + describe_type(base.get()) + (size == 1 ? " (h5py bool?)" : "");
     }
-    case H5T_COMPOUND: return "compound";
-    case H5T_ARRAY: return "array type";
-    case H5T_VLEN: return "variable-length sequence";
-    case H5T_REFERENCE: return "reference";
-    case H5T_OPAQUE: return "opaque";
-    case H5T_BITFIELD: return "bitfield";
-    default: return "unknown type";
+    case H5T_COMPOUND:
+      return "compound";
+    case H5T_ARRAY:
+      return "array type";
+    case H5T_VLEN:
+      return "variable-length sequence";
+    case H5T_REFERENCE:
+      return "reference";
+    case H5T_OPAQUE:
+      return "opaque";
+    case H5T_BITFIELD:
+      return "bitfield";
+    default:
+      return "unknown type";
   }
 }
 
@@ -156,7 +165,9 @@ std::string shape_tuple(const std::vector<hsize_t>& dims) {
 }
 
 // "int32 (4,)": what a dataset or attribute holds, for "expected ..., found ..." messages.
-std::string describe_object(hid_t type, hid_t space) { return describe_type(type) + " " + shape_tuple(space_dims(space)); }
+std::string describe_object(hid_t type, hid_t space) {
+  return describe_type(type) + " " + shape_tuple(space_dims(space));
+}
 
 Handle string_type() {
   Handle type(H5Tcopy(H5T_C_S1), H5Tclose);
@@ -169,21 +180,25 @@ void write_string_attribute(hid_t object, const char* name, const std::string& v
   const Handle type = string_type();
   const Handle space(H5Screate(H5S_SCALAR), H5Sclose);
   if (H5Aexists(object, name) > 0) H5Adelete(object, name);
-  const Handle attribute(check(H5Acreate2(object, name, type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT),
-                               std::string("cannot create attribute ") + name),
-                         H5Aclose);
+  const Handle attribute(
+      check(H5Acreate2(object, name, type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT),
+            std::string("cannot create attribute ") + name),
+      H5Aclose);
   const char* data = value.c_str();
-  check_status(H5Awrite(attribute.get(), type.get(), &data), std::string("cannot write attribute ") + name);
+  check_status(H5Awrite(attribute.get(), type.get(), &data),
+               std::string("cannot write attribute ") + name);
 }
 
 template <typename T>
 void write_scalar_attribute(hid_t object, const char* name, hid_t type, T value) {
   const Handle space(H5Screate(H5S_SCALAR), H5Sclose);
   if (H5Aexists(object, name) > 0) H5Adelete(object, name);
-  const Handle attribute(check(H5Acreate2(object, name, type, space.get(), H5P_DEFAULT, H5P_DEFAULT),
-                               std::string("cannot create attribute ") + name),
-                         H5Aclose);
-  check_status(H5Awrite(attribute.get(), type, &value), std::string("cannot write attribute ") + name);
+  const Handle attribute(
+      check(H5Acreate2(object, name, type, space.get(), H5P_DEFAULT, H5P_DEFAULT),
+            std::string("cannot create attribute ") + name),
+      H5Aclose);
+  check_status(H5Awrite(attribute.get(), type, &value),
+               std::string("cannot write attribute ") + name);
 }
 
 bool has_attribute(hid_t object, const char* name) { return H5Aexists(object, name) > 0; }
@@ -205,8 +220,8 @@ Handle string_memory_type(hid_t file_type, bool variable) {
 // Every string of a string dataset or attribute (`read(memory_type, buffer)` does the read), in
 // the stored order: variable-length or fixed-length, ASCII or UTF-8, NUL- or space-padded.
 template <typename Read>
-std::vector<std::string> read_string_values(hid_t file_type, hid_t space, size_t count, const Read& read,
-                                            const std::string& what) {
+std::vector<std::string> read_string_values(hid_t file_type, hid_t space, size_t count,
+                                            const Read& read, const std::string& what) {
   std::vector<std::string> values;
   if (count == 0) return values;
   if (H5Tis_variable_str(file_type) > 0) {
@@ -237,10 +252,12 @@ struct Attribute {
 };
 
 Attribute open_attribute(hid_t object, const char* name) {
-  if (!has_attribute(object, name)) throw Error::bad_input(std::string("attribute '") + name + "' missing");
+  if (!has_attribute(object, name))
+    throw Error::bad_input(std::string("attribute '") + name + "' missing");
   Attribute a;
-  a.attribute = Handle(check(H5Aopen(object, name, H5P_DEFAULT), std::string("cannot open attribute ") + name),
-                       H5Aclose);
+  a.attribute = Handle(
+      check(H5Aopen(object, name, H5P_DEFAULT), std::string("cannot open attribute ") + name),
+      H5Aclose);
   a.type = Handle(H5Aget_type(a.attribute.get()), H5Tclose);
   a.space = Handle(H5Aget_space(a.attribute.get()), H5Sclose);
   const hssize_t count = H5Sget_simple_extent_npoints(a.space.get());
@@ -253,11 +270,13 @@ std::string read_string_attribute(hid_t object, const char* name) {
   const Attribute a = open_attribute(object, name);
   const std::string found = describe_object(a.type.get(), a.space.get());
   if (H5Tget_class(a.type.get()) != H5T_STRING || a.count != 1) {
-    throw Error::bad_input(std::string("attribute '") + name + "': expected one string, found " + found);
+    throw Error::bad_input(std::string("attribute '") + name + "': expected one string, found " +
+                           found);
   }
   const hid_t attribute = a.attribute.get();
   return read_string_values(
-      a.type.get(), a.space.get(), 1, [&](hid_t type, void* buffer) { return H5Aread(attribute, type, buffer); },
+      a.type.get(), a.space.get(), 1,
+      [&](hid_t type, void* buffer) { return H5Aread(attribute, type, buffer); },
       std::string("attribute '") + name + "'")[0];
 }
 
@@ -265,7 +284,8 @@ std::string read_string_attribute(hid_t object, const char* name) {
 double read_double_attribute(hid_t object, const char* name) {
   const Attribute a = open_attribute(object, name);
   const H5T_class_t type_class = H5Tget_class(a.type.get());
-  const bool numeric = type_class == H5T_INTEGER || type_class == H5T_FLOAT || type_class == H5T_ENUM;
+  const bool numeric =
+      type_class == H5T_INTEGER || type_class == H5T_FLOAT || type_class == H5T_ENUM;
   if (!numeric || a.count != 1) {
     throw Error::bad_input(std::string("attribute '") + name + "': expected one number, found " +
                            describe_object(a.type.get(), a.space.get()));
@@ -275,7 +295,8 @@ double read_double_attribute(hid_t object, const char* name) {
     const Handle base(H5Tget_super(a.type.get()), H5Tclose);
     const Handle native(H5Tget_native_type(a.type.get(), H5T_DIR_ASCEND), H5Tclose);
     int64_t raw = 0;
-    check_status(H5Aread(a.attribute.get(), native.get(), &raw), std::string("cannot read attribute ") + name);
+    check_status(H5Aread(a.attribute.get(), native.get(), &raw),
+                 std::string("cannot read attribute ") + name);
     const size_t size = H5Tget_size(base.get());
     const bool is_signed = H5Tget_sign(base.get()) != H5T_SGN_NONE;
     if (size < 8) {
@@ -286,28 +307,31 @@ double read_double_attribute(hid_t object, const char* name) {
     return static_cast<double>(raw);
   }
   double value = 0;
-  check_status(H5Aread(a.attribute.get(), H5T_NATIVE_DOUBLE, &value), std::string("cannot read attribute ") + name);
+  check_status(H5Aread(a.attribute.get(), H5T_NATIVE_DOUBLE, &value),
+               std::string("cannot read attribute ") + name);
   return value;
 }
 
-Handle create_extendible(hid_t group, const char* name, hid_t type, const std::vector<hsize_t>& frame_dims,
-                         hsize_t chunk, int level) {
+Handle create_extendible(hid_t group, const char* name, hid_t type,
+                         const std::vector<hsize_t>& frame_dims, hsize_t chunk, int level) {
   std::vector<hsize_t> dims{0}, max_dims{H5S_UNLIMITED}, chunk_dims{chunk};
   for (hsize_t d : frame_dims) {
     dims.push_back(d);
     max_dims.push_back(d);
     chunk_dims.push_back(d);
   }
-  const Handle space(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), max_dims.data()), H5Sclose);
+  const Handle space(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), max_dims.data()),
+                     H5Sclose);
   const Handle plist(H5Pcreate(H5P_DATASET_CREATE), H5Pclose);
   H5Pset_chunk(plist.get(), static_cast<int>(chunk_dims.size()), chunk_dims.data());
   if (level > 0) {
     H5Pset_shuffle(plist.get());
     H5Pset_deflate(plist.get(), static_cast<unsigned>(level));
   }
-  return Handle(check(H5Dcreate2(group, name, type, space.get(), H5P_DEFAULT, plist.get(), H5P_DEFAULT),
-                      std::string("cannot create dataset ") + name),
-                H5Dclose);
+  return Handle(
+      check(H5Dcreate2(group, name, type, space.get(), H5P_DEFAULT, plist.get(), H5P_DEFAULT),
+            std::string("cannot create dataset ") + name),
+      H5Dclose);
 }
 
 std::vector<hsize_t> dataset_dims(hid_t dataset) {
@@ -329,8 +353,10 @@ void append_rows(hid_t dataset, hid_t mem_type, const void* data, hsize_t count)
   std::vector<hsize_t> offset(dims.size(), 0), block = dims;
   offset[0] = start;
   block[0] = count;
-  H5Sselect_hyperslab(file_space.get(), H5S_SELECT_SET, offset.data(), nullptr, block.data(), nullptr);
-  const Handle mem_space(H5Screate_simple(static_cast<int>(block.size()), block.data(), nullptr), H5Sclose);
+  H5Sselect_hyperslab(file_space.get(), H5S_SELECT_SET, offset.data(), nullptr, block.data(),
+                      nullptr);
+  const Handle mem_space(H5Screate_simple(static_cast<int>(block.size()), block.data(), nullptr),
+                         H5Sclose);
   check_status(H5Dwrite(dataset, mem_type, mem_space.get(), file_space.get(), H5P_DEFAULT, data),
                "cannot write dataset");
 }
@@ -342,8 +368,10 @@ void read_rows(hid_t dataset, hid_t mem_type, void* data, hsize_t begin, hsize_t
   std::vector<hsize_t> offset(dims.size(), 0), block = dims;
   offset[0] = begin;
   block[0] = count;
-  H5Sselect_hyperslab(file_space.get(), H5S_SELECT_SET, offset.data(), nullptr, block.data(), nullptr);
-  const Handle mem_space(H5Screate_simple(static_cast<int>(block.size()), block.data(), nullptr), H5Sclose);
+  H5Sselect_hyperslab(file_space.get(), H5S_SELECT_SET, offset.data(), nullptr, block.data(),
+                      nullptr);
+  const Handle mem_space(H5Screate_simple(static_cast<int>(block.size()), block.data(), nullptr),
+                         H5Sclose);
   check_status(H5Dread(dataset, mem_type, mem_space.get(), file_space.get(), H5P_DEFAULT, data),
                "cannot read dataset");
 }
@@ -366,7 +394,9 @@ std::vector<std::string> read_names(hid_t dataset, const std::string& path = "/s
   }
   return read_string_values(
       file_type.get(), space.get(), dims[0],
-      [&](hid_t type, void* buffer) { return H5Dread(dataset, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, buffer); },
+      [&](hid_t type, void* buffer) {
+        return H5Dread(dataset, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, buffer);
+      },
       path);
 }
 
@@ -376,8 +406,8 @@ void set_rows(hid_t dataset, hsize_t rows) {
   check_status(H5Dset_extent(dataset, dims.data()), "cannot resize dataset");
 }
 
-at::Tensor prepare(const at::Tensor& tensor, const std::string& name, const FieldSpec& spec, int64_t frames,
-                   const std::string& sequence) {
+at::Tensor prepare(const at::Tensor& tensor, const std::string& name, const FieldSpec& spec,
+                   int64_t frames, const std::string& sequence) {
   std::vector<int64_t> expected{frames};
   for (hsize_t d : spec.frame_dims) expected.push_back(static_cast<int64_t>(d));
   try {
@@ -397,8 +427,8 @@ namespace {
 // H5Dwrite would have stored for the dataset's shuffle + deflate pipeline.
 // `run_length_only` (zlib's Z_RLE strategy: matches at distance 1 only, still a standard
 // deflate stream) measured 2.5x faster than level 1 on shuffled pose data for ~6 % less saving.
-std::vector<uint8_t> shuffle_deflate(const std::vector<uint8_t>& raw, size_t element_size, bool shuffle, int level,
-                                     bool run_length_only) {
+std::vector<uint8_t> shuffle_deflate(const std::vector<uint8_t>& raw, size_t element_size,
+                                     bool shuffle, int level, bool run_length_only) {
   const std::vector<uint8_t>* input = &raw;
   std::vector<uint8_t> shuffled;
   if (shuffle && element_size > 1) {
@@ -414,7 +444,8 @@ std::vector<uint8_t> shuffle_deflate(const std::vector<uint8_t>& raw, size_t ele
     input = &shuffled;
   }
   z_stream stream{};
-  if (deflateInit2(&stream, level, Z_DEFLATED, 15, 8, run_length_only ? Z_RLE : Z_DEFAULT_STRATEGY) != Z_OK) {
+  if (deflateInit2(&stream, level, Z_DEFLATED, 15, 8,
+                   run_length_only ? Z_RLE : Z_DEFAULT_STRATEGY) != Z_OK) {
     throw Error::internal("zlib deflateInit2 failed");
   }
   std::vector<uint8_t> out(deflateBound(&stream, static_cast<uLong>(input->size())));
@@ -424,7 +455,8 @@ std::vector<uint8_t> shuffle_deflate(const std::vector<uint8_t>& raw, size_t ele
   stream.avail_out = static_cast<uInt>(out.size());
   const int status = deflate(&stream, Z_FINISH);
   deflateEnd(&stream);
-  if (status != Z_STREAM_END) throw Error::internal("zlib deflate failed with status " + std::to_string(status));
+  if (status != Z_STREAM_END)
+    throw Error::internal("zlib deflate failed with status " + std::to_string(status));
   out.resize(stream.total_out);
   return out;
 }
@@ -432,7 +464,7 @@ std::vector<uint8_t> shuffle_deflate(const std::vector<uint8_t>& raw, size_t ele
 // The frame datasets' filter pipeline, as created or as found in a file being resumed.
 struct Pipeline {
   bool shuffle = false;
-  int level = 0;  // deflate level; 0 = no deflate
+  int level = 0;                 // deflate level; 0 = no deflate
   bool run_length_only = false;  // level 1: zlib's Z_RLE strategy (see DatasetWriterOptions)
 };
 
@@ -441,21 +473,23 @@ Pipeline read_pipeline(hid_t dataset, const std::string& name, hsize_t* chunk_ro
   if (H5Pget_layout(plist.get()) != H5D_CHUNKED) {
     throw Error::bad_input(name + ": --resume: expected a chunked dataset, found another layout");
   }
-  std::vector<hsize_t> chunk(static_cast<size_t>(std::max(1, H5Pget_chunk(plist.get(), 0, nullptr))));
+  std::vector<hsize_t> chunk(
+      static_cast<size_t>(std::max(1, H5Pget_chunk(plist.get(), 0, nullptr))));
   H5Pget_chunk(plist.get(), static_cast<int>(chunk.size()), chunk.data());
   *chunk_rows = chunk[0];
   Pipeline pipeline;
   for (int i = 0, n = H5Pget_nfilters(plist.get()); i < n; ++i) {
     unsigned flags = 0, values[8] = {};
     size_t count = 8;
-    const H5Z_filter_t filter = H5Pget_filter2(plist.get(), static_cast<unsigned>(i), &flags, &count, values, 0,
-                                               nullptr, nullptr);
+    const H5Z_filter_t filter = H5Pget_filter2(plist.get(), static_cast<unsigned>(i), &flags,
+                                               &count, values, 0, nullptr, nullptr);
     if (filter == H5Z_FILTER_SHUFFLE && i == 0) {
       pipeline.shuffle = true;
     } else if (filter == H5Z_FILTER_DEFLATE && i == n - 1) {
       pipeline.level = count > 0 ? static_cast<int>(values[0]) : 6;
     } else {
-      throw Error::bad_input(name + ": --resume: expected the filters shuffle and deflate, found filter " +
+      throw Error::bad_input(name +
+                             ": --resume: expected the filters shuffle and deflate, found filter " +
                              std::to_string(filter));
     }
   }
@@ -497,9 +531,9 @@ struct DatasetWriter::Impl {
 
   hsize_t chunk_rows = 2048;
   Pipeline pipeline;
-  hsize_t buffer_start = 0;     // first frame in the field buffers (a multiple of chunk_rows)
-  hsize_t buffered = 0;         // frames in the field buffers
-  hsize_t frames_on_disk = 0;   // frames [0, frames_on_disk) are written
+  hsize_t buffer_start = 0;    // first frame in the field buffers (a multiple of chunk_rows)
+  hsize_t buffered = 0;        // frames in the field buffers
+  hsize_t frames_on_disk = 0;  // frames [0, frames_on_disk) are written
 
   // Chunks waiting for compression or for their turn to be written, in frame order. The queue
   // holds parts nobody compresses yet; parts point into `groups`, whose elements never move.
@@ -525,8 +559,8 @@ bool DatasetWriter::Impl::compress_one() {
     queue.pop_front();
   }
   ChunkPart& part = job.first->parts[job.second];
-  part.compressed = shuffle_deflate(part.raw, fields[job.second].element_size, pipeline.shuffle, pipeline.level,
-                                    pipeline.run_length_only);
+  part.compressed = shuffle_deflate(part.raw, fields[job.second].element_size, pipeline.shuffle,
+                                    pipeline.level, pipeline.run_length_only);
   part.raw = std::vector<uint8_t>();
   {
     std::lock_guard<std::mutex> lock(mutex);
@@ -536,7 +570,8 @@ bool DatasetWriter::Impl::compress_one() {
   return true;
 }
 
-void DatasetWriter::Impl::write_chunk_group(hsize_t index, std::vector<ChunkPart>& parts, bool compressed) {
+void DatasetWriter::Impl::write_chunk_group(hsize_t index, std::vector<ChunkPart>& parts,
+                                            bool compressed) {
   const hsize_t end = (index + 1) * chunk_rows;
   for (size_t f = 0; f < fields.size(); ++f) {
     auto dims = dataset_dims(fields[f].dataset.get());
@@ -547,7 +582,8 @@ void DatasetWriter::Impl::write_chunk_group(hsize_t index, std::vector<ChunkPart
     std::vector<hsize_t> offset(dims.size(), 0);
     offset[0] = index * chunk_rows;
     const std::vector<uint8_t>& bytes = compressed ? parts[f].compressed : parts[f].raw;
-    check_status(H5Dwrite_chunk(fields[f].dataset.get(), H5P_DEFAULT, 0, offset.data(), bytes.size(), bytes.data()),
+    check_status(H5Dwrite_chunk(fields[f].dataset.get(), H5P_DEFAULT, 0, offset.data(),
+                                bytes.size(), bytes.data()),
                  std::string("cannot write chunk of /frames/") + field_specs()[f].name);
   }
   frames_on_disk = end;
@@ -605,7 +641,9 @@ void DatasetWriter::Impl::write_ready(size_t keep_at_most) {
 // still lists only sequences whose frames are all on disk, which is what --resume relies on.
 void DatasetWriter::Impl::write_tables() {
   size_t complete = written_sequences;
-  while (complete < names.size() && static_cast<hsize_t>(offset_values[complete + 1]) <= frames_on_disk) ++complete;
+  while (complete < names.size() &&
+         static_cast<hsize_t>(offset_values[complete + 1]) <= frames_on_disk)
+    ++complete;
   if (complete > written_sequences) {
     const size_t count = complete - written_sequences;
     const Handle type = string_type();
@@ -613,8 +651,10 @@ void DatasetWriter::Impl::write_tables() {
     for (size_t i = written_sequences; i < complete; ++i) new_names.push_back(names[i].c_str());
     append_rows(names_dataset.get(), type.get(), new_names.data(), count);
     append_rows(shapes.get(), H5T_NATIVE_FLOAT, shape_values.data(), count);
-    shape_values.erase(shape_values.begin(), shape_values.begin() + static_cast<std::ptrdiff_t>(count));
-    append_rows(offsets.get(), H5T_NATIVE_INT64, offset_values.data() + written_sequences + 1, count);
+    shape_values.erase(shape_values.begin(),
+                       shape_values.begin() + static_cast<std::ptrdiff_t>(count));
+    append_rows(offsets.get(), H5T_NATIVE_INT64, offset_values.data() + written_sequences + 1,
+                count);
     written_sequences = complete;
   }
   H5Fflush(file.get(), H5F_SCOPE_GLOBAL);
@@ -629,7 +669,8 @@ void DatasetWriter::Impl::finish() {
       auto dims = dataset_dims(fields[f].dataset.get());
       dims[0] = buffer_start;
       check_status(H5Dset_extent(fields[f].dataset.get(), dims.data()), "cannot resize dataset");
-      append_rows(fields[f].dataset.get(), field_specs()[f].is_u8 ? H5T_NATIVE_UINT8 : H5T_NATIVE_FLOAT,
+      append_rows(fields[f].dataset.get(),
+                  field_specs()[f].is_u8 ? H5T_NATIVE_UINT8 : H5T_NATIVE_FLOAT,
                   fields[f].data.data(), buffered);
     }
     frames_on_disk = buffer_start + buffered;
@@ -643,7 +684,8 @@ DatasetWriter::DatasetWriter(const std::string& path, const DatasetAttributes& a
   silence_hdf5();
   auto& m = *impl_;
   MP_CHECK_INPUT(options.compression_level >= 0 && options.compression_level <= 9,
-                 path + ": compression level " + std::to_string(options.compression_level) + ": must be in 0..9");
+                 path + ": compression level " + std::to_string(options.compression_level) +
+                     ": must be in 0..9");
   MP_CHECK_INPUT(options.chunk_frames >= 1, path + ": chunk_frames must be >= 1");
   m.path = path;
   m.temp_path = path + ".tmp";
@@ -652,7 +694,8 @@ DatasetWriter::DatasetWriter(const std::string& path, const DatasetAttributes& a
   const fs::path parent = fs::path(path).parent_path();
   std::error_code ec;
   if (!parent.empty() && !fs::is_directory(parent, ec)) {
-    throw Error::bad_input(path + ": cannot write: folder '" + parent.string() + "' does not exist");
+    throw Error::bad_input(path + ": cannot write: folder '" + parent.string() +
+                           "' does not exist");
   }
   bool reopen = false;
   if (options.resume) {
@@ -664,10 +707,13 @@ DatasetWriter::DatasetWriter(const std::string& path, const DatasetAttributes& a
   try {
     if (reopen) {
       m.file = Handle(H5Fopen(m.temp_path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT), H5Fclose);
-      if (!m.file.valid()) throw Error::bad_input(with_detail("cannot reopen for --resume (not an HDF5 file)"));
+      if (!m.file.valid())
+        throw Error::bad_input(with_detail("cannot reopen for --resume (not an HDF5 file)"));
     } else {
-      m.file = Handle(H5Fcreate(m.temp_path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose);
-      if (!m.file.valid()) throw Error::bad_input(with_detail("cannot create file (is the folder writable?)"));
+      m.file =
+          Handle(H5Fcreate(m.temp_path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose);
+      if (!m.file.valid())
+        throw Error::bad_input(with_detail("cannot create file (is the folder writable?)"));
     }
   } catch (const Error& e) {
     throw e.with_file(reopen ? m.temp_path : path);
@@ -687,31 +733,38 @@ DatasetWriter::DatasetWriter(const std::string& path, const DatasetAttributes& a
       const double fps = read_double_attribute(root, "fps");
       const std::string sensor_set = read_string_attribute(root, "sensor_set");
       const std::string sha = read_string_attribute(root, "body_model_sha256");
-      if (source != attributes.source || fps != attributes.fps || sensor_set != attributes.sensor_set ||
-          sha != attributes.body_model_sha256) {
-        throw Error::bad_input("--resume: existing file was written with other settings (source " + source +
-                               ", fps " + std::to_string(fps) + ", sensors " + sensor_set + ", body model " +
-                               sha.substr(0, 12) + "); remove it or drop --resume");
+      if (source != attributes.source || fps != attributes.fps ||
+          sensor_set != attributes.sensor_set || sha != attributes.body_model_sha256) {
+        throw Error::bad_input("--resume: existing file was written with other settings (source " +
+                               source + ", fps " + std::to_string(fps) + ", sensors " + sensor_set +
+                               ", body model " + sha.substr(0, 12) +
+                               "); remove it or drop --resume");
       }
       for (size_t f = 0; f < m.fields.size(); ++f) {
         const std::string name = std::string("/frames/") + field_specs()[f].name;
-        m.fields[f].dataset = Handle(check(H5Dopen2(root, name.c_str(), H5P_DEFAULT), name + ": cannot open"), H5Dclose);
+        m.fields[f].dataset = Handle(
+            check(H5Dopen2(root, name.c_str(), H5P_DEFAULT), name + ": cannot open"), H5Dclose);
         hsize_t rows = 0;
         const Pipeline pipeline = read_pipeline(m.fields[f].dataset.get(), name, &rows);
         if (f == 0) {
           m.pipeline = pipeline;
           m.pipeline.run_length_only = pipeline.level == 1;
           m.chunk_rows = rows;
-        } else if (rows != m.chunk_rows || pipeline.level != m.pipeline.level || pipeline.shuffle != m.pipeline.shuffle) {
-          throw Error::bad_input(name + ": --resume: expected the chunking and filters of /frames/acc, found others");
+        } else if (rows != m.chunk_rows || pipeline.level != m.pipeline.level ||
+                   pipeline.shuffle != m.pipeline.shuffle) {
+          throw Error::bad_input(
+              name + ": --resume: expected the chunking and filters of /frames/acc, found others");
         }
       }
-      m.offsets = Handle(check(H5Dopen2(root, "/sequences/offsets", H5P_DEFAULT), "/sequences/offsets: cannot open"),
+      m.offsets = Handle(check(H5Dopen2(root, "/sequences/offsets", H5P_DEFAULT),
+                               "/sequences/offsets: cannot open"),
                          H5Dclose);
-      m.names_dataset = Handle(check(H5Dopen2(root, "/sequences/names", H5P_DEFAULT), "/sequences/names: cannot open"),
-                               H5Dclose);
-      m.shapes = Handle(check(H5Dopen2(root, "/sequences/shape", H5P_DEFAULT), "/sequences/shape: cannot open"),
-                        H5Dclose);
+      m.names_dataset = Handle(
+          check(H5Dopen2(root, "/sequences/names", H5P_DEFAULT), "/sequences/names: cannot open"),
+          H5Dclose);
+      m.shapes = Handle(
+          check(H5Dopen2(root, "/sequences/shape", H5P_DEFAULT), "/sequences/shape: cannot open"),
+          H5Dclose);
       m.names = read_names(m.names_dataset.get());
       const hsize_t count = dataset_dims(m.offsets.get())[0];
       m.offset_values.assign(count, 0);
@@ -737,8 +790,8 @@ DatasetWriter::DatasetWriter(const std::string& path, const DatasetAttributes& a
       auto& field = m.fields[f];
       set_rows(field.dataset.get(), rows);
       field.data.resize(m.chunk_rows * field.frame_bytes);
-      read_rows(field.dataset.get(), field_specs()[f].is_u8 ? H5T_NATIVE_UINT8 : H5T_NATIVE_FLOAT, field.data.data(),
-                m.buffer_start, m.buffered);
+      read_rows(field.dataset.get(), field_specs()[f].is_u8 ? H5T_NATIVE_UINT8 : H5T_NATIVE_FLOAT,
+                field.data.data(), m.buffer_start, m.buffered);
     }
     return;
   }
@@ -750,16 +803,20 @@ DatasetWriter::DatasetWriter(const std::string& path, const DatasetAttributes& a
   write_scalar_attribute<int64_t>(root, "version", H5T_NATIVE_INT64, kDatasetVersion);
   write_scalar_attribute<double>(root, "fps", H5T_NATIVE_DOUBLE, attributes.fps);
   write_string_attribute(root, "source", attributes.source);
-  write_scalar_attribute<uint8_t>(root, "has_translation", H5T_NATIVE_UINT8, attributes.has_translation ? 1 : 0);
+  write_scalar_attribute<uint8_t>(root, "has_translation", H5T_NATIVE_UINT8,
+                                  attributes.has_translation ? 1 : 0);
   write_string_attribute(root, "sensor_set", attributes.sensor_set);
   write_string_attribute(root, "body_model_sha256", attributes.body_model_sha256);
   write_string_attribute(root, "body_model", attributes.body_model);
-  const Handle frames_group(H5Gcreate2(root, "frames", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
-  const Handle sequences_group(H5Gcreate2(root, "sequences", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
+  const Handle frames_group(H5Gcreate2(root, "frames", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+                            H5Gclose);
+  const Handle sequences_group(H5Gcreate2(root, "sequences", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+                               H5Gclose);
   for (size_t f = 0; f < m.fields.size(); ++f) {
     const auto& spec = field_specs()[f];
-    m.fields[f].dataset = create_extendible(frames_group.get(), spec.name, spec.is_u8 ? H5T_STD_U8LE : H5T_IEEE_F32LE,
-                                            spec.frame_dims, m.chunk_rows, options.compression_level);
+    m.fields[f].dataset =
+        create_extendible(frames_group.get(), spec.name, spec.is_u8 ? H5T_STD_U8LE : H5T_IEEE_F32LE,
+                          spec.frame_dims, m.chunk_rows, options.compression_level);
     m.fields[f].data.resize(m.chunk_rows * m.fields[f].frame_bytes);
   }
   m.offsets = create_extendible(sequences_group.get(), "offsets", H5T_STD_I64LE, {}, 1024, 0);
@@ -799,8 +856,9 @@ void DatasetWriter::append(const SequenceRecord& record) {
   MP_CHECK(!m.closed, "append after close");
   const int64_t n = record.frames();
   MP_CHECK_INPUT(n > 0, record.name + ": no frames");
-  const std::array<const at::Tensor*, 7> data = {&record.acc,    &record.ori,     &record.pose,   &record.tran,
-                                                 &record.joints, &record.contact, &record.present};
+  const std::array<const at::Tensor*, 7> data = {&record.acc,    &record.ori,    &record.pose,
+                                                 &record.tran,   &record.joints, &record.contact,
+                                                 &record.present};
   std::array<at::Tensor, 7> ready;
   for (size_t f = 0; f < ready.size(); ++f) {
     const auto& spec = field_specs()[f];
@@ -820,7 +878,8 @@ void DatasetWriter::append(const SequenceRecord& record) {
     for (size_t f = 0; f < m.fields.size(); ++f) {
       const size_t frame_bytes = m.fields[f].frame_bytes;
       std::memcpy(m.fields[f].data.data() + m.buffered * frame_bytes,
-                  static_cast<const uint8_t*>(ready[f].data_ptr()) + done * frame_bytes, take * frame_bytes);
+                  static_cast<const uint8_t*>(ready[f].data_ptr()) + done * frame_bytes,
+                  take * frame_bytes);
     }
     m.buffered += static_cast<hsize_t>(take);
     done += take;
@@ -843,7 +902,8 @@ void DatasetWriter::close() {
   m.file.reset();
   std::error_code ec;
   fs::rename(m.temp_path, m.path, ec);
-  if (ec) throw Error::bad_input(m.path + ": cannot rename from " + m.temp_path + ": " + ec.message());
+  if (ec)
+    throw Error::bad_input(m.path + ": cannot rename from " + m.temp_path + ": " + ec.message());
   m.closed = true;
 }
 
@@ -857,43 +917,51 @@ namespace {
 // (enums, h5py's bool, through their base integer) with a range check.
 struct FrameField {
   Handle dataset;
-  bool direct = true;       // u8 fields: stored as uint8
-  bool is_enum = false;     // stored as an enum: read its native form, then its base integer
-  size_t enum_size = 0;     // bytes per stored enum value
+  bool direct = true;    // u8 fields: stored as uint8
+  bool is_enum = false;  // stored as an enum: read its native form, then its base integer
+  size_t enum_size = 0;  // bytes per stored enum value
   bool enum_signed = false;
 };
 
-FrameField open_frame_field(hid_t root, const FieldSpec& spec, const std::vector<int64_t>& offsets) {
+FrameField open_frame_field(hid_t root, const FieldSpec& spec,
+                            const std::vector<int64_t>& offsets) {
   const std::string full = std::string("/frames/") + spec.name;
-  if (H5Lexists(root, "/frames", H5P_DEFAULT) <= 0 || H5Lexists(root, full.c_str(), H5P_DEFAULT) <= 0) {
+  if (H5Lexists(root, "/frames", H5P_DEFAULT) <= 0 ||
+      H5Lexists(root, full.c_str(), H5P_DEFAULT) <= 0) {
     throw Error::bad_input(full + ": missing");
   }
   FrameField field;
-  field.dataset = Handle(check(H5Dopen2(root, full.c_str(), H5P_DEFAULT), full + ": cannot open"), H5Dclose);
+  field.dataset =
+      Handle(check(H5Dopen2(root, full.c_str(), H5P_DEFAULT), full + ": cannot open"), H5Dclose);
   const Handle type(H5Dget_type(field.dataset.get()), H5Tclose);
   const H5T_class_t type_class = H5Tget_class(type.get());
   const bool numeric = type_class == H5T_INTEGER || type_class == H5T_FLOAT;
   std::vector<int64_t> expected{offsets.back()};
   for (hsize_t d : spec.frame_dims) expected.push_back(static_cast<int64_t>(d));
-  const std::string wanted = std::string(spec.is_u8 ? "an integer" : "a numeric") + " dataset of shape " +
-                             core::shape_string(expected);
+  const std::string wanted = std::string(spec.is_u8 ? "an integer" : "a numeric") +
+                             " dataset of shape " + core::shape_string(expected);
   if (spec.is_u8 ? !(type_class == H5T_INTEGER || type_class == H5T_ENUM) : !numeric) {
-    throw Error::bad_input(full + ": expected " + wanted + ", found " + describe_dataset(field.dataset.get()));
+    throw Error::bad_input(full + ": expected " + wanted + ", found " +
+                           describe_dataset(field.dataset.get()));
   }
   const auto dims = dataset_dims(field.dataset.get());
   const std::vector<int64_t> found(dims.begin(), dims.end());
   if (found != expected) {
     throw Error::bad_input(full + ": expected shape " + core::shape_string(expected) + ", found " +
-                           core::shape_string(found) + " (" + describe_dataset(field.dataset.get()) + ")");
+                           core::shape_string(found) + " (" +
+                           describe_dataset(field.dataset.get()) + ")");
   }
   if (spec.is_u8) {
-    field.direct = type_class == H5T_INTEGER && H5Tget_size(type.get()) == 1 && H5Tget_sign(type.get()) == H5T_SGN_NONE;
+    field.direct = type_class == H5T_INTEGER && H5Tget_size(type.get()) == 1 &&
+                   H5Tget_sign(type.get()) == H5T_SGN_NONE;
     if (type_class == H5T_ENUM) {
       const Handle base(H5Tget_super(type.get()), H5Tclose);
       field.is_enum = true;
       field.enum_size = H5Tget_size(base.get());
       field.enum_signed = H5Tget_sign(base.get()) != H5T_SGN_NONE;
-      if (field.enum_size > 8) throw Error::bad_input(full + ": expected " + wanted + ", found " + describe_type(type.get()));
+      if (field.enum_size > 8)
+        throw Error::bad_input(full + ": expected " + wanted + ", found " +
+                               describe_type(type.get()));
     }
   }
   return field;
@@ -930,33 +998,40 @@ DatasetReader::DatasetReader(const std::string& path) : impl_(std::make_unique<I
       throw Error::bad_input("not an HDF5 file");
     }
     m.file = Handle(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
-    if (!m.file.valid()) throw Error::bad_input(with_detail("cannot open HDF5 file (truncated or corrupt?)"));
+    if (!m.file.valid())
+      throw Error::bad_input(with_detail("cannot open HDF5 file (truncated or corrupt?)"));
     const hid_t root = m.file.get();
-    if (!has_attribute(root, "format") || read_string_attribute(root, "format") != "mobileposer-dataset") {
-      throw Error::bad_input("not a mobileposer dataset (attribute format = \"mobileposer-dataset\" missing)");
+    if (!has_attribute(root, "format") ||
+        read_string_attribute(root, "format") != "mobileposer-dataset") {
+      throw Error::bad_input(
+          "not a mobileposer dataset (attribute format = \"mobileposer-dataset\" missing)");
     }
     const auto version = static_cast<int64_t>(read_double_attribute(root, "version"));
     if (version != kDatasetVersion) {
-      throw Error::bad_input("dataset version " + std::to_string(version) + " is not supported; expected " +
-                             std::to_string(kDatasetVersion));
+      throw Error::bad_input("dataset version " + std::to_string(version) +
+                             " is not supported; expected " + std::to_string(kDatasetVersion));
     }
     m.attributes.fps = read_double_attribute(root, "fps");
     m.attributes.source = read_string_attribute(root, "source");
     m.attributes.has_translation = read_double_attribute(root, "has_translation") != 0;
     m.attributes.sensor_set = read_string_attribute(root, "sensor_set");
     m.attributes.body_model_sha256 = read_string_attribute(root, "body_model_sha256");
-    if (has_attribute(root, "body_model")) m.attributes.body_model = read_string_attribute(root, "body_model");
+    if (has_attribute(root, "body_model"))
+      m.attributes.body_model = read_string_attribute(root, "body_model");
     for (const char* name : {"/sequences/offsets", "/sequences/names", "/sequences/shape"}) {
-      if (H5Lexists(root, "/sequences", H5P_DEFAULT) <= 0 || H5Lexists(root, name, H5P_DEFAULT) <= 0) {
+      if (H5Lexists(root, "/sequences", H5P_DEFAULT) <= 0 ||
+          H5Lexists(root, name, H5P_DEFAULT) <= 0) {
         throw Error::bad_input(std::string(name) + ": missing");
       }
     }
-    const Handle offsets(check(H5Dopen2(root, "/sequences/offsets", H5P_DEFAULT), "/sequences/offsets: cannot open"),
-                         H5Dclose);
+    const Handle offsets(
+        check(H5Dopen2(root, "/sequences/offsets", H5P_DEFAULT), "/sequences/offsets: cannot open"),
+        H5Dclose);
     {
       const Handle type(H5Dget_type(offsets.get()), H5Tclose);
       const auto offset_dims = dataset_dims(offsets.get());
-      if (H5Tget_class(type.get()) != H5T_INTEGER || offset_dims.size() != 1 || offset_dims[0] < 1) {
+      if (H5Tget_class(type.get()) != H5T_INTEGER || offset_dims.size() != 1 ||
+          offset_dims[0] < 1) {
         throw Error::bad_input("/sequences/offsets: expected a 1-d integer dataset (S+1,), found " +
                                describe_dataset(offsets.get()));
       }
@@ -967,8 +1042,9 @@ DatasetReader::DatasetReader(const std::string& path) : impl_(std::make_unique<I
         throw e.with_file("/sequences/offsets");
       }
     }
-    const Handle names(check(H5Dopen2(root, "/sequences/names", H5P_DEFAULT), "/sequences/names: cannot open"),
-                       H5Dclose);
+    const Handle names(
+        check(H5Dopen2(root, "/sequences/names", H5P_DEFAULT), "/sequences/names: cannot open"),
+        H5Dclose);
     m.names = read_names(names.get());
     const int64_t sequences = static_cast<int64_t>(m.offsets.size()) - 1;
     if (static_cast<int64_t>(m.names.size()) != sequences) {
@@ -977,25 +1053,28 @@ DatasetReader::DatasetReader(const std::string& path) : impl_(std::make_unique<I
                              std::to_string(m.names.size()));
     }
     if (m.offsets[0] != 0) {
-      throw Error::bad_input("/sequences/offsets: expected 0 first, found " + std::to_string(m.offsets[0]));
+      throw Error::bad_input("/sequences/offsets: expected 0 first, found " +
+                             std::to_string(m.offsets[0]));
     }
     for (size_t i = 1; i < m.offsets.size(); ++i) {
       if (m.offsets[i] < m.offsets[i - 1]) {
         throw Error::bad_input("/sequences/offsets: expected non-decreasing values, found " +
-                               std::to_string(m.offsets[i]) + " after " + std::to_string(m.offsets[i - 1]) +
-                               " at index " + std::to_string(i));
+                               std::to_string(m.offsets[i]) + " after " +
+                               std::to_string(m.offsets[i - 1]) + " at index " + std::to_string(i));
       }
     }
-    const Handle shape(check(H5Dopen2(root, "/sequences/shape", H5P_DEFAULT), "/sequences/shape: cannot open"),
-                       H5Dclose);
+    const Handle shape(
+        check(H5Dopen2(root, "/sequences/shape", H5P_DEFAULT), "/sequences/shape: cannot open"),
+        H5Dclose);
     {
       const Handle type(H5Dget_type(shape.get()), H5Tclose);
       const H5T_class_t type_class = H5Tget_class(type.get());
       const auto shape_dims = dataset_dims(shape.get());
       if ((type_class != H5T_FLOAT && type_class != H5T_INTEGER) || shape_dims.size() != 2 ||
           static_cast<int64_t>(shape_dims[0]) != sequences || shape_dims[1] != 10) {
-        throw Error::bad_input("/sequences/shape: expected a numeric dataset of shape (" + std::to_string(sequences) +
-                               ", 10), found " + describe_dataset(shape.get()));
+        throw Error::bad_input("/sequences/shape: expected a numeric dataset of shape (" +
+                               std::to_string(sequences) + ", 10), found " +
+                               describe_dataset(shape.get()));
       }
     }
     m.shapes = at::zeros({sequences, 10}, at::kFloat);
@@ -1004,7 +1083,8 @@ DatasetReader::DatasetReader(const std::string& path) : impl_(std::make_unique<I
     } catch (const Error& e) {
       throw e.with_file("/sequences/shape");
     }
-    for (const auto& spec : field_specs()) m.frames[spec.name] = open_frame_field(root, spec, m.offsets);
+    for (const auto& spec : field_specs())
+      m.frames[spec.name] = open_frame_field(root, spec, m.offsets);
   } catch (const Error& e) {
     throw e.with_file(path);
   }
@@ -1026,13 +1106,15 @@ at::Tensor DatasetReader::read_frames(const std::string& field, int64_t begin, i
   const auto& spec = field_spec(field);
   const auto& m = *impl_;
   MP_CHECK_INPUT(begin >= 0 && begin <= end && end <= num_frames(),
-                 m.path + ": frames [" + std::to_string(begin) + ", " + std::to_string(end) + ") out of range");
+                 m.path + ": frames [" + std::to_string(begin) + ", " + std::to_string(end) +
+                     ") out of range");
   std::vector<int64_t> sizes{end - begin};
   for (hsize_t d : spec.frame_dims) sizes.push_back(static_cast<int64_t>(d));
   const std::string where = m.path + ": /frames/" + field;
   const FrameField& stored = m.frames.at(field);
   const auto count = static_cast<hsize_t>(end - begin);
-  const std::string what = "cannot read frames [" + std::to_string(begin) + ", " + std::to_string(end) +
+  const std::string what = "cannot read frames [" + std::to_string(begin) + ", " +
+                           std::to_string(end) +
                            "); expected readable stored data, found a truncated or corrupt chunk";
   const auto read = [&](hid_t mem_type, void* data) {
     try {
@@ -1040,7 +1122,8 @@ at::Tensor DatasetReader::read_frames(const std::string& field, int64_t begin, i
     } catch (const Error& e) {
       const std::string detail = e.what();
       const auto open = detail.find(" (HDF5: ");
-      throw Error::bad_input(where + ": " + what + (open == std::string::npos ? "" : detail.substr(open)));
+      throw Error::bad_input(where + ": " + what +
+                             (open == std::string::npos ? "" : detail.substr(open)));
     }
   };
   if (!spec.is_u8) {
@@ -1064,7 +1147,8 @@ at::Tensor DatasetReader::read_frames(const std::string& field, int64_t begin, i
       uint64_t bits = 0;
       std::memcpy(&bits, &raw[i * stored.enum_size], stored.enum_size);
       const int shift = static_cast<int>(64 - 8 * stored.enum_size);
-      wide[i] = stored.enum_signed ? static_cast<int64_t>(bits << shift) >> shift : static_cast<int64_t>(bits);
+      wide[i] = stored.enum_signed ? static_cast<int64_t>(bits << shift) >> shift
+                                   : static_cast<int64_t>(bits);
     }
   } else {
     read(H5T_NATIVE_INT64, wide.data());
@@ -1074,8 +1158,9 @@ at::Tensor DatasetReader::read_frames(const std::string& field, int64_t begin, i
   for (size_t i = 0; i < wide.size(); ++i) {
     if (wide[i] < 0 || wide[i] > 255) {
       const int64_t frame = begin + static_cast<int64_t>(i) / per_frame;
-      throw Error::bad_input(where + ": expected values in [0, 255], found " + std::to_string(wide[i]) +
-                             " at frame " + std::to_string(frame) + m.sequence_of(frame));
+      throw Error::bad_input(where + ": expected values in [0, 255], found " +
+                             std::to_string(wide[i]) + " at frame " + std::to_string(frame) +
+                             m.sequence_of(frame));
     }
     bytes[i] = static_cast<uint8_t>(wide[i]);
   }
@@ -1118,7 +1203,9 @@ void require_finite(const SequenceRecord& record, const std::string& path, int64
     const auto first = row.index({at::logical_not(at::isfinite(row))})[0].item<double>();
     throw Error::bad_input(path + ": /frames/" + field + ": sequence " + std::to_string(sequence) +
                            " (" + record.name + "): non-finite value (" +
-                           (std::isnan(first) ? "nan" : first > 0 ? "inf" : "-inf") +
+                           (std::isnan(first) ? "nan"
+                            : first > 0       ? "inf"
+                                              : "-inf") +
                            ") at frame " + std::to_string(frame));
   }
 }

@@ -16,9 +16,9 @@ constexpr int kNumSlots = 5;
 constexpr int kDatasetVersion = 1;
 
 struct DatasetAttributes {
-  double fps = 30;                 // Hz
-  std::string source = "amass";    // amass, dip, totalcapture, imuposer, synthetic
-  bool has_translation = true;     // false: tran is zeros (DIP-IMU)
+  double fps = 30;               // Hz
+  std::string source = "amass";  // amass, dip, totalcapture, imuposer, synthetic
+  bool has_translation = true;   // false: tran is zeros (DIP-IMU)
   std::string sensor_set = "mobileposer";
   std::string body_model_sha256;
   std::string body_model = "builtin";  // name or path of the body model used
@@ -26,7 +26,7 @@ struct DatasetAttributes {
 
 // One sequence; every tensor has N frames first. dtypes are converted on write.
 struct SequenceRecord {
-  std::string name;  // source file, relative to the input root
+  std::string name;    // source file, relative to the input root
   at::Tensor acc;      // [N,5,3] float32, m/s², world, gravity-free, unscaled
   at::Tensor ori;      // [N,5,3,3] float32, sensor -> world
   at::Tensor pose;     // [N,24,3,3] float32, local rotations (joint 0 = global root)
@@ -45,7 +45,7 @@ struct DatasetWriterOptions {
   // its default strategy for ~6 % less saving. Trade-off against file size: README.
   int compression_level = 1;
   int64_t chunk_frames = 2048;  // frames per HDF5 chunk, >= 1
-  bool resume = false;        // continue <path>.tmp or <path> from an interrupted or earlier run
+  bool resume = false;          // continue <path>.tmp or <path> from an interrupted or earlier run
 };
 
 // Appending is single-threaded (one thread calls append/close), but chunk compression can run
@@ -95,7 +95,8 @@ class DatasetReader {
   const std::vector<std::string>& names() const;
   at::Tensor shapes() const;  // [S,10]
   SequenceRecord read_sequence(int64_t index) const;
-  // Frames [begin, end) of one field ("acc", "ori", "pose", "tran", "joints", "contact", "present").
+  // Frames [begin, end) of one field ("acc", "ori", "pose", "tran", "joints", "contact",
+  // "present").
   at::Tensor read_frames(const std::string& field, int64_t begin, int64_t end) const;
 
  private:

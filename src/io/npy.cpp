@@ -45,19 +45,18 @@ struct NumericType {
   bool writable;               // encode_npy writes this LibTorch dtype as `descr`
 };
 // LibTorch 1.13 has no uint16/32/64: those widen to the next signed type.
-constexpr NumericType kNumericTypes[] = {
-    {DType::kFloat16, 'f', 2, "<f2", at::kHalf, false},
-    {DType::kFloat32, 'f', 4, "<f4", at::kFloat, true},
-    {DType::kFloat64, 'f', 8, "<f8", at::kDouble, true},
-    {DType::kInt8, 'i', 1, "|i1", at::kChar, false},
-    {DType::kInt16, 'i', 2, "<i2", at::kShort, false},
-    {DType::kInt32, 'i', 4, "<i4", at::kInt, true},
-    {DType::kInt64, 'i', 8, "<i8", at::kLong, true},
-    {DType::kUInt8, 'u', 1, "|u1", at::kByte, true},
-    {DType::kUInt16, 'u', 2, "<u2", at::kInt, false},
-    {DType::kUInt32, 'u', 4, "<u4", at::kLong, false},
-    {DType::kUInt64, 'u', 8, "<u8", at::kLong, false},
-    {DType::kBool, 'b', 1, "|b1", at::kBool, true}};
+constexpr NumericType kNumericTypes[] = {{DType::kFloat16, 'f', 2, "<f2", at::kHalf, false},
+                                         {DType::kFloat32, 'f', 4, "<f4", at::kFloat, true},
+                                         {DType::kFloat64, 'f', 8, "<f8", at::kDouble, true},
+                                         {DType::kInt8, 'i', 1, "|i1", at::kChar, false},
+                                         {DType::kInt16, 'i', 2, "<i2", at::kShort, false},
+                                         {DType::kInt32, 'i', 4, "<i4", at::kInt, true},
+                                         {DType::kInt64, 'i', 8, "<i8", at::kLong, true},
+                                         {DType::kUInt8, 'u', 1, "|u1", at::kByte, true},
+                                         {DType::kUInt16, 'u', 2, "<u2", at::kInt, false},
+                                         {DType::kUInt32, 'u', 4, "<u4", at::kLong, false},
+                                         {DType::kUInt64, 'u', 8, "<u8", at::kLong, false},
+                                         {DType::kBool, 'b', 1, "|b1", at::kBool, true}};
 
 const NumericType& numeric_type(DType dtype) {
   for (const NumericType& type : kNumericTypes) {
@@ -80,14 +79,21 @@ struct IntegerRange {
 };
 IntegerRange integer_range(at::ScalarType type) {
   switch (type) {
-    case at::kBool: return {0, 1, "bool"};
-    case at::kByte: return {0, 255, "uint8"};
-    case at::kChar: return {-128, 127, "int8"};
-    case at::kShort: return {INT16_MIN, INT16_MAX, "int16"};
-    case at::kInt: return {INT32_MIN, INT32_MAX, "int32"};
-    case at::kLong: return {INT64_MIN, INT64_MAX, "int64"};
-    default: throw Error::internal(std::string("NpyArray::to_tensor: unsupported target dtype ") +
-                                   c10::toString(type));
+    case at::kBool:
+      return {0, 1, "bool"};
+    case at::kByte:
+      return {0, 255, "uint8"};
+    case at::kChar:
+      return {-128, 127, "int8"};
+    case at::kShort:
+      return {INT16_MIN, INT16_MAX, "int16"};
+    case at::kInt:
+      return {INT32_MIN, INT32_MAX, "int32"};
+    case at::kLong:
+      return {INT64_MIN, INT64_MAX, "int64"};
+    default:
+      throw Error::internal(std::string("NpyArray::to_tensor: unsupported target dtype ") +
+                            c10::toString(type));
   }
 }
 
@@ -402,8 +408,8 @@ at::Tensor NpyArray::to_tensor(at::ScalarType type) const {
     const at::Tensor values = to_tensor().to(at::kDouble).contiguous();
     const double* v = values.data_ptr<double>();
     // 2^63 is exact as a double; int64 holds [-2^63, 2^63).
-    const double high = range.high == INT64_MAX ? 9223372036854775808.0
-                                                : static_cast<double>(range.high) + 1;
+    const double high =
+        range.high == INT64_MAX ? 9223372036854775808.0 : static_cast<double>(range.high) + 1;
     for (int64_t i = 0; i < n; ++i) {
       if (!(v[i] >= static_cast<double>(range.low) && v[i] < high && v[i] == std::trunc(v[i]))) {
         out_of_range(i, std::to_string(v[i]));

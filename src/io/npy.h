@@ -13,10 +13,20 @@ namespace mp::io {
 
 // Every dtype numpy writes for numbers, bools and fixed-width strings (formats.md §7).
 enum class DType {
-  kFloat16, kFloat32, kFloat64,
-  kInt8, kInt16, kInt32, kInt64,
-  kUInt8, kUInt16, kUInt32, kUInt64,
-  kBool, kUnicode, kBytes
+  kFloat16,
+  kFloat32,
+  kFloat64,
+  kInt8,
+  kInt16,
+  kInt32,
+  kInt64,
+  kUInt8,
+  kUInt16,
+  kUInt32,
+  kUInt64,
+  kBool,
+  kUnicode,
+  kBytes
 };
 
 // One array as stored in a .npy file, converted to C order and little-endian.

@@ -12,8 +12,8 @@ namespace {
 bool numeric(const std::string& cell) {
   if (cell.empty()) return false;
   for (char c : cell) {
-    if (!(std::isdigit(static_cast<unsigned char>(c)) || c == '.' || c == '-' || c == ',' || c == '+' || c == 'e' ||
-          c == '%' || c == ' ' || c == '\xc2' || c == '\xb1')) {
+    if (!(std::isdigit(static_cast<unsigned char>(c)) || c == '.' || c == '-' || c == ',' ||
+          c == '+' || c == 'e' || c == '%' || c == ' ' || c == '\xc2' || c == '\xb1')) {
       return false;
     }
   }
@@ -46,7 +46,8 @@ std::string Table::markdown() const {
     for (size_t i = 0; i < cells.size(); ++i) {
       const size_t pad = widths[i] - width(cells[i]);
       const bool right = !header && numeric(cells[i]);
-      out << ' ' << (right ? std::string(pad, ' ') : "") << cells[i] << (right ? "" : std::string(pad, ' ')) << " |";
+      out << ' ' << (right ? std::string(pad, ' ') : "") << cells[i]
+          << (right ? "" : std::string(pad, ' ')) << " |";
     }
     out << '\n';
   };

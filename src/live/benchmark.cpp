@@ -25,14 +25,16 @@ void send_frames(int port, int frames) {
   const double unix0 = 1.7e9;
   const auto start = std::chrono::steady_clock::now();
   for (int f = 0; f < frames; ++f) {
-    std::this_thread::sleep_until(start + std::chrono::microseconds(static_cast<int64_t>(f * 1e6 / 30)));
+    std::this_thread::sleep_until(start +
+                                  std::chrono::microseconds(static_cast<int64_t>(f * 1e6 / 30)));
     for (Device d : {Device::kLeftWatch, Device::kRightPhone}) {
       DevicePacket p;
       p.device = d;
       p.unix_s = unix0 + f / 30.0;
       p.sensor_s = 500 + f / 30.0;
       p.acc_g = {0.01 * std::sin(f * 0.1), 0.02, -0.01};
-      const Eigen::Quaterniond q(Eigen::AngleAxisd(0.3 * std::sin(f * 0.05), Eigen::Vector3d::UnitY()));
+      const Eigen::Quaterniond q(
+          Eigen::AngleAxisd(0.3 * std::sin(f * 0.05), Eigen::Vector3d::UnitY()));
       p.quat_xyzw = {q.x(), q.y(), q.z(), q.w()};
       sender.send(port, format_packet(p));
     }
@@ -46,7 +48,8 @@ LiveSummary run_once(const infer::StreamingPipeline& pipeline, bool low_latency,
   options.idle_exit_s = 1;
   options.duration_s = frames / 30.0 + 10;
   options.session.calibration = Calibration{};
-  for (Device d : {Device::kLeftWatch, Device::kRightPhone}) options.session.calibration->devices[static_cast<int>(d)] = DeviceCalibration{};
+  for (Device d : {Device::kLeftWatch, Device::kRightPhone})
+    options.session.calibration->devices[static_cast<int>(d)] = DeviceCalibration{};
   options.send = "127.0.0.1:9";  // the JSON encoding and send are part of the path measured
   std::promise<int> port;
   bool told = false;
@@ -71,8 +74,10 @@ LiveSummary run_once(const infer::StreamingPipeline& pipeline, bool low_latency,
 }  // namespace
 
 void LiveBenchmarkOptions::validate() const {
-  MP_CHECK_INPUT(repetitions >= 1, "bench live: repetitions = " + std::to_string(repetitions) + ": must be >= 1");
-  MP_CHECK_INPUT(frames >= 10, "bench live: frames = " + std::to_string(frames) + ": must be >= 10");
+  MP_CHECK_INPUT(repetitions >= 1,
+                 "bench live: repetitions = " + std::to_string(repetitions) + ": must be >= 1");
+  MP_CHECK_INPUT(frames >= 10,
+                 "bench live: frames = " + std::to_string(frames) + ": must be >= 10");
 }
 
 core::BenchmarkReport benchmark_live(const LiveBenchmarkOptions& options) {
@@ -88,7 +93,8 @@ core::BenchmarkReport benchmark_live(const LiveBenchmarkOptions& options) {
     const infer::StreamingPipeline pipeline(model, -0.9, streaming);
     const std::string name = low ? "low-latency mode" : "window mode";
     const std::string key = low ? "low_latency" : "window";
-    core::BenchmarkFigure median{name + ", packet-in -> pose-out, median", key + "_ms_median", "ms", {}, ""};
+    core::BenchmarkFigure median{
+        name + ", packet-in -> pose-out, median", key + "_ms_median", "ms", {}, ""};
     core::BenchmarkFigure p99{name + ", packet-in -> pose-out, p99", key + "_ms_p99", "ms", {}, ""};
     run_once(pipeline, low, 10);  // warm-up
     for (int r = 0; r < options.repetitions; ++r) {
@@ -100,11 +106,13 @@ core::BenchmarkReport benchmark_live(const LiveBenchmarkOptions& options) {
     report.figures.push_back(p99);
   }
   report.machine = core::machine_description();
-  report.notes = "Loopback UDP on 127.0.0.1: a left watch and a right phone (combo lw_rp) at 30 Hz in real time, " +
-                 std::to_string(options.frames) +
-                 " ticks per repetition, saved identity calibration, JSON frames sent over UDP. Latency = "
-                 "receive of the packet that completed a tick -> its call's frame emitted (window mode adds "
-                 "5 frames = 167 ms of look-ahead, low-latency mode none). Random weights.";
+  report.notes =
+      "Loopback UDP on 127.0.0.1: a left watch and a right phone (combo lw_rp) at 30 Hz in real "
+      "time, " +
+      std::to_string(options.frames) +
+      " ticks per repetition, saved identity calibration, JSON frames sent over UDP. Latency = "
+      "receive of the packet that completed a tick -> its call's frame emitted (window mode adds "
+      "5 frames = 167 ms of look-ahead, low-latency mode none). Random weights.";
   return report;
 }
 

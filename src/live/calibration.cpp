@@ -12,8 +12,9 @@
 
 namespace mp::live {
 
-void Calibration::apply(Device device, const Eigen::Quaterniond& ori_device, const Eigen::Vector3d& acc_device,
-                        Eigen::Matrix3d& ori_out, Eigen::Vector3d& acc_out) const {
+void Calibration::apply(Device device, const Eigen::Quaterniond& ori_device,
+                        const Eigen::Vector3d& acc_device, Eigen::Matrix3d& ori_out,
+                        Eigen::Vector3d& acc_out) const {
   const auto& d = devices[static_cast<int>(device)];
   MP_CHECK(d.has_value(), std::string("device not calibrated: ") + device_name(device));
   ori_out = smpl_from_imu * ori_device.toRotationMatrix() * d->device_to_bone;
@@ -64,7 +65,8 @@ nlohmann::json matrix_json(const Eigen::Matrix3d& m) {
 std::vector<double> numbers(const nlohmann::json& value, size_t count, const std::string& where) {
   MP_CHECK_INPUT(value.is_array() && value.size() == count,
                  where + ": expected an array of " + std::to_string(count) + " numbers, found " +
-                     (value.is_array() ? std::to_string(value.size()) + " entries" : std::string(value.type_name())));
+                     (value.is_array() ? std::to_string(value.size()) + " entries"
+                                       : std::string(value.type_name())));
   std::vector<double> out;
   for (const auto& v : value) {
     MP_CHECK_INPUT(v.is_number() && std::isfinite(v.get<double>()),
@@ -80,7 +82,8 @@ Eigen::Matrix3d rotation(const nlohmann::json& value, const std::string& where) 
   for (int k = 0; k < 9; ++k) m(k / 3, k % 3) = v[k];
   const double error = (m.transpose() * m - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
   MP_CHECK_INPUT(error < 1e-4 && m.determinant() > 0,
-                 where + ": expected a rotation matrix (RᵀR = I, det 1), found deviation " + std::to_string(error));
+                 where + ": expected a rotation matrix (RᵀR = I, det 1), found deviation " +
+                     std::to_string(error));
   return m;
 }
 
@@ -121,12 +124,14 @@ Calibration load_calibration(const std::string& path) {
   c.smpl_from_imu = rotation(j["smpl_from_imu"], path + ": smpl_from_imu");
   for (const auto& [name, value] : j["devices"].items()) {
     const auto device = device_from_name(name);
-    MP_CHECK_INPUT(device.has_value(), path + ": devices." + name +
-                                           ": unknown device; expected left_phone, left_watch, left_headphone, "
-                                           "right_phone, right_watch or right_headphone");
+    MP_CHECK_INPUT(device.has_value(),
+                   path + ": devices." + name +
+                       ": unknown device; expected left_phone, left_watch, left_headphone, "
+                       "right_phone, right_watch or right_headphone");
     const std::string where = path + ": devices." + name;
-    MP_CHECK_INPUT(value.is_object() && value.contains("device_to_bone") && value.contains("acc_offset"),
-                   where + ": expected device_to_bone and acc_offset");
+    MP_CHECK_INPUT(
+        value.is_object() && value.contains("device_to_bone") && value.contains("acc_offset"),
+        where + ": expected device_to_bone and acc_offset");
     DeviceCalibration d;
     d.device_to_bone = rotation(value["device_to_bone"], where + ".device_to_bone");
     const auto o = numbers(value["acc_offset"], 3, where + ".acc_offset");

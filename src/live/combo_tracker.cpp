@@ -25,7 +25,8 @@ ComboTracker::ComboTracker(const std::string& fixed) {
   if (fixed.empty()) return;
   const auto parsed = data::parse_combo(fixed);
   fixed_ = trained_combo_of(parsed.mask());
-  MP_CHECK_INPUT(fixed_.has_value(), "live: --combo " + fixed + ": not one of the 12 trained combos");
+  MP_CHECK_INPUT(fixed_.has_value(),
+                 "live: --combo " + fixed + ": not one of the 12 trained combos");
 }
 
 bool ComboTracker::update(const std::array<bool, data::kNumSlots>& active) {

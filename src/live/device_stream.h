@@ -19,10 +19,10 @@ namespace mp::live {
 constexpr double kAccPerG = -9.8;
 
 struct Sample {
-  double t_s = 0;               // session time, s
-  Eigen::Quaterniond ori;       // device to device-world, unit
-  Eigen::Vector3d acc;          // device-world frame, m/s², gravity-free: kAccPerG · R · acc_g
-  double receive_s = 0;         // receiver's steady clock when the packet arrived, s
+  double t_s = 0;          // session time, s
+  Eigen::Quaterniond ori;  // device to device-world, unit
+  Eigen::Vector3d acc;     // device-world frame, m/s², gravity-free: kAccPerG · R · acc_g
+  double receive_s = 0;    // receiver's steady clock when the packet arrived, s
 };
 
 // §11.1: t = ref_unix + sensor_ts − ref_sensor_ts with both references from the device's first
@@ -52,7 +52,7 @@ class DeviceStream {
   bool empty() const { return samples_.empty(); }
   size_t size() const { return samples_.size(); }
   size_t capacity() const { return capacity_; }
-  double first_t() const { return first_t_; }    // first sample ever pushed
+  double first_t() const { return first_t_; }  // first sample ever pushed
   double last_t() const { return samples_.back().t_s; }
   const Sample& last() const { return samples_.back(); }
   int64_t accepted() const { return accepted_; }

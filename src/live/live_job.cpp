@@ -21,9 +21,9 @@ namespace mp::live {
 
 namespace {
 
-constexpr int kPollMs = 10;            // socket wait per loop, ms
+constexpr int kPollMs = 10;                // socket wait per loop, ms
 constexpr int kMaxDatagramsPerPoll = 512;  // then the ticks run, so a flood cannot stall output
-constexpr double kStatusEvery_s = 10;  // a status line on stderr this often
+constexpr double kStatusEvery_s = 10;      // a status line on stderr this often
 
 std::string beside(const std::string& path, const std::string& name) {
   const auto parent = std::filesystem::path(path).parent_path();
@@ -33,9 +33,12 @@ std::string beside(const std::string& path, const std::string& name) {
 }  // namespace
 
 void LiveOptions::validate() const {
-  MP_CHECK_INPUT(duration_s >= 0, "live: --duration " + std::to_string(duration_s) + ": must be >= 0");
-  MP_CHECK_INPUT(idle_exit_s >= 0, "live: --idle-exit " + std::to_string(idle_exit_s) + ": must be >= 0");
-  MP_CHECK_INPUT(!(low_latency && session.compat), "live: --low-latency cannot be combined with --compat");
+  MP_CHECK_INPUT(duration_s >= 0,
+                 "live: --duration " + std::to_string(duration_s) + ": must be >= 0");
+  MP_CHECK_INPUT(idle_exit_s >= 0,
+                 "live: --idle-exit " + std::to_string(idle_exit_s) + ": must be >= 0");
+  MP_CHECK_INPUT(!(low_latency && session.compat),
+                 "live: --low-latency cannot be combined with --compat");
   parse_endpoint(listen, "--listen", true);
   if (!send.empty()) parse_endpoint(send, "--send", false);
   if (!unity.empty()) parse_endpoint(unity, "--unity", false);
@@ -45,7 +48,8 @@ void LiveOptions::validate() const {
 
 LiveSummary run_live(const LiveOptions& options) {
   options.validate();
-  MP_CHECK_INPUT(!options.weights.empty(), "live: --weights: missing; give a model file (.pth or .npz)");
+  MP_CHECK_INPUT(!options.weights.empty(),
+                 "live: --weights: missing; give a model file (.pth or .npz)");
   const auto model = infer::load_model(options.weights);
   const auto body = body::BodyModel::load(options.body_model);
   std::unique_ptr<physics::PhysicsOptimizer> optimizer;
@@ -62,7 +66,8 @@ LiveSummary run_live(const LiveOptions& options) {
 LiveSummary run_live(const LiveOptions& options, const infer::StreamingPipeline& pipeline) {
   options.validate();
   auto session_options = options.session;
-  if (!options.calibration_file.empty()) session_options.calibration = load_calibration(options.calibration_file);
+  if (!options.calibration_file.empty())
+    session_options.calibration = load_calibration(options.calibration_file);
   const auto listen = parse_endpoint(options.listen, "--listen", true);
 
   // Everything that can fail on bad flags fails before the first packet.
@@ -75,7 +80,9 @@ LiveSummary run_live(const LiveOptions& options, const infer::StreamingPipeline&
     send_port = e.first_port;
   }
   std::unique_ptr<TcpTextServer> unity;
-  if (!options.unity.empty()) unity = std::make_unique<TcpTextServer>(parse_endpoint(options.unity, "--unity", false), "--unity");
+  if (!options.unity.empty())
+    unity =
+        std::make_unique<TcpTextServer>(parse_endpoint(options.unity, "--unity", false), "--unity");
   std::unique_ptr<PacketRecorder> recorder;
   if (!options.record.empty()) recorder = std::make_unique<PacketRecorder>(options.record);
   if (!options.out.empty()) core::AtomicFile probe(options.out);  // folder exists and is writable
@@ -84,7 +91,8 @@ LiveSummary run_live(const LiveOptions& options, const infer::StreamingPipeline&
   summary.listen = options.listen;
   summary.ports = receiver.ports();
   summary.latency_frames = pipeline.latency_frames();
-  summary.mode = options.low_latency ? "low latency" : (options.session.compat ? "window, compat" : "window");
+  summary.mode =
+      options.low_latency ? "low latency" : (options.session.compat ? "window, compat" : "window");
   if (options.physics) summary.mode += ", physics";
 
   FrameCollector collector;
@@ -95,7 +103,7 @@ LiveSummary run_live(const LiveOptions& options, const infer::StreamingPipeline&
   });
   std::string calibration_path = options.calibration_out;
   if (calibration_path.empty()) {
-    calibration_path = !options.out.empty() ? beside(options.out, "calibration.json")
+    calibration_path = !options.out.empty()      ? beside(options.out, "calibration.json")
                        : !options.record.empty() ? beside(options.record, "calibration.json")
                                                  : "calibration.json";
   }
@@ -107,8 +115,8 @@ LiveSummary run_live(const LiveOptions& options, const infer::StreamingPipeline&
 
   std::string ports_text = std::to_string(summary.ports.front());
   if (summary.ports.size() > 1) ports_text += "-" + std::to_string(summary.ports.back());
-  core::log_info("live: listening on UDP " + listen.host + ":" + ports_text + " (" + summary.mode + ", latency " +
-                 std::to_string(summary.latency_frames) + " frames)" +
+  core::log_info("live: listening on UDP " + listen.host + ":" + ports_text + " (" + summary.mode +
+                 ", latency " + std::to_string(summary.latency_frames) + " frames)" +
                  (session_options.calibration ? "" : "; calibration starts with the first packet"));
   if (options.on_listening) options.on_listening(summary.ports);
 
@@ -126,18 +134,19 @@ LiveSummary run_live(const LiveOptions& options, const infer::StreamingPipeline&
       break;
     }
     // Counted from the first packet: waiting for the app to start is not idling.
-    if (options.idle_exit_s > 0 && session.counters().datagrams > 0 && now - last_packet >= options.idle_exit_s) {
+    if (options.idle_exit_s > 0 && session.counters().datagrams > 0 &&
+        now - last_packet >= options.idle_exit_s) {
       summary.stop_reason = "--idle-exit";
       break;
     }
-    const int n = receiver.poll(kPollMs, kMaxDatagramsPerPoll,
-                                [&](std::string_view bytes, size_t size, int port_index, double receive_s) {
-                                  session.receive(bytes, size, receive_s);
-                                  if (recorder && size == bytes.size() && size <= kMaxPacketBytes &&
-                                      is_valid_utf8(bytes)) {
-                                    recorder->add({receive_s - start, port_index, std::string(bytes)});
-                                  }
-                                });
+    const int n = receiver.poll(
+        kPollMs, kMaxDatagramsPerPoll,
+        [&](std::string_view bytes, size_t size, int port_index, double receive_s) {
+          session.receive(bytes, size, receive_s);
+          if (recorder && size == bytes.size() && size <= kMaxPacketBytes && is_valid_utf8(bytes)) {
+            recorder->add({receive_s - start, port_index, std::string(bytes)});
+          }
+        });
     if (n > 0) last_packet = steady_seconds();
     session.process();
     if (unity) unity->accept_clients();
@@ -145,7 +154,8 @@ LiveSummary run_live(const LiveOptions& options, const infer::StreamingPipeline&
       const auto& c = session.counters();
       char line[160];
       std::snprintf(line, sizeof line, "live: %lld frames (%.1f/s), combo %s, %lld datagrams",
-                    static_cast<long long>(c.emitted), (c.emitted - status_frames) / (now - last_status),
+                    static_cast<long long>(c.emitted),
+                    (c.emitted - status_frames) / (now - last_status),
                     session.combo().empty() ? "none" : session.combo().c_str(),
                     static_cast<long long>(c.datagrams));
       core::log_info(line);
@@ -160,7 +170,8 @@ LiveSummary run_live(const LiveOptions& options, const infer::StreamingPipeline&
   summary.latency_p99_ms = percentile(summary.counters.latency_ms, 0.99);
   for (int d = 0; d < kNumDevices; ++d) {
     const double span = summary.counters.last_t[d] - summary.counters.first_t[d];
-    if (summary.counters.samples[d] > 1 && span > 0) summary.rate_hz[d] = (summary.counters.samples[d] - 1) / span;
+    if (summary.counters.samples[d] > 1 && span > 0)
+      summary.rate_hz[d] = (summary.counters.samples[d] - 1) / span;
   }
   if (!options.out.empty()) {
     if (collector.write(options.out, session_options.fps)) {
@@ -183,7 +194,8 @@ std::string format_summary(const LiveSummary& s) {
   char line[256];
   std::string out;
   std::snprintf(line, sizeof line,
-                "live (%s, stopped by %s after %.1f s): %lld frames out, %lld datagrams, %lld calibration ticks, "
+                "live (%s, stopped by %s after %.1f s): %lld frames out, %lld datagrams, %lld "
+                "calibration ticks, "
                 "%lld paused ticks, %lld combo switches\n",
                 s.mode.c_str(), s.stop_reason.c_str(), s.wall_s, static_cast<long long>(c.emitted),
                 static_cast<long long>(c.datagrams), static_cast<long long>(c.calibration_ticks),
@@ -191,19 +203,23 @@ std::string format_summary(const LiveSummary& s) {
   out += line;
   std::string faults;
   for (int f = 0; f < kNumFaults; ++f) {
-    faults += std::string(f ? ", " : "") + fault_name(static_cast<Fault>(f)) + " " + std::to_string(c.faults[f]);
+    faults += std::string(f ? ", " : "") + fault_name(static_cast<Fault>(f)) + " " +
+              std::to_string(c.faults[f]);
   }
   out += "  ignored: " + faults + "\n";
   std::string rates;
   for (int d = 0; d < kNumDevices; ++d) {
     if (c.samples[d] == 0) continue;
     std::snprintf(line, sizeof line, "%s%s %lld samples %.1f Hz", rates.empty() ? "" : ", ",
-                  device_name(static_cast<Device>(d)), static_cast<long long>(c.samples[d]), s.rate_hz[d]);
+                  device_name(static_cast<Device>(d)), static_cast<long long>(c.samples[d]),
+                  s.rate_hz[d]);
     rates += line;
   }
   out += "  devices: " + (rates.empty() ? std::string("none") : rates) + "\n";
-  std::snprintf(line, sizeof line, "  latency packet-in -> pose-out: median %.2f ms, p99 %.2f ms (+ %d frames look-ahead)\n",
-                s.latency_median_ms, s.latency_p99_ms, s.latency_frames);
+  std::snprintf(
+      line, sizeof line,
+      "  latency packet-in -> pose-out: median %.2f ms, p99 %.2f ms (+ %d frames look-ahead)\n",
+      s.latency_median_ms, s.latency_p99_ms, s.latency_frames);
   out += line;
   return out;
 }

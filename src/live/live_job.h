@@ -19,20 +19,22 @@ struct LiveOptions {
   std::string body_model;  // "" = the built-in body
   // UDP HOST:FIRST-LAST (or HOST:PORT; port 0 = ephemeral) for the app's packets (§11.1).
   std::string listen = "0.0.0.0:8001-8005";
-  SessionOptions session;          // compat (slot map), calibrate_seconds, combo, timeouts
-  std::string calibration_file;    // load instead of calibrating ("" = calibrate)
+  SessionOptions session;        // compat (slot map), calibrate_seconds, combo, timeouts
+  std::string calibration_file;  // load instead of calibrating ("" = calibrate)
   // Where the calibration is written: "" = calibration.json beside the first of --out, --record
   // (or in the working folder).
   std::string calibration_out;
-  bool low_latency = false;        // streaming mode (streaming.h)
-  bool physics = false;            // physics refinement of each frame (§9)
+  bool low_latency = false;  // streaming mode (streaming.h)
+  bool physics = false;      // physics refinement of each frame (§9)
   physics::OptimizerOptions physics_options;
-  std::string send;   // UDP HOST:PORT for one JSON object per frame; "" = none
-  std::string unity;  // TCP HOST:PORT to serve the Unity text on; "" = none (original: 0.0.0.0:8889)
-  std::string out;    // npz of every emitted frame, written at the end; "" = none
-  std::string record; // CSV of the raw packets; "" = none
-  double duration_s = 0;   // stop after this many s (0 = until Ctrl-C); >= 0
-  double idle_exit_s = 0;  // stop after this many s without a packet, from the first (0 = never); >= 0
+  std::string send;  // UDP HOST:PORT for one JSON object per frame; "" = none
+  std::string
+      unity;        // TCP HOST:PORT to serve the Unity text on; "" = none (original: 0.0.0.0:8889)
+  std::string out;  // npz of every emitted frame, written at the end; "" = none
+  std::string record;     // CSV of the raw packets; "" = none
+  double duration_s = 0;  // stop after this many s (0 = until Ctrl-C); >= 0
+  double idle_exit_s =
+      0;  // stop after this many s without a packet, from the first (0 = never); >= 0
   // Called once the sockets are bound, with the UDP ports (tests and benchmarks).
   std::function<void(const std::vector<int>&)> on_listening;
   void validate() const;
@@ -42,7 +44,7 @@ struct LiveSummary {
   SessionCounters counters;
   std::string listen, mode, stop_reason, calibration_written, out, record;
   std::vector<int> ports;
-  int latency_frames = 0;        // algorithmic look-ahead of the streaming mode
+  int latency_frames = 0;  // algorithmic look-ahead of the streaming mode
   double wall_s = 0;
   double latency_median_ms = 0, latency_p99_ms = 0;
   std::array<double, kNumDevices> rate_hz{};  // accepted samples per s of device time

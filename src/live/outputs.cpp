@@ -60,7 +60,8 @@ std::string frame_json(const LiveFrame& frame) {
 }
 
 std::string unity_text(const infer::FrameOutput& output) {
-  const auto aa = core::matrix_to_axis_angle(output.pose_local.to(at::kDouble)).reshape({72}).contiguous();
+  const auto aa =
+      core::matrix_to_axis_angle(output.pose_local.to(at::kDouble)).reshape({72}).contiguous();
   const auto tran = output.tran.to(at::kDouble).contiguous();
   std::string out;
   const double* a = aa.data_ptr<double>();
@@ -157,17 +158,21 @@ std::vector<RecordedPacket> read_recording(const std::string& path) {
       ++line;
       continue;
     }
-    if (c1 == std::string::npos || (nl != std::string::npos && c1 > nl)) throw fail("expected receive_s,port_index,\"packet\"");
+    if (c1 == std::string::npos || (nl != std::string::npos && c1 > nl))
+      throw fail("expected receive_s,port_index,\"packet\"");
     const size_t c2 = text.find(',', c1 + 1);
-    if (c2 == std::string::npos || (nl != std::string::npos && c2 > nl)) throw fail("expected receive_s,port_index,\"packet\"");
+    if (c2 == std::string::npos || (nl != std::string::npos && c2 > nl))
+      throw fail("expected receive_s,port_index,\"packet\"");
     RecordedPacket p;
     char* end = nullptr;
     const std::string time_text = text.substr(i, c1 - i);
     p.receive_s = std::strtod(time_text.c_str(), &end);
-    if (time_text.empty() || *end != '\0' || !(p.receive_s >= 0)) throw fail("receive_s: expected seconds >= 0, found '" + time_text + "'");
+    if (time_text.empty() || *end != '\0' || !(p.receive_s >= 0))
+      throw fail("receive_s: expected seconds >= 0, found '" + time_text + "'");
     const std::string port_text = text.substr(c1 + 1, c2 - c1 - 1);
     const long port = std::strtol(port_text.c_str(), &end, 10);
-    if (port_text.empty() || *end != '\0' || port < 0 || port > 65535) throw fail("port_index: expected an integer >= 0, found '" + port_text + "'");
+    if (port_text.empty() || *end != '\0' || port < 0 || port > 65535)
+      throw fail("port_index: expected an integer >= 0, found '" + port_text + "'");
     p.port_index = static_cast<int>(port);
     size_t j = c2 + 1;
     if (j >= text.size() || text[j] != '"') throw fail("packet: expected a quoted field");
@@ -189,7 +194,8 @@ std::vector<RecordedPacket> read_recording(const std::string& path) {
     }
     if (!closed) throw fail("packet: unterminated quote");
     if (j < text.size() && text[j] == '\r') ++j;
-    if (j < text.size() && text[j] != '\n') throw fail("expected the end of the line after the packet");
+    if (j < text.size() && text[j] != '\n')
+      throw fail("expected the end of the line after the packet");
     packets.push_back(std::move(p));
     ++line;
     i = j < text.size() ? j : std::string::npos;

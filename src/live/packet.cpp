@@ -12,8 +12,8 @@ namespace mp::live {
 
 namespace {
 
-constexpr std::array<const char*, kNumDevices> kNames = {"left_phone",  "left_watch",  "left_headphone",
-                                                         "right_phone", "right_watch", "right_headphone"};
+constexpr std::array<const char*, kNumDevices> kNames = {
+    "left_phone", "left_watch", "left_headphone", "right_phone", "right_watch", "right_headphone"};
 
 bool is_space(char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r'; }
 
@@ -55,7 +55,8 @@ const char* device_type(Device device) {
 
 const char* fault_name(Fault f) {
   static constexpr std::array<const char*, kNumFaults> kFaultNames = {
-      "malformed", "truncated", "oversized", "not_utf8", "unknown_device", "bad_value", "time_back", "overflow"};
+      "malformed",      "truncated", "oversized", "not_utf8",
+      "unknown_device", "bad_value", "time_back", "overflow"};
   return kFaultNames[static_cast<int>(f)];
 }
 
@@ -138,8 +139,9 @@ ParseResult parse_packet(std::string_view bytes, size_t size) {
   packet.sensor_s = values[1];
   for (int k = 0; k < 3; ++k) packet.acc_g[k] = values[2 + k];
   for (int k = 0; k < 4; ++k) packet.quat_xyzw[k] = values[5 + k];
-  const double norm2 = packet.quat_xyzw[0] * packet.quat_xyzw[0] + packet.quat_xyzw[1] * packet.quat_xyzw[1] +
-                       packet.quat_xyzw[2] * packet.quat_xyzw[2] + packet.quat_xyzw[3] * packet.quat_xyzw[3];
+  const double norm2 =
+      packet.quat_xyzw[0] * packet.quat_xyzw[0] + packet.quat_xyzw[1] * packet.quat_xyzw[1] +
+      packet.quat_xyzw[2] * packet.quat_xyzw[2] + packet.quat_xyzw[3] * packet.quat_xyzw[3];
   if (!(norm2 > 1e-12)) return fault(Fault::kBadValue);
   if (values.size() == 12) {
     packet.has_euler = true;
@@ -151,7 +153,8 @@ ParseResult parse_packet(std::string_view bytes, size_t size) {
 }
 
 std::string format_packet(const DevicePacket& packet) {
-  std::string out = std::string(device_side(packet.device)) + ";" + device_type(packet.device) + ":";
+  std::string out =
+      std::string(device_side(packet.device)) + ";" + device_type(packet.device) + ":";
   char buffer[64];
   std::snprintf(buffer, sizeof buffer, "%.6f %.6f", packet.unix_s, packet.sensor_s);
   out += buffer;

@@ -34,9 +34,9 @@ constexpr size_t kMaxPacketBytes = 2048;
 
 struct DevicePacket {
   Device device = Device::kLeftPhone;
-  double unix_s = 0;              // unix_timestamp, s (device wall clock at sending)
-  double sensor_s = 0;            // sensor_timestamp, s (device sensor clock)
-  std::array<double, 3> acc_g{};  // device frame, in g, gravity-free (as the app sends it)
+  double unix_s = 0;                  // unix_timestamp, s (device wall clock at sending)
+  double sensor_s = 0;                // sensor_timestamp, s (device sensor clock)
+  std::array<double, 3> acc_g{};      // device frame, in g, gravity-free (as the app sends it)
   std::array<double, 4> quat_xyzw{};  // device-to-device-world orientation, (x, y, z, w)
   bool has_euler = false;
   std::array<double, 3> euler_rad{};  // roll, pitch, yaw (12-float packets); unused
@@ -45,14 +45,15 @@ struct DevicePacket {
 // What can be wrong with one datagram; each is counted and the datagram ignored. kTimeBack and
 // kOverflow are decided by the device stream (device_stream.h), the others by parse_packet.
 enum class Fault : int {
-  kMalformed = 0,     // not `<side>;<type>:<numbers>`, a token that is not a number, 10-11 or 13+ floats
-  kTruncated,         // fewer than 9 floats
-  kOversized,         // more than kMaxPacketBytes
-  kNotUtf8,           // invalid UTF-8
-  kUnknownDevice,     // side/type not one of the six (or, with --compat, not in the original's map)
-  kBadValue,          // NaN or infinite value, or a zero quaternion
-  kTimeBack,          // timestamp not after the device's previous sample
-  kOverflow,          // dropped because a bounded buffer was full (flood)
+  kMalformed =
+      0,       // not `<side>;<type>:<numbers>`, a token that is not a number, 10-11 or 13+ floats
+  kTruncated,  // fewer than 9 floats
+  kOversized,  // more than kMaxPacketBytes
+  kNotUtf8,    // invalid UTF-8
+  kUnknownDevice,  // side/type not one of the six (or, with --compat, not in the original's map)
+  kBadValue,       // NaN or infinite value, or a zero quaternion
+  kTimeBack,       // timestamp not after the device's previous sample
+  kOverflow,       // dropped because a bounded buffer was full (flood)
 };
 constexpr int kNumFaults = 8;
 const char* fault_name(Fault fault);  // "malformed", "truncated", ...
@@ -66,7 +67,9 @@ struct ParseResult {
 // One datagram as received (`size` may exceed kMaxPacketBytes when the receiver saw a longer one:
 // then only kOversized is reported). Surrounding whitespace (a trailing newline) is allowed.
 ParseResult parse_packet(std::string_view bytes, size_t size);
-inline ParseResult parse_packet(std::string_view bytes) { return parse_packet(bytes, bytes.size()); }
+inline ParseResult parse_packet(std::string_view bytes) {
+  return parse_packet(bytes, bytes.size());
+}
 
 // The app's text for a packet: 9 floats, or 12 with has_euler. Timestamps with 6 decimals (µs),
 // other values with 9 significant digits (float32 round trip).

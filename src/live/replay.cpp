@@ -36,10 +36,13 @@ double rate_of(Device d, const ReplayOptions& o) {
 void ReplayOptions::validate() const {
   MP_CHECK_INPUT(recording.empty() != data.empty(),
                  "replay: give exactly one input: a recording (.csv) or --data <dataset.h5>");
-  MP_CHECK_INPUT(sequence >= 0, "replay: --sequence " + std::to_string(sequence) + ": must be >= 0");
-  MP_CHECK_INPUT(speed > 0 && std::isfinite(speed), "replay: --speed " + std::to_string(speed) + ": must be > 0");
+  MP_CHECK_INPUT(sequence >= 0,
+                 "replay: --sequence " + std::to_string(sequence) + ": must be >= 0");
+  MP_CHECK_INPUT(speed > 0 && std::isfinite(speed),
+                 "replay: --speed " + std::to_string(speed) + ": must be > 0");
   MP_CHECK_INPUT(calibrate_seconds > 0, "replay: --calibrate-seconds must be > 0");
-  MP_CHECK_INPUT(phone_hz > 0 && watch_hz > 0 && headphone_hz > 0, "replay: device rates must be > 0 Hz");
+  MP_CHECK_INPUT(phone_hz > 0 && watch_hz > 0 && headphone_hz > 0,
+                 "replay: device rates must be > 0 Hz");
   parse_endpoint(to, "--to", true);
 }
 
@@ -47,7 +50,8 @@ const ReplayRig& replay_rig() {
   static const ReplayRig rig = [] {
     ReplayRig r;
     // CoreMotion's reference frame is z up: SMPL's y up becomes z, plus an arbitrary heading.
-    r.imu_from_smpl = rotation(0.6, Eigen::Vector3d::UnitZ()) * rotation(M_PI / 2, Eigen::Vector3d::UnitX());
+    r.imu_from_smpl =
+        rotation(0.6, Eigen::Vector3d::UnitZ()) * rotation(M_PI / 2, Eigen::Vector3d::UnitX());
     for (int d = 0; d < kNumDevices; ++d) {
       r.mounting[d] = rotation(0.4 + 0.3 * d, Eigen::Vector3d(1.0 + d, -0.5, 0.3 * d - 0.7));
       r.bias[d] = Eigen::Vector3d(0.02 * (d + 1), -0.03, 0.01 * d);
@@ -57,9 +61,10 @@ const ReplayRig& replay_rig() {
   return rig;
 }
 
-std::vector<RecordedPacket> dataset_packets(const ReplayOptions& options, const std::vector<float>& acc,
-                                            const std::vector<float>& ori, int64_t frames, double fps,
-                                            double unix_start_s) {
+std::vector<RecordedPacket> dataset_packets(const ReplayOptions& options,
+                                            const std::vector<float>& acc,
+                                            const std::vector<float>& ori, int64_t frames,
+                                            double fps, double unix_start_s) {
   MP_CHECK(frames >= 1 && acc.size() == static_cast<size_t>(frames * 15) &&
                ori.size() == static_cast<size_t>(frames * 45),
            "dataset_packets sizes");
@@ -107,7 +112,8 @@ std::vector<RecordedPacket> dataset_packets(const ReplayOptions& options, const 
       }
       // Device to device-world: the phone in step 1 is held with its axes on SMPL's (§11.3).
       const Eigen::Matrix3d r_device =
-          held_in_frame ? rig.imu_from_smpl : Eigen::Matrix3d(rig.imu_from_smpl * r_bone * rig.mounting[id]);
+          held_in_frame ? rig.imu_from_smpl
+                        : Eigen::Matrix3d(rig.imu_from_smpl * r_bone * rig.mounting[id]);
       const Eigen::Vector3d a_world = rig.imu_from_smpl * a_smpl + rig.bias[id];
       const Eigen::Vector3d a_g = r_device.transpose() * a_world / kAccPerG;
       const Eigen::Quaterniond q(r_device);
@@ -120,8 +126,9 @@ std::vector<RecordedPacket> dataset_packets(const ReplayOptions& options, const 
       packets.push_back({t, id, format_packet(p)});
     }
   }
-  std::stable_sort(packets.begin(), packets.end(),
-                   [](const RecordedPacket& a, const RecordedPacket& b) { return a.receive_s < b.receive_s; });
+  std::stable_sort(
+      packets.begin(), packets.end(),
+      [](const RecordedPacket& a, const RecordedPacket& b) { return a.receive_s < b.receive_s; });
   return packets;
 }
 
@@ -137,21 +144,24 @@ ReplaySummary run_replay(const ReplayOptions& options) {
   if (!options.recording.empty()) {
     summary.source = options.recording;
     packets = read_recording(options.recording);
-    std::stable_sort(packets.begin(), packets.end(),
-                     [](const RecordedPacket& a, const RecordedPacket& b) { return a.receive_s < b.receive_s; });
+    std::stable_sort(
+        packets.begin(), packets.end(),
+        [](const RecordedPacket& a, const RecordedPacket& b) { return a.receive_s < b.receive_s; });
   } else {
     summary.source = options.data + " sequence " + std::to_string(options.sequence);
     const io::DatasetReader reader(options.data);
     MP_CHECK_INPUT(options.sequence < reader.num_sequences(),
-                   options.data + ": sequence " + std::to_string(options.sequence) + ": out of range; the file has " +
-                       std::to_string(reader.num_sequences()) + " sequences");
+                   options.data + ": sequence " + std::to_string(options.sequence) +
+                       ": out of range; the file has " + std::to_string(reader.num_sequences()) +
+                       " sequences");
     const auto record = reader.read_sequence(options.sequence);
     const auto acc = record.acc.to(at::kFloat).contiguous();
     const auto ori = record.ori.to(at::kFloat).contiguous();
     const int64_t frames = acc.size(0);
-    packets = dataset_packets(options, std::vector<float>(acc.data_ptr<float>(), acc.data_ptr<float>() + acc.numel()),
-                              std::vector<float>(ori.data_ptr<float>(), ori.data_ptr<float>() + ori.numel()),
-                              frames, reader.attributes().fps, unix_now);
+    packets = dataset_packets(
+        options, std::vector<float>(acc.data_ptr<float>(), acc.data_ptr<float>() + acc.numel()),
+        std::vector<float>(ori.data_ptr<float>(), ori.data_ptr<float>() + ori.numel()), frames,
+        reader.attributes().fps, unix_now);
   }
   MP_CHECK_INPUT(!packets.empty(), summary.source + ": no packet to send");
   UdpSender sender(to.host, "--to");

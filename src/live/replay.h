@@ -50,9 +50,10 @@ const ReplayRig& replay_rig();
 // start; port_index = device wire id). acc [T,5,3] m/s² (world, gravity-free), ori [T,5,3,3]
 // sensor-to-world, at `fps`. Phase 1 [0, S): the phone held in the SMPL frame; phase 2 [S, 2S):
 // T-pose; then frame f at 2S + f/fps. unix_start_s: the devices' unix time at the start.
-std::vector<RecordedPacket> dataset_packets(const ReplayOptions& options, const std::vector<float>& acc,
-                                            const std::vector<float>& ori, int64_t frames, double fps,
-                                            double unix_start_s);
+std::vector<RecordedPacket> dataset_packets(const ReplayOptions& options,
+                                            const std::vector<float>& acc,
+                                            const std::vector<float>& ori, int64_t frames,
+                                            double fps, double unix_start_s);
 
 struct ReplaySummary {
   std::string source, to;

@@ -38,10 +38,13 @@ std::string seconds_text(double s) {
 void SessionOptions::validate() const {
   MP_CHECK_INPUT(calibrate_seconds > 0 && std::isfinite(calibrate_seconds),
                  "live: --calibrate-seconds " + seconds_text(calibrate_seconds) + ": must be > 0");
-  MP_CHECK_INPUT(active_timeout_s > 0, "live: active_timeout_s = " + seconds_text(active_timeout_s) + ": must be > 0");
+  MP_CHECK_INPUT(active_timeout_s > 0,
+                 "live: active_timeout_s = " + seconds_text(active_timeout_s) + ": must be > 0");
   MP_CHECK_INPUT(max_wait_s >= 0 && max_wait_s < active_timeout_s,
-                 "live: --max-wait " + seconds_text(max_wait_s) + ": must be >= 0 and below the 0.5 s timeout");
-  MP_CHECK_INPUT(device_buffer >= 2, "live: device_buffer = " + std::to_string(device_buffer) + ": must be >= 2");
+                 "live: --max-wait " + seconds_text(max_wait_s) +
+                     ": must be >= 0 and below the 0.5 s timeout");
+  MP_CHECK_INPUT(device_buffer >= 2,
+                 "live: device_buffer = " + std::to_string(device_buffer) + ": must be >= 2");
   MP_CHECK_INPUT(max_clock_jump_s > 0, "live: max_clock_jump_s must be > 0");
   MP_CHECK_INPUT(fps > 0, "live: fps = " + seconds_text(fps) + ": must be > 0");
 }
@@ -53,16 +56,18 @@ double percentile(std::vector<double> values, double q) {
   return values[std::min(values.size() - 1, rank == 0 ? 0 : rank - 1)];
 }
 
-LiveSession::LiveSession(const infer::StreamingPipeline& pipeline, SessionOptions options, FrameSink sink,
-                         Clock clock)
+LiveSession::LiveSession(const infer::StreamingPipeline& pipeline, SessionOptions options,
+                         FrameSink sink, Clock clock)
     : pipeline_(pipeline),
       options_(std::move(options)),
       sink_(std::move(sink)),
       clock_(clock ? std::move(clock) : Clock(steady_now)),
       tracker_(options_.combo) {
   options_.validate();
-  for (auto& s : streams_) s = std::make_unique<DeviceStream>(static_cast<size_t>(options_.device_buffer));
-  steps_ticks_ = std::max(1, static_cast<int>(std::lround(options_.calibrate_seconds * options_.fps)));
+  for (auto& s : streams_)
+    s = std::make_unique<DeviceStream>(static_cast<size_t>(options_.device_buffer));
+  steps_ticks_ =
+      std::max(1, static_cast<int>(std::lround(options_.calibrate_seconds * options_.fps)));
   if (options_.calibration) calibration_ = *options_.calibration;
   state_ = std::make_unique<infer::StreamState>(pipeline_);
 }
@@ -110,7 +115,8 @@ void LiveSession::receive(std::string_view bytes, size_t size, double receive_s)
   if (!first && !stream.empty()) {
     const double advance = t - stream.last_t();
     if (advance > 0 && advance - (receive_s - last_receive_s_[d]) > options_.max_clock_jump_s) {
-      ++counters_.faults[static_cast<int>(Fault::kTimeBack)];  // a clock jump: counted with time faults
+      ++counters_
+            .faults[static_cast<int>(Fault::kTimeBack)];  // a clock jump: counted with time faults
       return;
     }
   }
@@ -122,7 +128,8 @@ void LiveSession::receive(std::string_view bytes, size_t size, double receive_s)
   if (counters_.samples[d] == 0) counters_.first_t[d] = t;
   ++counters_.samples[d];
   counters_.last_t[d] = t;
-  counters_.max_buffered = std::max<int64_t>(counters_.max_buffered, static_cast<int64_t>(stream.size()));
+  counters_.max_buffered =
+      std::max<int64_t>(counters_.max_buffered, static_cast<int64_t>(stream.size()));
   last_receive_s_[d] = receive_s;
   last_receive_any_s_ = receive_s;
   if (phase_ == Phase::kWaiting) {
@@ -134,7 +141,8 @@ void LiveSession::receive(std::string_view bytes, size_t size, double receive_s)
       phase_ = Phase::kFrameAlignment;
       phase_start_tick_ = 0;
       say("calibration step 1/2: hold the phone with x = left, y = up, z = forward (screen facing "
-          "forward, upright) for " + seconds_text(options_.calibrate_seconds) + " s");
+          "forward, upright) for " +
+          seconds_text(options_.calibrate_seconds) + " s");
     }
   }
 }
@@ -208,7 +216,8 @@ bool LiveSession::run_tick(bool finishing) {
   return true;
 }
 
-void LiveSession::calibration_tick(int64_t k, double t, const std::array<bool, kNumDevices>& present) {
+void LiveSession::calibration_tick(int64_t k, double t,
+                                   const std::array<bool, kNumDevices>& present) {
   ++counters_.calibration_ticks;
   const int64_t into = k - phase_start_tick_;
   const int64_t remaining = steps_ticks_ - into;
@@ -254,9 +263,9 @@ void LiveSession::calibration_tick(int64_t k, double t, const std::array<bool, k
   std::string names;
   for (int d = 0; d < kNumDevices; ++d) {
     if (calib_ori_[d].empty()) continue;
-    calibration_.devices[d] = tpose_calibration(calibration_.smpl_from_imu,
-                                                {calib_ori_[d].begin(), calib_ori_[d].end()},
-                                                {calib_acc_[d].begin(), calib_acc_[d].end()});
+    calibration_.devices[d] =
+        tpose_calibration(calibration_.smpl_from_imu, {calib_ori_[d].begin(), calib_ori_[d].end()},
+                          {calib_acc_[d].begin(), calib_acc_[d].end()});
     names += (names.empty() ? "" : ", ") + std::string(device_name(static_cast<Device>(d)));
   }
   clear();
@@ -271,7 +280,8 @@ void LiveSession::calibration_tick(int64_t k, double t, const std::array<bool, k
   if (on_calibrated) on_calibrated(calibration_);
 }
 
-void LiveSession::streaming_tick(int64_t k, double t, const std::array<bool, kNumDevices>& present) {
+void LiveSession::streaming_tick(int64_t k, double t,
+                                 const std::array<bool, kNumDevices>& present) {
   ++counters_.ticks;
   const auto map = slot_map(options_.compat);
   std::array<int, data::kNumSlots> occupant;
@@ -283,7 +293,8 @@ void LiveSession::streaming_tick(int64_t k, double t, const std::array<bool, kNu
       if (!warned_uncalibrated_[d]) {
         warned_uncalibrated_[d] = true;
         say(std::string("warning: live: ") + device_name(static_cast<Device>(d)) +
-            " sends data but has no calibration (it was not in the T-pose step or the calibration file); ignored");
+            " sends data but has no calibration (it was not in the T-pose step or the calibration "
+            "file); ignored");
       }
       continue;
     }
@@ -297,7 +308,8 @@ void LiveSession::streaming_tick(int64_t k, double t, const std::array<bool, kNu
     segment_combo_ = combo();
     if (tracker_.combo()) {
       if (!previous.empty()) ++counters_.combo_switches;
-      say("live: combo " + tracker_.combo()->name + (previous.empty() ? "" : " (was " + previous + ")"));
+      say("live: combo " + tracker_.combo()->name +
+          (previous.empty() ? "" : " (was " + previous + ")"));
     } else {
       say("warning: live: output paused: " + tracker_.reason());
     }
@@ -314,7 +326,8 @@ void LiveSession::streaming_tick(int64_t k, double t, const std::array<bool, kNu
     Eigen::Matrix3d ori;
     Eigen::Vector3d acc;
     calibration_.apply(static_cast<Device>(d), sample.ori, sample.acc, ori, acc);
-    for (int c = 0; c < 3; ++c) f[slot * 3 + c] = static_cast<float>(acc[c]) / static_cast<float>(kAccScale);
+    for (int c = 0; c < 3; ++c)
+      f[slot * 3 + c] = static_cast<float>(acc[c]) / static_cast<float>(kAccScale);
     for (int r = 0; r < 3; ++r) {
       for (int c = 0; c < 3; ++c) f[15 + slot * 9 + r * 3 + c] = static_cast<float>(ori(r, c));
     }
@@ -331,13 +344,15 @@ void LiveSession::call_step(const at::Tensor& frame, int64_t k, double trigger_s
   // Like `stream`: at most one output per real tick of the segment (compat emits on every call).
   if (!out || segment_emitted_ >= static_cast<int64_t>(segment_.size())) return;
   ++segment_emitted_;
-  const auto& record = segment_[std::min<size_t>(static_cast<size_t>(out->frame_index), segment_.size() - 1)];
+  const auto& record =
+      segment_[std::min<size_t>(static_cast<size_t>(out->frame_index), segment_.size() - 1)];
   LiveFrame live;
   live.frame = counters_.emitted++;
   live.time_s = tick_time(record.tick - stream_start_tick_);
   live.combo = segment_combo_;
   if (tran_offset_[0] != 0 || tran_offset_[1] != 0 || tran_offset_[2] != 0) {
-    out->tran = out->tran + at::tensor({tran_offset_[0], tran_offset_[1], tran_offset_[2]}, at::kFloat);
+    out->tran =
+        out->tran + at::tensor({tran_offset_[0], tran_offset_[1], tran_offset_[2]}, at::kFloat);
   }
   const float* tr = out->tran.data_ptr<float>();
   last_tran_ = {tr[0], tr[1], tr[2]};

@@ -59,11 +59,12 @@ struct LiveFrame {
 struct SessionCounters {
   int64_t datagrams = 0, stops = 0;
   std::array<int64_t, kNumFaults> faults{};
-  std::array<int64_t, kNumDevices> samples{};  // accepted per device
+  std::array<int64_t, kNumDevices> samples{};           // accepted per device
   std::array<double, kNumDevices> first_t{}, last_t{};  // session time, s
   int64_t calibration_ticks = 0, ticks = 0, paused_ticks = 0, emitted = 0, combo_switches = 0;
-  std::vector<double> latency_ms;  // one per frame emitted by a tick (not by end-of-segment padding)
-  int64_t max_buffered = 0;        // most samples held by one device buffer at once
+  std::vector<double>
+      latency_ms;            // one per frame emitted by a tick (not by end-of-segment padding)
+  int64_t max_buffered = 0;  // most samples held by one device buffer at once
 };
 
 enum class Phase { kWaiting, kFrameAlignment, kTPose, kStreaming };

@@ -4,7 +4,8 @@
 namespace mp::live {
 
 std::array<int, kNumDevices> slot_map(bool compat) {
-  // Indexed by Device: left phone, left watch, left headphone, right phone, right watch, right headphone.
+  // Indexed by Device: left phone, left watch, left headphone, right phone, right watch, right
+  // headphone.
   if (compat) return {3, 0, 4, 2, 1, -1};
   return {2, 0, 4, 3, 1, 4};
 }

@@ -20,7 +20,7 @@ namespace mp::live {
 
 namespace {
 
-constexpr size_t kReceiveBytes = 4096;  // larger than kMaxPacketBytes, so cut packets are seen
+constexpr size_t kReceiveBytes = 4096;   // larger than kMaxPacketBytes, so cut packets are seen
 constexpr int kReceiveBuffer = 4 << 20;  // kernel buffer, bytes: rides out inference stalls
 
 unsigned int resolve(const std::string& host, const std::string& where) {
@@ -63,8 +63,9 @@ double steady_seconds() {
 Endpoint parse_endpoint(const std::string& text, const std::string& flag, bool allow_range) {
   const std::string where = flag + " " + text;
   const auto colon = text.rfind(':');
-  MP_CHECK_INPUT(colon != std::string::npos && colon > 0,
-                 where + ": expected HOST:PORT" + std::string(allow_range ? " or HOST:FIRST-LAST" : ""));
+  MP_CHECK_INPUT(
+      colon != std::string::npos && colon > 0,
+      where + ": expected HOST:PORT" + std::string(allow_range ? " or HOST:FIRST-LAST" : ""));
   Endpoint e;
   e.host = text.substr(0, colon);
   const std::string ports = text.substr(colon + 1);
@@ -75,8 +76,9 @@ Endpoint parse_endpoint(const std::string& text, const std::string& flag, bool a
     MP_CHECK_INPUT(allow_range, where + ": expected one port, found a range");
     e.first_port = parse_port(ports.substr(0, dash), where);
     e.last_port = parse_port(ports.substr(dash + 1), where);
-    MP_CHECK_INPUT(e.first_port > 0 && e.last_port >= e.first_port && e.last_port - e.first_port < 64,
-                   where + ": expected FIRST-LAST with 0 < FIRST <= LAST < FIRST + 64");
+    MP_CHECK_INPUT(
+        e.first_port > 0 && e.last_port >= e.first_port && e.last_port - e.first_port < 64,
+        where + ": expected FIRST-LAST with 0 < FIRST <= LAST < FIRST + 64");
   }
   return e;
 }
@@ -97,7 +99,9 @@ UdpReceiver::UdpReceiver(const Endpoint& endpoint, const std::string& flag) {
       for (int f : fds_) ::close(f);
       fds_.clear();
       const std::string at = flag + " " + endpoint.host + ":" + std::to_string(port);
-      if (err == EADDRINUSE) throw Error::bad_input(at + ": port " + std::to_string(port) + " is already in use (another `live` running?)");
+      if (err == EADDRINUSE)
+        throw Error::bad_input(at + ": port " + std::to_string(port) +
+                               " is already in use (another `live` running?)");
       throw Error::bad_input(at + ": cannot listen (" + std::strerror(err) + ")");
     }
     set_nonblocking(fd);
@@ -127,7 +131,8 @@ int UdpReceiver::poll(int timeout_ms, int max_datagrams, const Handler& handler)
       more = true;
       ++count;
       const size_t kept = std::min(static_cast<size_t>(n), sizeof buffer);
-      handler(std::string_view(buffer, kept), static_cast<size_t>(n), static_cast<int>(i), steady_seconds());
+      handler(std::string_view(buffer, kept), static_cast<size_t>(n), static_cast<int>(i),
+              steady_seconds());
     }
   }
   return count;
@@ -168,7 +173,9 @@ TcpTextServer::TcpTextServer(const Endpoint& endpoint, const std::string& flag) 
     ::close(fd_);
     fd_ = -1;
     const std::string at = flag + " " + endpoint.host + ":" + std::to_string(endpoint.first_port);
-    if (err == EADDRINUSE) throw Error::bad_input(at + ": port " + std::to_string(endpoint.first_port) + " is already in use");
+    if (err == EADDRINUSE)
+      throw Error::bad_input(at + ": port " + std::to_string(endpoint.first_port) +
+                             " is already in use");
     throw Error::bad_input(at + ": cannot listen (" + std::strerror(err) + ")");
   }
   set_nonblocking(fd_);

@@ -21,7 +21,8 @@ Endpoint parse_endpoint(const std::string& text, const std::string& flag, bool a
 
 class UdpReceiver {
  public:
-  using Handler = std::function<void(std::string_view bytes, size_t size, int port_index, double receive_s)>;
+  using Handler =
+      std::function<void(std::string_view bytes, size_t size, int port_index, double receive_s)>;
   // Binds every port of the range. A port in use: kBadInput "<flag> HOST:PORT: port P is already
   // in use (another live running?)".
   UdpReceiver(const Endpoint& endpoint, const std::string& flag);

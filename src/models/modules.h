@@ -14,8 +14,10 @@ namespace mp::models {
 
 // Block sizes of each network (method.md §5.2); dropout as given. The hidden size is the
 // published one unless given (other sizes serve tests of code that must not assume them).
-RnnOptions joints_options(double dropout = kRnnDropout, int64_t hidden = kJointsHidden);  // 60 -> 72, bi
-RnnOptions poser_options(double dropout = kRnnDropout, int64_t hidden = kPoserHidden);  // 132 -> 96, bi
+RnnOptions joints_options(double dropout = kRnnDropout,
+                          int64_t hidden = kJointsHidden);  // 60 -> 72, bi
+RnnOptions poser_options(double dropout = kRnnDropout,
+                         int64_t hidden = kPoserHidden);  // 132 -> 96, bi
 RnnOptions foot_contact_options(double dropout = kRnnDropout,
                                 int64_t hidden = kFootContactHidden);  // 132 -> 2, bi
 RnnOptions velocity_options(double dropout = kRnnDropout,

@@ -17,13 +17,15 @@ void PhysicsBenchmarkOptions::validate() const {
 
 core::BenchmarkReport benchmark_physics(const PhysicsBenchmarkOptions& options) {
   options.validate();
-  const PhysicsOptimizer optimizer(build_character_model(synthetic_rest_joints(), kSmplParents, CharacterOptions{}),
-                                   OptimizerOptions{});
+  const PhysicsOptimizer optimizer(
+      build_character_model(synthetic_rest_joints(), kSmplParents, CharacterOptions{}),
+      OptimizerOptions{});
   SyntheticMotionOptions motion_options;
   motion_options.kind = SyntheticMotionKind::kStepping;
   motion_options.frames = options.frames;
   const auto motion = synthetic_motion(optimizer.model(), motion_options);
-  core::BenchmarkFigure median{"optimizer step, median frame", "step_ms_median", "ms", {}, "<= 0.5"};
+  core::BenchmarkFigure median{
+      "optimizer step, median frame", "step_ms_median", "ms", {}, "<= 0.5"};
   core::BenchmarkFigure p99{"optimizer step, p99 frame", "step_ms_p99", "ms", {}, ""};
   core::BenchmarkFigure rate{"frames per second", "frames_per_s", "frames/s", {}, ""};
   for (int rep = 0; rep <= options.repetitions; ++rep) {
@@ -33,9 +35,11 @@ core::BenchmarkReport benchmark_physics(const PhysicsBenchmarkOptions& options) 
     for (const auto& input : motion.input) {
       const auto t0 = std::chrono::steady_clock::now();
       optimizer.step(state, input);
-      ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+      ms.push_back(
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
     }
-    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const double seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     if (rep == 0) continue;  // warm-up
     std::sort(ms.begin(), ms.end());
     median.samples.push_back(ms[ms.size() / 2]);
@@ -47,7 +51,8 @@ core::BenchmarkReport benchmark_physics(const PhysicsBenchmarkOptions& options) 
   report.machine = core::machine_description() + " (the optimizer itself is single-threaded)";
   report.figures = {median, p99, rate};
   report.notes = "input: " + std::to_string(options.frames) +
-                 " frames of a generated stepping-in-place motion with pose noise 0.03 rad and velocity noise 0.1 m/s "
+                 " frames of a generated stepping-in-place motion with pose noise 0.03 rad and "
+                 "velocity noise 0.1 m/s "
                  "(physics::synthetic_motion), 30 fps, default options";
   return report;
 }

@@ -364,10 +364,9 @@ bool PhysicsOptimizer::solve_frame(PhysicsState& state, const PhysicsInput& inpu
     const double y = origin.y();
     const bool foot = is_foot(joint);
     const int side = joint == kFootJoints[0] ? 0 : 1;
-    const bool contact = y <= floor_y_ || (foot &&
-                                           prob[static_cast<size_t>(side)] >
-                                               o.foot_contact_probability &&
-                                           y <= floor_y_ + o.foot_contact_margin_m);
+    const bool contact =
+        y <= floor_y_ || (foot && prob[static_cast<size_t>(side)] > o.foot_contact_probability &&
+                          y <= floor_y_ + o.foot_contact_margin_m);
     if (contact) {
       ++info.contact_bodies;
       if (foot) info.foot_contact[static_cast<size_t>(side)] = true;

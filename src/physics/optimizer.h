@@ -82,10 +82,10 @@ struct OptimizerOptions {
   // p = 0.85 on; on network contact probabilities that lock and its release added jitter
   // (+21 % → −4 % without it). Default (1, 1e-6): th = 13.8 m/s for every p, the foot keeps its
   // contact points and the floor bound only.
-  double foot_prob_pin = 1;             // in (0, 1]
-  double foot_prob_clamp = 1e-6;        // in (0, foot_prob_pin)
-  double foot_bound_eps_mps = 1e-6;     // added to the upper vertical foot bound
-  double blowup_norm = 1e4;             // ‖[q̈; λ]‖ above this: failed solve (§4.12)
+  double foot_prob_pin = 1;          // in (0, 1]
+  double foot_prob_clamp = 1e-6;     // in (0, foot_prob_pin)
+  double foot_bound_eps_mps = 1e-6;  // added to the upper vertical foot bound
+  double blowup_norm = 1e4;          // ‖[q̈; λ]‖ above this: failed solve (§4.12)
   // Active-set changes per frame (>= 1); reaching it falls back like an infeasible QP.
   int max_qp_iterations = 1000;
   // For the caller: D18(c) reset at every sequence (compat: false) and D18(d) which translation
@@ -131,7 +131,7 @@ struct PhysicsInput {
 
 struct PhysicsFrameInfo {
   bool first_frame = false;  // no state yet: input passed through, translation 0 (physics.md §4.4)
-  bool velocity_init = false;  // second frame with initial_velocity_from_input: passed through
+  bool velocity_init = false;   // second frame with initial_velocity_from_input: passed through
   bool passed_through = false;  // non-finite input: passed through unrefined, state reset
   bool qp_fallback = false;  // QP failed or blew up; the inequality-free solution was used (§8.5)
   QpStatus qp_status = QpStatus::kOptimal;

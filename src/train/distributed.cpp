@@ -7,10 +7,10 @@
 #include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
+#include <unistd.h>
 #include <torch/csrc/distributed/c10d/PrefixStore.hpp>
 #include <torch/csrc/distributed/c10d/ProcessGroupGloo.hpp>
 #include <torch/csrc/distributed/c10d/TCPStore.hpp>
-#include <unistd.h>
 
 #include <algorithm>
 #include <cerrno>
@@ -53,9 +53,9 @@ int env_int(const char* name, int fallback) {
   if (!value || !*value) return fallback;
   char* end = nullptr;
   const long parsed = std::strtol(value, &end, 10);
-  MP_CHECK_INPUT(*end == '\0' && parsed >= 0 && parsed <= 1 << 20,
-                 std::string("environment: ") + name + "=" + value +
-                     ": expected a non-negative integer");
+  MP_CHECK_INPUT(
+      *end == '\0' && parsed >= 0 && parsed <= 1 << 20,
+      std::string("environment: ") + name + "=" + value + ": expected a non-negative integer");
   return static_cast<int>(parsed);
 }
 
@@ -98,11 +98,11 @@ void DistributedOptions::validate() const {
   if (backend == "nccl") {
     // NCCL is CUDA-only; this program links the CPU build unless at::hasCUDA() says otherwise,
     // and even then it was compiled without ProcessGroupNCCL (USE_C10D_NCCL).
-    throw Error::bad_input(
-        std::string("train: --backend nccl: ") +
-        (at::hasCUDA() ? "this binary was built without c10d's NCCL process group"
-                       : "this LibTorch is a CPU-only build (no CUDA, so no NCCL)") +
-        "; use --backend gloo");
+    throw Error::bad_input(std::string("train: --backend nccl: ") +
+                           (at::hasCUDA()
+                                ? "this binary was built without c10d's NCCL process group"
+                                : "this LibTorch is a CPU-only build (no CUDA, so no NCCL)") +
+                           "; use --backend gloo");
   }
   MP_CHECK_INPUT(backend == "gloo",
                  "train: --backend " + backend + ": expected gloo (or nccl with a CUDA build)");
@@ -215,10 +215,10 @@ ProcessGroup::ProcessGroup(const DistributedOptions& options) : impl_(std::make_
   try {
     s.store = c10::make_intrusive<c10d::TCPStore>(options.master_addr, store_options);
   } catch (const std::exception& e) {
-    throw Error::internal(s.where + ": cannot reach the rendezvous store at " + s.master +
-                          " within " + std::to_string(static_cast<int>(options.timeout_s)) +
-                          " s (is rank 0, or the launcher on node 0, running?): " +
-                          one_line(e.what()));
+    throw Error::internal(
+        s.where + ": cannot reach the rendezvous store at " + s.master + " within " +
+        std::to_string(static_cast<int>(options.timeout_s)) +
+        " s (is rank 0, or the launcher on node 0, running?): " + one_line(e.what()));
   }
 
   // Our own join step first, so a timeout can say which ranks never came.
@@ -231,16 +231,15 @@ ProcessGroup::ProcessGroup(const DistributedOptions& options) : impl_(std::make_
     std::string missing;
     try {
       for (int r = 0; r < s.size; ++r) {
-        if (!s.store->check({joined_key(r)})) missing += (missing.empty() ? "" : ", ") +
-                                                          std::to_string(r);
+        if (!s.store->check({joined_key(r)}))
+          missing += (missing.empty() ? "" : ", ") + std::to_string(r);
       }
     } catch (const std::exception&) {
       missing = "unknown (the store stopped)";
     }
-    throw Error::internal(s.where + ": rank(s) " + missing + " did not join the group at " +
-                          s.master + " within " +
-                          std::to_string(static_cast<int>(options.timeout_s)) + " s (" +
-                          one_line(e.what()) + ")");
+    throw Error::internal(
+        s.where + ": rank(s) " + missing + " did not join the group at " + s.master + " within " +
+        std::to_string(static_cast<int>(options.timeout_s)) + " s (" + one_line(e.what()) + ")");
   }
 
   try {
@@ -248,14 +247,13 @@ ProcessGroup::ProcessGroup(const DistributedOptions& options) : impl_(std::make_
     if (const char* ifname = std::getenv("GLOO_SOCKET_IFNAME"); ifname && *ifname) {
       gloo_options->devices.push_back(c10d::ProcessGroupGloo::createDeviceForInterface(ifname));
     } else if (is_loopback(options.master_addr)) {
-      gloo_options->devices.push_back(
-          c10d::ProcessGroupGloo::createDeviceForHostname("127.0.0.1"));
+      gloo_options->devices.push_back(c10d::ProcessGroupGloo::createDeviceForHostname("127.0.0.1"));
     } else {
       gloo_options->devices.push_back(c10d::ProcessGroupGloo::createDefaultDevice());
     }
     gloo_options->threads = 2;
-    auto prefixed = c10::make_intrusive<c10d::PrefixStore>(std::string(kKeyPrefix) + "gloo",
-                                                           s.store);
+    auto prefixed =
+        c10::make_intrusive<c10d::PrefixStore>(std::string(kKeyPrefix) + "gloo", s.store);
     s.group = c10::make_intrusive<c10d::ProcessGroupGloo>(prefixed, s.rank, s.size, gloo_options);
   } catch (const std::exception& e) {
     s.fail("setting up Gloo", e);
@@ -387,7 +385,8 @@ GradientReducer::GradientReducer(ProcessGroup& group, const std::vector<at::Tens
   for (auto it = parameters.rbegin(); it != parameters.rend(); ++it) {
     MP_CHECK(it->scalar_type() == at::kFloat && it->device().is_cpu(),
              "gradient all-reduce needs float32 CPU parameters");
-    if (bucket_sizes.empty() || (bucket_sizes.back() > 0 && bucket_sizes.back() + it->numel() > cap))
+    if (bucket_sizes.empty() ||
+        (bucket_sizes.back() > 0 && bucket_sizes.back() + it->numel() > cap))
       bucket_sizes.push_back(0);
     State::Slot slot;
     slot.parameter = *it;
@@ -497,9 +496,14 @@ int launch_workers(const DistributedOptions& options, const std::vector<std::str
   self.resize(static_cast<size_t>(length));
 
   std::vector<std::string> inherited;
-  const std::vector<std::string> ours = {"RANK",           "WORLD_SIZE",  "LOCAL_RANK",
-                                         "LOCAL_WORLD_SIZE", "MASTER_ADDR", "MASTER_PORT",
-                                         "TORCHELASTIC_USE_AGENT_STORE", "GROUP_RANK"};
+  const std::vector<std::string> ours = {"RANK",
+                                         "WORLD_SIZE",
+                                         "LOCAL_RANK",
+                                         "LOCAL_WORLD_SIZE",
+                                         "MASTER_ADDR",
+                                         "MASTER_PORT",
+                                         "TORCHELASTIC_USE_AGENT_STORE",
+                                         "GROUP_RANK"};
   for (char** e = environ; *e; ++e) {
     const std::string entry = *e;
     const std::string name = entry.substr(0, entry.find('='));

@@ -20,14 +20,14 @@ namespace mp::train {
 // (train --nproc/--nnodes/--node-rank/--master); the worker fields from the environment that
 // the launcher, torchrun or a cluster launcher sets (apply_environment()).
 struct DistributedOptions {
-  int nproc = 1;       // worker processes on this machine (--nproc); >= 1
-  int nnodes = 1;      // machines (--nnodes); >= 1
-  int node_rank = 0;   // this machine, in [0, nnodes) (--node-rank)
+  int nproc = 1;      // worker processes on this machine (--nproc); >= 1
+  int nnodes = 1;     // machines (--nnodes); >= 1
+  int node_rank = 0;  // this machine, in [0, nnodes) (--node-rank)
   // Rendezvous store (TCPStore), hosted by the launcher on node 0 (or by rank 0 when an outside
   // launcher sets RANK etc. without TORCHELASTIC_USE_AGENT_STORE). Port 0 = a free port, only
   // when every process is on this machine.
   std::string master_addr = "127.0.0.1";
-  int master_port = 0;  // in [0, 65535]
+  int master_port = 0;           // in [0, 65535]
   std::string backend = "gloo";  // "gloo"; "nccl" needs a CUDA build of LibTorch
   // Seconds to wait for the other ranks: joining the group, and each collective (a rank that
   // died is noticed at once through its closed sockets; one that hangs after this). > 0.
@@ -92,8 +92,7 @@ class ProcessGroup {
 // Parameters are bucketed in reverse order, roughly the order backward produces them.
 class GradientReducer {
  public:
-  GradientReducer(ProcessGroup& group, const std::vector<at::Tensor>& parameters,
-                  double bucket_mb);
+  GradientReducer(ProcessGroup& group, const std::vector<at::Tensor>& parameters, double bucket_mb);
   ~GradientReducer();  // removes its hooks
   GradientReducer(const GradientReducer&) = delete;
   GradientReducer& operator=(const GradientReducer&) = delete;

@@ -192,8 +192,8 @@ core::BenchmarkReport benchmark_train(const TrainBenchmarkOptions& options) {
     auto optimizer = bench_optimizer(module, defaults);
     // The trainer's step: prefetched batch, copy to the device, forward, loss, backward,
     // clipping, optimizer step.
-    data::BatchLoader loader(data->data, items, options.batch_size, /*shuffle=*/true, /*drop_last=*/true,
-                             options.seed);
+    data::BatchLoader loader(data->data, items, options.batch_size, /*shuffle=*/true,
+                             /*drop_last=*/true, options.seed);
     core::BenchmarkFigure figure{std::string(module_name(m)) + " training step, " + shape,
                                  std::string(module_name(m)) + "_samples_per_s",
                                  "samples/s",
@@ -255,16 +255,15 @@ core::BenchmarkReport benchmark_train(const TrainBenchmarkOptions& options) {
       report.figures.push_back(bare);
     }
   }
-  std::string reference_note = "original's path not run (needs " + options.python +
-                               " with torch and --reference)";
+  std::string reference_note =
+      "original's path not run (needs " + options.python + " with torch and --reference)";
   if (!options.reference_script.empty() &&
       std::system((options.python + " -c 'import torch' >/dev/null 2>&1").c_str()) == 0) {
     const std::string out = dir + "/reference.json";
-    const std::string command = options.python + " " + options.reference_script +
-                                " --batch-size " + std::to_string(options.batch_size) +
-                                " --frames " + std::to_string(options.frames) + " --threads " +
-                                std::to_string(core::configured_threads()) + " >" + out +
-                                " 2>/dev/null";
+    const std::string command =
+        options.python + " " + options.reference_script + " --batch-size " +
+        std::to_string(options.batch_size) + " --frames " + std::to_string(options.frames) +
+        " --threads " + std::to_string(core::configured_threads()) + " >" + out + " 2>/dev/null";
     if (std::system(command.c_str()) == 0) {
       const std::string text = read_text(out);
       const auto number = [&](const std::string& key) {
@@ -274,15 +273,26 @@ core::BenchmarkReport benchmark_train(const TrainBenchmarkOptions& options) {
       const double packed = number("packed_forward_ms") + number("packed_backward_ms");
       const double unpacked = number("unpacked_forward_ms") + number("unpacked_backward_ms");
       if (std::isfinite(packed) && std::isfinite(unpacked)) {
-        report.figures.push_back({"original's path: poser LSTM forward + backward on a "
-                                  "PackedSequence (PyTorch), " + shape,
-                                  "original_packed_lstm_ms", "ms", {packed}, ""});
+        report.figures.push_back(
+            {"original's path: poser LSTM forward + backward on a "
+             "PackedSequence (PyTorch), " +
+                 shape,
+             "original_packed_lstm_ms",
+             "ms",
+             {packed},
+             ""});
         report.figures.push_back({"the same PyTorch LSTM without packing, " + shape,
-                                  "original_unpacked_lstm_ms", "ms", {unpacked}, ""});
+                                  "original_unpacked_lstm_ms",
+                                  "ms",
+                                  {unpacked},
+                                  ""});
         if (!poser_ms.empty()) {
           core::BenchmarkFigure speedup{
               "speed-up: our full poser step vs the original's packed LSTM alone",
-              "poser_speedup_vs_original", "x", {}, ">= 10"};
+              "poser_speedup_vs_original",
+              "x",
+              {},
+              ">= 10"};
           for (double ms : poser_ms) speedup.samples.push_back(packed / ms);
           report.figures.push_back(speedup);
         }
@@ -296,7 +306,8 @@ core::BenchmarkReport benchmark_train(const TrainBenchmarkOptions& options) {
       " equal-length windows (synthetic data, built-in body), one warm-up step, " +
       std::to_string(options.repetitions) +
       " timed steps per module; each step = prefetched batch, forward, loss, backward, gradient "
-      "clipping (norm 1), Adam/AdamW step; " + reference_note;
+      "clipping (norm 1), Adam/AdamW step; " +
+      reference_note;
   return report;
 }
 
@@ -309,7 +320,8 @@ void run_train_benchmark_worker(const TrainBenchmarkOptions& options,
   ProcessGroup group(distributed);
   const int rank = group.rank(), world = group.size();
   const TempDir temp("mobileposer-bench-train-rank" + std::to_string(rank) + "-");
-  const auto data = bench_dataset(options, temp.dir, options.batch_size * (options.repetitions + 1));
+  const auto data =
+      bench_dataset(options, temp.dir, options.batch_size * (options.repetitions + 1));
   torch::manual_seed(options.seed);
   models::MobilePoserNet net;
   const auto rest = body::rest_shape(*body::BodyModel::builtin(), at::Tensor()).joints;
@@ -323,8 +335,8 @@ void run_train_benchmark_worker(const TrainBenchmarkOptions& options,
     GradientReducer reducer(group, module.parameters(), distributed.bucket_mb);
     // The trainer's split: each global batch of batch_size windows cut into the ranks' slices.
     std::vector<std::vector<data::WindowItem>> local;
-    for (const auto& global : data::batch_groups(data->items, options.batch_size, true, true,
-                                                 options.seed)) {
+    for (const auto& global :
+         data::batch_groups(data->items, options.batch_size, true, true, options.seed)) {
       local.push_back(rank_slice(global, rank, world));
     }
     local.resize(static_cast<size_t>(options.repetitions) + 1);
@@ -416,12 +428,21 @@ core::BenchmarkReport benchmark_train_distributed(const TrainBenchmarkOptions& o
       if (!rows.count(name)) {
         order.push_back(name);
         auto& r = rows[name];
-        r[0] = {tag + ": " + name + " step, " + shape + " global", key + name + "_samples_per_s",
-                "samples/s", {}, ""};
-        r[1] = {tag + ": " + name + " all-reduce wait after backward", key + name +
-                "_allreduce_wait_ms", "ms", {}, ""};
-        r[2] = {tag + ": " + name + " all-reduce wait share of the step", key + name +
-                "_allreduce_share_percent", "%", {}, ""};
+        r[0] = {tag + ": " + name + " step, " + shape + " global",
+                key + name + "_samples_per_s",
+                "samples/s",
+                {},
+                ""};
+        r[1] = {tag + ": " + name + " all-reduce wait after backward",
+                key + name + "_allreduce_wait_ms",
+                "ms",
+                {},
+                ""};
+        r[2] = {tag + ": " + name + " all-reduce wait share of the step",
+                key + name + "_allreduce_share_percent",
+                "%",
+                {},
+                ""};
       }
       auto& r = rows[name];
       r[0].samples.push_back(static_cast<double>(options.batch_size) / (a / 1000));
@@ -437,7 +458,8 @@ core::BenchmarkReport benchmark_train_distributed(const TrainBenchmarkOptions& o
   report.machine = core::machine_description();
   report.notes = "global batch of " + shape +
                  " equal-length windows split over the processes (threads = cores / processes), "
-                 "one warm-up step, " + std::to_string(options.repetitions) +
+                 "one warm-up step, " +
+                 std::to_string(options.repetitions) +
                  " timed steps; a step = forward, loss, backward with the bucketed gradient "
                  "all-reduce (Gloo over 127.0.0.1) overlapping it, clipping, Adam; the wait is "
                  "the communication left after backward";

@@ -64,9 +64,9 @@ std::vector<std::string> module_keys(ModuleKind module) {
 
 const std::vector<std::string>& shared_keys() {
   static const std::vector<std::string> keys = {
-      "modules",    "epochs",        "batch_size",      "lr",   "grad_clip_norm", "dropout",
-      "keep_best",  "drop_last",     "device",          "seed", "compat",
-      "body_model", "velocity_loss", "velocity_windows"};
+      "modules",       "epochs",          "batch_size", "lr",   "grad_clip_norm", "dropout",
+      "keep_best",     "drop_last",       "device",     "seed", "compat",         "body_model",
+      "velocity_loss", "velocity_windows"};
   return keys;
 }
 

@@ -4,6 +4,7 @@
 
 #include <torch/torch.h>
 
+#include <unistd.h>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -14,7 +15,6 @@
 #include <optional>
 #include <set>
 #include <sstream>
-#include <unistd.h>
 
 #include "body/body_model.h"
 #include "core/atomic_file.h"
@@ -136,7 +136,8 @@ struct EpochLoss {
   void all_reduce(ProcessGroup& group, size_t term_count, const std::string& what) {
     if (terms.empty()) terms.assign(term_count, 0.0);
     MP_CHECK(terms.size() == term_count, "loss term count");
-    std::vector<at::Tensor> sums{torch::empty({static_cast<int64_t>(term_count) + 2}, torch::kDouble)};
+    std::vector<at::Tensor> sums{
+        torch::empty({static_cast<int64_t>(term_count) + 2}, torch::kDouble)};
     auto a = sums[0].accessor<double, 1>();
     a[0] = static_cast<double>(samples);
     a[1] = total;
@@ -163,7 +164,7 @@ struct Context {
   models::MobilePoserNet net{nullptr};
   at::Tensor rest_joints;                                    // [24,3] on the device
   const std::vector<data::WindowItem>* val_items = nullptr;  // the training items if no validation
-  ProcessGroup* group = nullptr;  // null: one process
+  ProcessGroup* group = nullptr;                             // null: one process
   double bucket_mb = 4;
   int rank() const { return group ? group->rank() : 0; }
   int world() const { return group ? group->size() : 1; }
@@ -188,7 +189,7 @@ size_t term_count(const Context& ctx, ModuleKind m) {
 // This rank's share of each batch of the epoch (rank_slice()); one process: the batches.
 struct RankBatches {
   std::vector<std::vector<data::WindowItem>> local;  // the non-empty slices, in order
-  std::vector<int64_t> local_sizes, global_sizes;     // per step
+  std::vector<int64_t> local_sizes, global_sizes;    // per step
 };
 RankBatches rank_batches(const Context& ctx, const std::vector<data::WindowItem>& items,
                          int64_t batch_size, bool shuffle, bool drop_last, uint64_t seed) {
@@ -315,10 +316,10 @@ detail::TrainState load_state_everywhere(Context& ctx, const std::string& last,
   }
   bytes = ctx.group->broadcast_bytes(bytes, 0, "sending " + last + " to the ranks");
   if (ctx.writer()) return detail::load_train_state(last, module, optimizer, ctx.device);
-  const auto copy = (fs::temp_directory_path() /
-                     ("mobileposer-resume-" + std::to_string(::getpid()) + "-rank" +
-                      std::to_string(ctx.rank()) + ".pt"))
-                        .string();
+  const auto copy =
+      (fs::temp_directory_path() / ("mobileposer-resume-" + std::to_string(::getpid()) + "-rank" +
+                                    std::to_string(ctx.rank()) + ".pt"))
+          .string();
   {
     std::ofstream out(copy, std::ios::binary);
     out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
@@ -370,8 +371,7 @@ ModuleSummary train_module(Context& ctx, ModuleKind m) {
       core::log_warning(name + ": " + last + " was written by a run of " +
                         std::to_string(state.world_size) + " process(es); resuming with " +
                         std::to_string(world) + ", so a step now averages " +
-                        std::to_string(world) + " × " + std::to_string(mo.batch_size) +
-                        " windows");
+                        std::to_string(world) + " × " + std::to_string(mo.batch_size) + " windows");
     }
     state.fingerprint = fingerprint;
     state.world_size = world;
@@ -399,7 +399,8 @@ ModuleSummary train_module(Context& ctx, ModuleKind m) {
   }
 
   std::unique_ptr<GradientReducer> reducer;
-  if (ctx.group) reducer = std::make_unique<GradientReducer>(*ctx.group, module.parameters(), ctx.bucket_mb);
+  if (ctx.group)
+    reducer = std::make_unique<GradientReducer>(*ctx.group, module.parameters(), ctx.bucket_mb);
   const size_t terms_per_step = term_count(ctx, m);
 
   double train_seconds_total = 0;
@@ -670,14 +671,13 @@ Prepared prepare(TrainOptions& options, Context& ctx) {
   }
   for (const auto m : options.modules) {
     const auto& mo = options.module(m);
-    MP_CHECK_INPUT(!(options.compat || options.drop_last) ||
-                       static_cast<int64_t>(data.train_items().size()) >=
-                           mo.batch_size * ctx.world(),
-                   std::string("train.") + module_name(m) +
-                       ".batch_size = " + std::to_string(mo.batch_size) +
-                       (ctx.world() > 1 ? " × " + std::to_string(ctx.world()) + " ranks" : "") +
-                       ": more than the " + std::to_string(data.train_items().size()) +
-                       " training windows, so drop-last leaves no step per epoch");
+    MP_CHECK_INPUT(
+        !(options.compat || options.drop_last) ||
+            static_cast<int64_t>(data.train_items().size()) >= mo.batch_size * ctx.world(),
+        std::string("train.") + module_name(m) + ".batch_size = " + std::to_string(mo.batch_size) +
+            (ctx.world() > 1 ? " × " + std::to_string(ctx.world()) + " ranks" : "") +
+            ": more than the " + std::to_string(data.train_items().size()) +
+            " training windows, so drop-last leaves no step per epoch");
   }
 
   torch::manual_seed(epoch_seed(options.seed, 0, kInitEpoch));

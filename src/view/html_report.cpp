@@ -30,11 +30,20 @@ std::string escape(const std::string& s) {
   std::string out;
   for (const char c : s) {
     switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
+      case '&':
+        out += "&amp;";
+        break;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      default:
+        out += c;
     }
   }
   return out;
@@ -68,8 +77,7 @@ WorstItems::WorstItems(int per_combo, std::string metric_key, bool compat)
 
 void WorstItems::add(const eval::ItemResult& item, const infer::Prediction& prediction) {
   // The ranking metric needs no translation (has_translation only blanks translation metrics).
-  const double value =
-      eval::reported_values(item.errors, compat_, true).at(metric_index_).mean;
+  const double value = eval::reported_values(item.errors, compat_, true).at(metric_index_).mean;
   if (!std::isfinite(value)) return;
   if (static_cast<size_t>(item.combo) >= by_combo_.size()) by_combo_.resize(item.combo + 1);
   auto& kept = by_combo_[item.combo];
@@ -119,8 +127,7 @@ std::string report_html(const eval::EvalReport& report, const std::vector<WorstI
     << "</code><br>mode: " << (report.online ? "online" : "offline")
     << (report.physics ? " + physics" : "") << (report.compat ? ", compat" : "") << "; "
     << report.sequences << " sequences, " << report.frames << " frames, " << report.items.size()
-    << " items, " << report.skipped.size() << " skipped; metrics at " << report.fps
-    << " Hz</p>\n";
+    << " items, " << report.skipped.size() << " skipped; metrics at " << report.fps << " Hz</p>\n";
 
   o << "<h2>Per device combo</h2>\n<table id=\"metrics\"><tr><th>combo</th><th>items</th>";
   std::vector<size_t> columns;
@@ -167,8 +174,8 @@ std::string report_html(const eval::EvalReport& report, const std::vector<WorstI
   if (!report.skipped.empty()) {
     o << "<h2>Skipped items</h2>\n<ul>\n";
     for (const auto& s : report.skipped) {
-      o << "<li>" << escape(s.sequence_name) << " (" << escape(s.combo)
-        << "): " << escape(s.reason) << "</li>\n";
+      o << "<li>" << escape(s.sequence_name) << " (" << escape(s.combo) << "): " << escape(s.reason)
+        << "</li>\n";
     }
     o << "</ul>\n";
   }

@@ -34,7 +34,7 @@ class WorstItems {
     int64_t sequence = 0;
     std::string sequence_name;
     int combo = 0;
-    double value = 0;  // the metric
+    double value = 0;                     // the metric
     at::Tensor pose, tran, contact_prob;  // [T,24,3,3], [T,3], [T,2]
   };
   // Worst first over all combos.
@@ -50,7 +50,7 @@ class WorstItems {
 };
 
 struct HtmlReportOptions {
-  ViewerOptions viewer;  // web_dir, mesh; fps and sensor set are taken from the dataset
+  ViewerOptions viewer;    // web_dir, mesh; fps and sensor set are taken from the dataset
   std::string body_model;  // as eval's --body-model ("" = built-in)
 };
 

@@ -50,8 +50,7 @@ void ViewOptions::validate() const {
   MP_CHECK_INPUT(!data.empty(), "view: --data is required");
   MP_CHECK_INPUT(!pred.empty(), "view: --pred is required");
   MP_CHECK_INPUT(!out.empty(), "view: --out is required");
-  MP_CHECK_INPUT(sequence >= -1,
-                 "view: sequence = " + std::to_string(sequence) + ": must be >= 0");
+  MP_CHECK_INPUT(sequence >= -1, "view: sequence = " + std::to_string(sequence) + ": must be >= 0");
   if (!combo.empty()) data::parse_combo(combo);
 }
 
@@ -63,7 +62,8 @@ ViewSummary run_view(const ViewOptions& options) {
   for (const char* key : {"pose_local", "tran"}) {
     MP_CHECK_INPUT(npz.has(key), options.pred + ": " + key +
                                      ": missing; expected the prediction npz of `mobileposer "
-                                     "infer` (vs dataset " + options.data + ")");
+                                     "infer` (vs dataset " +
+                                     options.data + ")");
   }
   const auto pose = npz.float_tensor("pose_local");
   const int64_t total = pose.size(0);
@@ -79,9 +79,9 @@ ViewSummary run_view(const ViewOptions& options) {
   if (npz.has("offsets")) {
     const auto o = npz.tensor("offsets").to(at::kLong).contiguous();
     offsets.assign(o.data_ptr<int64_t>(), o.data_ptr<int64_t>() + o.numel());
-    MP_CHECK_INPUT(offsets.size() >= 2 && offsets.front() == 0 && offsets.back() == total,
-                   options.pred + ": offsets: expected [S+1] from 0 to " +
-                       std::to_string(total) + " frames");
+    MP_CHECK_INPUT(
+        offsets.size() >= 2 && offsets.front() == 0 && offsets.back() == total,
+        options.pred + ": offsets: expected [S+1] from 0 to " + std::to_string(total) + " frames");
   }
   const int64_t pred_sequences = static_cast<int64_t>(offsets.size()) - 1;
   const int64_t data_sequences = reader.num_sequences();
@@ -97,9 +97,8 @@ ViewSummary run_view(const ViewOptions& options) {
     } else if (pred_sequences == 1) {
       pairs.emplace_back(options.sequence, 0);  // `infer --sequence I` wrote just that one
     } else {
-      throw Error::bad_input(both + ": the prediction holds " +
-                             plural(pred_sequences, "sequence") + ", the dataset " +
-                             std::to_string(data_sequences) +
+      throw Error::bad_input(both + ": the prediction holds " + plural(pred_sequences, "sequence") +
+                             ", the dataset " + std::to_string(data_sequences) +
                              "; expected as many, or one (written by infer --sequence)");
     }
   } else {
@@ -114,10 +113,10 @@ ViewSummary run_view(const ViewOptions& options) {
   for (const auto& [s, p] : pairs) {
     const int64_t expected = data_offsets[s + 1] - data_offsets[s];
     const int64_t found = offsets[p + 1] - offsets[p];
-    MP_CHECK_INPUT(expected == found,
-                   both + ": sequence " + std::to_string(s) + " (" + reader.names()[s] +
-                       "): the prediction has " + plural(found, "frame") + ", the dataset " +
-                       std::to_string(expected));
+    MP_CHECK_INPUT(expected == found, both + ": sequence " + std::to_string(s) + " (" +
+                                          reader.names()[s] + "): the prediction has " +
+                                          plural(found, "frame") + ", the dataset " +
+                                          std::to_string(expected));
   }
 
   std::string combo = options.combo;
@@ -126,8 +125,9 @@ ViewSummary run_view(const ViewOptions& options) {
     data::parse_combo(combo);
   }
   if (combo.empty()) {
-    core::log_warning(options.pred + ": no device combo recorded (pass --combo); no device slots "
-                                     "are marked");
+    core::log_warning(options.pred +
+                      ": no device combo recorded (pass --combo); no device slots "
+                      "are marked");
   }
   const auto model = body::BodyModel::load(options.body_model);
   const auto& attributes = reader.attributes();

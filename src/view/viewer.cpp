@@ -52,8 +52,7 @@ void write_file(const fs::path& path, const std::string& bytes) {
 }
 
 std::string base64(const uint8_t* data, size_t size) {
-  static const char* kAlphabet =
-      "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  static const char* kAlphabet = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
   std::string out;
   out.reserve((size + 2) / 3 * 4);
   size_t i = 0;
@@ -105,8 +104,8 @@ json finite_or_null(double v) { return std::isfinite(v) ? json(v) : json(nullptr
 
 void check_item(const ViewerItem& item, size_t index) {
   const std::string where = "view: item " + std::to_string(index) + " (" + item.label + ")";
-  MP_CHECK_INPUT(item.pose_true.defined() && item.pose_pred.defined() &&
-                     item.tran_true.defined() && item.tran_pred.defined(),
+  MP_CHECK_INPUT(item.pose_true.defined() && item.pose_pred.defined() && item.tran_true.defined() &&
+                     item.tran_pred.defined(),
                  where + ": pose and translation of truth and prediction are required");
   const int64_t t = item.pose_true.size(0);
   MP_CHECK_INPUT(t >= 1, where + ": no frames");
@@ -146,7 +145,8 @@ std::string mesh_script(const body::BodyModel& model) {
   pack.add("rest_joints", rest.joints);
   pack.add("skin_index", std::get<1>(top).to(at::kFloat));
   pack.add("skin_weight", weights);
-  json header = {{"vertices", model.num_vertices()}, {"faces", model.faces().size(0)},
+  json header = {{"vertices", model.num_vertices()},
+                 {"faces", model.faces().size(0)},
                  {"body_model", model.name()}};
   return pack.script("mobileposerViewerData", "mesh", header);
 }
@@ -165,8 +165,9 @@ void check_web_assets(const std::string& web_dir) {
   for (const char* page : {"viewer/index.html", "viewer/viewer.js"}) {
     std::error_code ec;
     MP_CHECK_INPUT(fs::is_regular_file(root / page, ec),
-                   (root / page).string() + ": missing; the viewer's page sources live in web/ of "
-                                            "the source tree (set MP_SOURCE_DIR to it)");
+                   (root / page).string() +
+                       ": missing; the viewer's page sources live in web/ of "
+                       "the source tree (set MP_SOURCE_DIR to it)");
   }
   for (const char* module : {"three.core.js", "three.module.js"}) {
     const auto path = root / "node_modules" / "three" / "build" / module;
@@ -204,8 +205,8 @@ ViewerSummary write_viewer(const std::vector<ViewerItem>& items, const body::Bod
   std::error_code ec;
   if (fs::exists(out, ec)) {
     // Replacing is fine for an earlier viewer folder; anything else may be the user's.
-    MP_CHECK_INPUT(fs::is_directory(out, ec) && (fs::is_empty(out, ec) ||
-                                                 fs::exists(out / "data" / "index.js", ec)),
+    MP_CHECK_INPUT(fs::is_directory(out, ec) &&
+                       (fs::is_empty(out, ec) || fs::exists(out / "data" / "index.js", ec)),
                    out_dir + ": exists and is not a viewer folder; choose another --out");
   }
   const fs::path parent = out.has_parent_path() ? out.parent_path() : fs::path(".");
@@ -303,8 +304,8 @@ ViewerSummary write_viewer(const std::vector<ViewerItem>& items, const body::Bod
   }
   if (fs::exists(out, ec)) fs::remove_all(out, ec);
   fs::rename(temp, out, ec);
-  MP_CHECK_INPUT(!ec, out_dir + ": cannot rename " + temp.string() + " into place (" +
-                          ec.message() + ")");
+  MP_CHECK_INPUT(
+      !ec, out_dir + ": cannot rename " + temp.string() + " into place (" + ec.message() + ")");
   guard.keep = true;
   summary.out = out_dir;
   summary.items = static_cast<int64_t>(items.size());

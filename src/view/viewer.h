@@ -22,10 +22,10 @@ namespace mp::view {
 
 // One ground-truth / prediction pair shown by the viewer (one sequence under one device combo).
 struct ViewerItem {
-  std::string label;          // shown in the item list ("walk_01.npz (lw_rp)")
-  std::string sequence_name;  // the dataset's name of the sequence
-  int64_t sequence = 0;       // its index in the dataset
-  std::string combo;          // device combo name ("lw_rp"); "" = unknown (no slots marked)
+  std::string label;                // shown in the item list ("walk_01.npz (lw_rp)")
+  std::string sequence_name;        // the dataset's name of the sequence
+  int64_t sequence = 0;             // its index in the dataset
+  std::string combo;                // device combo name ("lw_rp"); "" = unknown (no slots marked)
   at::Tensor pose_true, pose_pred;  // [T,24,3,3] local rotations (joint 0 = global root)
   at::Tensor tran_true, tran_pred;  // [T,3] m, world y up
   at::Tensor contact_true;          // [T,2] foot contact labels (left, right) 0/1; undefined = none

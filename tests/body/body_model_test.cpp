@@ -127,11 +127,21 @@ namespace mp::body {
 namespace {
 
 // .npy bytes in numpy's layout for a uint32 (or uint64) array, which encode_npy cannot write.
-std::vector<uint8_t> unsigned_npy(const std::vector<uint64_t>& values, const std::string& shape, int size) {
-  std::string header = "{'descr': '<u" + std::to_string(size) + "', 'fortran_order': False, 'shape': " + shape + ", }";
+std::vector<uint8_t> unsigned_npy(const std::vector<uint64_t>& values, const std::string& shape,
+                                  int size) {
+  std::string header = "{'descr': '<u" + std::to_string(size) +
+                       "', 'fortran_order': False, 'shape': " + shape + ", }";
   header.resize((10 + header.size() + 1 + 63) / 64 * 64 - 11, ' ');
   header += '\n';
-  std::vector<uint8_t> out = {0x93, 'N', 'U', 'M', 'P', 'Y', 1, 0, static_cast<uint8_t>(header.size() & 0xFF),
+  std::vector<uint8_t> out = {0x93,
+                              'N',
+                              'U',
+                              'M',
+                              'P',
+                              'Y',
+                              1,
+                              0,
+                              static_cast<uint8_t>(header.size() & 0xFF),
                               static_cast<uint8_t>(header.size() >> 8)};
   out.insert(out.end(), header.begin(), header.end());
   for (uint64_t v : values) {
@@ -140,8 +150,8 @@ std::vector<uint8_t> unsigned_npy(const std::vector<uint64_t>& values, const std
   return out;
 }
 
-void write_smpl_layout(const std::string& path, const BodyModelArrays& base, int size, uint64_t root_parent,
-                       const std::vector<uint64_t>& faces) {
+void write_smpl_layout(const std::string& path, const BodyModelArrays& base, int size,
+                       uint64_t root_parent, const std::vector<uint64_t>& faces) {
   io::NpzWriter npz(path);
   npz.add("v_template", base.v_template.to(at::kDouble));
   npz.add("shapedirs", base.shapedirs.to(at::kDouble));
@@ -165,7 +175,8 @@ TEST(BodyModel, LoadsSmplLayoutWithUnsignedFacesAndKintree) {
   write_smpl_layout(path, base, 4, 4294967295u, {0, 1, 2, 1, 3, 47});
   const auto model = BodyModel::load_npz(path);
   EXPECT_EQ(model->faces().scalar_type(), at::kLong);
-  EXPECT_TRUE(at::equal(model->faces(), at::tensor({0, 1, 2, 1, 3, 47}, at::kLong).reshape({2, 3})));
+  EXPECT_TRUE(
+      at::equal(model->faces(), at::tensor({0, 1, 2, 1, 3, 47}, at::kLong).reshape({2, 3})));
   EXPECT_EQ(model->parents(), smpl_parents());
   EXPECT_TRUE(at::allclose(model->v_template(), base.v_template));
   // uint64 stores the root's parent as 2^64-1, which int64 cannot hold; it is never used.

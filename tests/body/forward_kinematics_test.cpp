@@ -13,7 +13,9 @@
 namespace mp::body {
 namespace {
 
-at::Tensor identity_pose(int64_t frames) { return at::eye(3).expand({frames, 24, 3, 3}).contiguous(); }
+at::Tensor identity_pose(int64_t frames) {
+  return at::eye(3).expand({frames, 24, 3, 3}).contiguous();
+}
 
 at::Tensor rot_z(double angle) {
   return core::axis_angle_to_matrix(at::tensor({0.0, 0.0, angle}, at::kDouble)).to(at::kFloat);
@@ -56,7 +58,8 @@ TEST(GlobalLocal, RoundTripsRandomPoses) {
   const auto global = local_to_global(local);
   EXPECT_LT((global_to_local(global) - local).abs().max().item<double>(), 1e-12);
   // R^g_4 = R^g_1 · R^l_4 = R^l_0 · R^l_1 · R^l_4
-  const auto expected = at::matmul(at::matmul(local.select(1, 0), local.select(1, 1)), local.select(1, 4));
+  const auto expected =
+      at::matmul(at::matmul(local.select(1, 0), local.select(1, 1)), local.select(1, 4));
   EXPECT_LT((global.select(1, 4) - expected).abs().max().item<double>(), 1e-12);
 }
 
@@ -93,8 +96,9 @@ TEST(RestShape, UsesStoredJointsWithoutBetasAndRegressorWithBetas) {
   arrays.rest_joints = arrays.rest_joints + 0.001f;  // stored J differs slightly from the regressor
   const BodyModel model(arrays);
   const auto mean = rest_shape(model, at::Tensor());
-  EXPECT_TRUE(at::allclose(mean.joints, testing_body::test_rest_joints() - testing_body::test_rest_joints()[0], 1e-6,
-                           1e-6));
+  EXPECT_TRUE(at::allclose(mean.joints,
+                           testing_body::test_rest_joints() - testing_body::test_rest_joints()[0],
+                           1e-6, 1e-6));
   EXPECT_TRUE(at::equal(mean.joints[0], at::zeros({3})));
   auto betas = at::zeros({10});
   betas[0] = 1.f;
@@ -122,9 +126,12 @@ TEST(ForwardKinematics, FastKernelMatchesDifferentiablePath) {
   EXPECT_LT((fast.joints - slow.joints).abs().max().item<double>(), 1e-12);
   EXPECT_LT((fast.global_rot - slow.global_rot).abs().max().item<double>(), 1e-12);
   const auto aa = at::randn({50, 3}, at::kDouble);
-  EXPECT_LT((core::axis_angle_to_matrix(aa) - core::axis_angle_to_matrix(aa.clone().requires_grad_(true)))
-                .abs().max().item<double>(),
-            1e-12);
+  EXPECT_LT(
+      (core::axis_angle_to_matrix(aa) - core::axis_angle_to_matrix(aa.clone().requires_grad_(true)))
+          .abs()
+          .max()
+          .item<double>(),
+      1e-12);
 }
 
 // The Poser's FK loss differentiates through forward_kinematics: its one-node adjoint must give

@@ -9,7 +9,8 @@ namespace mp::core {
 namespace {
 
 TEST(Config, ReadsTypedValuesWithFallbacks) {
-  const auto config = Config::parse("[train]\nlr = 1e-3\nepochs = 60\nnames = [\"a\", \"b\"]\n", "x.toml");
+  const auto config =
+      Config::parse("[train]\nlr = 1e-3\nepochs = 60\nnames = [\"a\", \"b\"]\n", "x.toml");
   EXPECT_DOUBLE_EQ(config.get_double("train.lr", 0), 1e-3);
   EXPECT_EQ(config.get_int("train.epochs", 0), 60);
   EXPECT_DOUBLE_EQ(config.get_double("train.epochs", 0), 60.0);  // an integer is a number
@@ -24,7 +25,8 @@ TEST(Config, RejectsUnknownKeyNamingFileAndLine) {
     FAIL() << "no error";
   } catch (const Error& e) {
     EXPECT_EQ(e.kind(), Error::Kind::kBadInput);
-    EXPECT_NE(std::string(e.what()).find("configs/base.toml:3: unknown key 'train.lrr'"), std::string::npos)
+    EXPECT_NE(std::string(e.what()).find("configs/base.toml:3: unknown key 'train.lrr'"),
+              std::string::npos)
         << e.what();
   }
 }
@@ -35,7 +37,8 @@ TEST(Config, RejectsWrongType) {
   try {
     config.get_double("train.lr", 0);
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("c.toml:2: train.lr = 'fast': expected a number"), std::string::npos)
+    EXPECT_NE(std::string(e.what()).find("c.toml:2: train.lr = 'fast': expected a number"),
+              std::string::npos)
         << e.what();
   }
 }
@@ -61,7 +64,8 @@ TEST(Config, ParseErrorNamesLine) {
 }
 
 TEST(Config, ToTomlRoundTrips) {
-  const auto config = Config::parse("[a]\nx = 1.5\ny = true\n[b]\nz = \"s\"\nw = [1, 2]\n", "c.toml");
+  const auto config =
+      Config::parse("[a]\nx = 1.5\ny = true\n[b]\nz = \"s\"\nw = [1, 2]\n", "c.toml");
   const auto again = Config::parse(config.to_toml(), "again");
   EXPECT_DOUBLE_EQ(again.get_double("a.x", 0), 1.5);
   EXPECT_TRUE(again.get_bool("a.y", false));

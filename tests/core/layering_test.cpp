@@ -67,10 +67,11 @@ TEST(Layering, IncludesFollowTheDesignArrows) {
       std::smatch m;
       if (!std::regex_search(line, m, include_re)) continue;
       const std::string target = m[1], rest = m[2];
-      EXPECT_TRUE(allowed.count(target)) << entry.path() << " includes " << target << "/" << rest << ": " << lib
-                                         << " may not depend on " << target;
+      EXPECT_TRUE(allowed.count(target)) << entry.path() << " includes " << target << "/" << rest
+                                         << ": " << lib << " may not depend on " << target;
       if (rest.rfind("detail/", 0) == 0) {
-        EXPECT_EQ(target, lib) << entry.path() << " uses " << target << "/detail/ from outside " << target;
+        EXPECT_EQ(target, lib) << entry.path() << " uses " << target << "/detail/ from outside "
+                               << target;
       }
     }
   }

@@ -77,7 +77,8 @@ TEST(Quaternion, MatchesAxisAngleAndRoundTrips) {
   EXPECT_LT((quaternion_to_matrix(q) - r).abs().max().item<double>(), 1e-9);
   // q = (cos θ/2, sin θ/2 · axis)
   const auto half = at::tensor({M_PI / 3}, at::kDouble);
-  const auto q60 = matrix_to_quaternion(axis_angle_to_matrix(at::tensor({M_PI / 3, 0.0, 0.0}, at::kDouble)));
+  const auto q60 =
+      matrix_to_quaternion(axis_angle_to_matrix(at::tensor({M_PI / 3, 0.0, 0.0}, at::kDouble)));
   EXPECT_NEAR(q60[0].item<double>(), std::cos(M_PI / 6), 1e-12);
   EXPECT_NEAR(q60[1].item<double>(), std::sin(M_PI / 6), 1e-12);
 }
@@ -93,7 +94,8 @@ TEST(Slerp, HalfwayIsHalfTheAngleAboutTheSameAxis) {
   const auto r0 = at::eye(3, at::kDouble);
   const auto r1 = axis_angle_to_matrix(at::tensor({0.0, 1.2, 0.0}, at::kDouble));
   const auto mid = matrix_slerp(r0, r1, at::tensor(0.5, at::kDouble));
-  EXPECT_TRUE(at::allclose(matrix_to_axis_angle(mid), at::tensor({0.0, 0.6, 0.0}, at::kDouble), 1e-9, 1e-9));
+  EXPECT_TRUE(at::allclose(matrix_to_axis_angle(mid), at::tensor({0.0, 0.6, 0.0}, at::kDouble),
+                           1e-9, 1e-9));
 }
 
 }  // namespace

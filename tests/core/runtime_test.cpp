@@ -1,9 +1,9 @@
 // Thread policy (runtime.h): one pool at a time, and training's split restored on scope exit.
 #include "core/runtime.h"
 
-#include <gtest/gtest.h>
 #include <ATen/Parallel.h>
 #include <dlfcn.h>
+#include <gtest/gtest.h>
 
 namespace mp::core {
 namespace {

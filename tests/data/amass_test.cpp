@@ -56,11 +56,14 @@ TEST(ConvertAmass, RotatesRootAndTranslationIntoYUp) {
   const auto s = convert_amass(m, AmassConversionOptions{});
   // (x, y, z) -> (x, z, -y)
   EXPECT_TRUE(at::allclose(s.tran[0], at::tensor({1.f, 3.f, -2.f})));
-  const auto a = at::tensor({1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, -1.0, 0.0}, at::kDouble).reshape({3, 3});
-  const auto root = at::matmul(a, core::axis_angle_to_matrix(at::tensor({0.0, 0.0, M_PI / 2}, at::kDouble)));
+  const auto a =
+      at::tensor({1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, -1.0, 0.0}, at::kDouble).reshape({3, 3});
+  const auto root =
+      at::matmul(a, core::axis_angle_to_matrix(at::tensor({0.0, 0.0, M_PI / 2}, at::kDouble)));
   EXPECT_TRUE(at::allclose(s.local_rot[0][0], root.to(at::kFloat), 1e-6, 1e-6));
-  EXPECT_TRUE(at::allclose(s.local_rot[0][1],
-                           core::axis_angle_to_matrix(at::full({3}, 0.2, at::kDouble)).to(at::kFloat), 1e-6, 1e-6));
+  EXPECT_TRUE(at::allclose(
+      s.local_rot[0][1], core::axis_angle_to_matrix(at::full({3}, 0.2, at::kDouble)).to(at::kFloat),
+      1e-6, 1e-6));
 }
 
 TEST(ConvertAmass, MapsSmplhHandJointsToSmpl) {
@@ -69,8 +72,10 @@ TEST(ConvertAmass, MapsSmplhHandJointsToSmpl) {
   m.poses.narrow(1, 37 * 3, 3).fill_(0.3);  // right index base -> SMPL 23
   m.poses.narrow(1, 23 * 3, 3).fill_(0.9);  // another left finger joint: dropped
   const auto s = convert_amass(m, AmassConversionOptions{});
-  EXPECT_NEAR(core::matrix_to_axis_angle(s.local_rot[0][22].to(at::kDouble))[0].item<double>(), 0.1, 1e-6);
-  EXPECT_NEAR(core::matrix_to_axis_angle(s.local_rot[0][23].to(at::kDouble))[0].item<double>(), 0.3, 1e-6);
+  EXPECT_NEAR(core::matrix_to_axis_angle(s.local_rot[0][22].to(at::kDouble))[0].item<double>(), 0.1,
+              1e-6);
+  EXPECT_NEAR(core::matrix_to_axis_angle(s.local_rot[0][23].to(at::kDouble))[0].item<double>(), 0.3,
+              1e-6);
 }
 
 TEST(ConvertAmass, DecimatesFromFrameZero) {
@@ -125,8 +130,9 @@ TEST(ReadAmassNpz, NamesMissingKeys) {
     read_amass_npz(path);
     FAIL();
   } catch (const Error& e) {
-    EXPECT_EQ(std::string(e.what()),
-              path + ": not an AMASS motion file: missing key 'poses' (or 'root_orient' + 'pose_body'); keys: foo");
+    EXPECT_EQ(std::string(e.what()), path +
+                                         ": not an AMASS motion file: missing key 'poses' (or "
+                                         "'root_orient' + 'pose_body'); keys: foo");
   }
 }
 

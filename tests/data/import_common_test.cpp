@@ -89,7 +89,8 @@ TEST(RotationDispersion, MeasuresTheMeanAngleToTheMeanOffset) {
   auto aa = at::zeros({n, 3}, at::kDouble);
   for (int64_t t = 0; t < n; ++t) aa[t][2] = (t % 2 ? 0.1 : -0.1);
   const auto bone = random_rotations(n, 0.5, 3);
-  EXPECT_NEAR(rotation_dispersion(bone, at::matmul(bone, core::axis_angle_to_matrix(aa))), 0.1, 1e-6);
+  EXPECT_NEAR(rotation_dispersion(bone, at::matmul(bone, core::axis_angle_to_matrix(aa))), 0.1,
+              1e-6);
 }
 
 TEST(CheckRealImu, NamesNonRotationsAndNonFiniteValues) {

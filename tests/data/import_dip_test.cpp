@@ -44,11 +44,14 @@ TEST(PrepareDipSequence, SelectsTheThighSensorsCropsAndConvertsThePose) {
   const auto s = prepare_dip_sequence(a.acc, a.ori, a.gt);
   ASSERT_EQ(s.skip_category, "");
   ASSERT_EQ(s.acc.sizes(), (at::IntArrayRef{14, 6, 3}));
-  // Slots (lw, rw, lthigh, rthigh, head, pelvis) = DIP sensors 7, 8, 9, 10, 0, 2; frame 0 = source frame 6.
+  // Slots (lw, rw, lthigh, rthigh, head, pelvis) = DIP sensors 7, 8, 9, 10, 0, 2; frame 0 = source
+  // frame 6.
   const std::vector<double> expected = {7, 8, 9, 10, 0, 2};
-  for (int slot = 0; slot < 6; ++slot) EXPECT_NEAR(s.acc[0][slot][0].item<double>(), expected[slot] + 0.006, 1e-12);
+  for (int slot = 0; slot < 6; ++slot)
+    EXPECT_NEAR(s.acc[0][slot][0].item<double>(), expected[slot] + 0.006, 1e-12);
   EXPECT_NEAR(s.acc[13][0][0].item<double>(), 7.032, 1e-12);  // source frame 32
-  EXPECT_TRUE(s.pose[0][16].allclose(core::axis_angle_to_matrix(at::tensor({0.0, 0.0, 0.5}, at::kDouble))));
+  EXPECT_TRUE(
+      s.pose[0][16].allclose(core::axis_angle_to_matrix(at::tensor({0.0, 0.0, 0.5}, at::kDouble))));
   EXPECT_TRUE(s.pose[0][0].equal(at::eye(3, at::kDouble)));
 }
 

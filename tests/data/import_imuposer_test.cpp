@@ -18,7 +18,8 @@ TEST(ImuPoserAlignment, IsAProperSymmetricRotationMappingZUpToYUp) {
   EXPECT_TRUE(at::matmul(rm, rm.t()).allclose(at::eye(3, at::kDouble)));
   EXPECT_NEAR(at::linalg_det(rm).item<double>(), 1.0, 1e-12);
   // (x, y, z) -> (-x, z, y): the z-up vertical becomes +y.
-  EXPECT_TRUE(at::matmul(rm, at::tensor({0.0, 0.0, 1.0}, at::kDouble)).equal(at::tensor({0.0, 1.0, 0.0}, at::kDouble)));
+  EXPECT_TRUE(at::matmul(rm, at::tensor({0.0, 0.0, 1.0}, at::kDouble))
+                  .equal(at::tensor({0.0, 1.0, 0.0}, at::kDouble)));
 }
 
 struct HeadMotion {
@@ -28,8 +29,10 @@ struct HeadMotion {
 
 HeadMotion make_head_motion(int64_t n) {
   const auto t = at::arange(n, at::kDouble) / 25;
-  auto aa = at::stack({0.6 * at::sin(2 * t), 0.8 * at::sin(1.3 * t + 1), 0.4 * at::cos(0.7 * t)}, 1);
-  return {core::axis_angle_to_matrix(aa), core::axis_angle_to_matrix(at::tensor({0.2, -0.4, 1.0}, at::kDouble))};
+  auto aa =
+      at::stack({0.6 * at::sin(2 * t), 0.8 * at::sin(1.3 * t + 1), 0.4 * at::cos(0.7 * t)}, 1);
+  return {core::axis_angle_to_matrix(aa),
+          core::axis_angle_to_matrix(at::tensor({0.2, -0.4, 1.0}, at::kDouble))};
 }
 
 TEST(CheckImuFrame, PicksStoredWhenTheSensorSharesThePoseFrame) {
@@ -61,7 +64,9 @@ TEST(CheckImuFrame, FailsLoudlyWhenNeitherHypothesisIsConsistent) {
     FAIL();
   } catch (const Error& e) {
     EXPECT_EQ(e.kind(), Error::Kind::kBadInput);
-    EXPECT_EQ(std::string(e.what()).rfind("P1/a.pkl: IMU frame check: neither hypothesis is consistent", 0), 0u)
+    EXPECT_EQ(std::string(e.what()).rfind(
+                  "P1/a.pkl: IMU frame check: neither hypothesis is consistent", 0),
+              0u)
         << e.what();
   }
 }

@@ -25,7 +25,8 @@ TEST(ViconPositions, ParsesTheTabSeparatedLayoutAndLooksJointsUpByName) {
   EXPECT_EQ(v.joints, (std::vector<std::string>{"Hips", "Spine", "Head"}));
   ASSERT_EQ(v.positions.sizes(), (at::IntArrayRef{2, 3, 3}));
   const auto spine = v.joint("Spine", "f");
-  EXPECT_TRUE(spine.equal(at::tensor({10.0, 20.0, 30.0, 11.0, 22.0, 33.5}, at::kDouble).view({2, 3})));
+  EXPECT_TRUE(
+      spine.equal(at::tensor({10.0, 20.0, 30.0, 11.0, 22.0, 33.5}, at::kDouble).view({2, 3})));
 }
 
 TEST(ViconPositions, RejectsMissingJointsAndRaggedLinesNamingTheLine) {
@@ -67,7 +68,8 @@ TEST(CorrectAccBias, RemovesAConstantOffsetExactly) {
   auto wiggle = at::zeros({30, 6, 3}, at::kDouble);
   wiggle.narrow(0, 0, 15).fill_(1);
   wiggle.narrow(0, 15, 15).fill_(-1);
-  EXPECT_TRUE(correct_acc_bias(synthetic + offset + wiggle, synthetic).allclose(synthetic + wiggle, 0, 1e-12));
+  EXPECT_TRUE(correct_acc_bias(synthetic + offset + wiggle, synthetic)
+                  .allclose(synthetic + wiggle, 0, 1e-12));
 }
 
 TEST(CheckSensorPlacement, PassesRightAssignmentsAndNamesTheBestBoneOfWrongOnes) {
@@ -96,8 +98,10 @@ TEST(CheckSensorPlacement, PassesRightAssignmentsAndNamesTheBestBoneOfWrongOnes)
 }
 
 TEST(TotalCaptureSequenceId, ParsesSubjectAndMotion) {
-  EXPECT_EQ(totalcapture_sequence_id("s1_acting1.pkl"), (std::pair<int, std::string>{1, "acting1"}));
-  EXPECT_EQ(totalcapture_sequence_id("S5_Freestyle3.pkl"), (std::pair<int, std::string>{5, "freestyle3"}));
+  EXPECT_EQ(totalcapture_sequence_id("s1_acting1.pkl"),
+            (std::pair<int, std::string>{1, "acting1"}));
+  EXPECT_EQ(totalcapture_sequence_id("S5_Freestyle3.pkl"),
+            (std::pair<int, std::string>{5, "freestyle3"}));
   EXPECT_EQ(totalcapture_sequence_id("notes.pkl").first, 0);
 }
 
@@ -111,7 +115,9 @@ TEST(TotalCaptureImportOptions, RejectsNonPermutations) {
     o.validate();
     FAIL();
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("permutation of 0..5, found 0,1,2,3,4,4"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("permutation of 0..5, found 0,1,2,3,4,4"),
+              std::string::npos)
+        << e.what();
   }
 }
 

@@ -35,14 +35,16 @@ TEST(SynthesizeAcceleration, CircleGivesCentripetalAcceleration) {
   }
   // Frames 1-3 and N-4..N-2 keep the one-step value: r(2 - 2cos(wΔt))·900.
   const double one_step = r * (2 - 2 * std::cos(w / fps)) * fps * fps;
-  for (int64_t t : {1, 2, 3, 56, 57, 58}) EXPECT_NEAR(a[t][0].norm().item<double>(), one_step, 1e-9) << t;
+  for (int64_t t : {1, 2, 3, 56, 57, 58})
+    EXPECT_NEAR(a[t][0].norm().item<double>(), one_step, 1e-9) << t;
   EXPECT_TRUE(at::equal(a[0], at::zeros({1, 3}, at::kDouble)));
   EXPECT_TRUE(at::equal(a[59], at::zeros({1, 3}, at::kDouble)));
 }
 
 TEST(SynthesizeAcceleration, ConstantVelocityGivesZero) {
   const auto t = at::arange(40, at::kDouble).unsqueeze(-1).unsqueeze(-1);
-  const auto p = t * at::tensor({0.1, -0.2, 0.05}, at::kDouble) + at::tensor({1.0, 2.0, 3.0}, at::kDouble);
+  const auto p =
+      t * at::tensor({0.1, -0.2, 0.05}, at::kDouble) + at::tensor({1.0, 2.0, 3.0}, at::kDouble);
   EXPECT_LT(synthesize_acceleration(p, 30).abs().max().item<double>(), 1e-9);
 }
 
@@ -85,7 +87,8 @@ TEST(SynthesizeSequence, OrientationsAreJointGlobalRotationsAndJointsAreRootCent
   const auto global = body::local_to_global(seq.local_rot);
   // Slots lw, rw, lp, rp, h <- joints 18, 19, 1, 2, 15.
   const int64_t joints[5] = {18, 19, 1, 2, 15};
-  for (int s = 0; s < 5; ++s) EXPECT_TRUE(at::allclose(record.ori.select(1, s), global.select(1, joints[s]), 1e-5, 1e-5));
+  for (int s = 0; s < 5; ++s)
+    EXPECT_TRUE(at::allclose(record.ori.select(1, s), global.select(1, joints[s]), 1e-5, 1e-5));
   EXPECT_TRUE(at::equal(record.joints.select(1, 0), at::zeros({n, 3})));
   EXPECT_TRUE(at::equal(record.present, at::ones({n, 5}, at::kByte)));
   EXPECT_EQ(record.acc.sizes(), (std::vector<int64_t>{n, 5, 3}));

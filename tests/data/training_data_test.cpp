@@ -42,8 +42,9 @@ std::string write_dataset(const std::string& name, const std::vector<int64_t>& l
 TEST(DeviceCombo, DefaultsAreTheMethodsTwelveInOrder) {
   const auto& combos = default_combos();
   ASSERT_EQ(combos.size(), 12u);
-  const std::vector<std::string> names = {"lw_rp_h", "rw_rp_h", "lw_lp_h", "rw_lp_h", "lw_lp", "lw_rp",
-                                          "rw_lp",   "rw_rp",   "lp_h",    "rp_h",    "lp",    "rp"};
+  const std::vector<std::string> names = {"lw_rp_h", "rw_rp_h", "lw_lp_h", "rw_lp_h",
+                                          "lw_lp",   "lw_rp",   "rw_lp",   "rw_rp",
+                                          "lp_h",    "rp_h",    "lp",      "rp"};
   for (size_t i = 0; i < 12; ++i) EXPECT_EQ(combos[i].name, names[i]);
   EXPECT_EQ(combos[0].slots, (std::vector<int>{0, 3, 4}));
   EXPECT_EQ(parse_combo("h_lw").slots, (std::vector<int>{0, 4}));
@@ -101,7 +102,8 @@ TEST(VelocityTargets, RootUsesTranslationOthersRootRelativeJointsTimesFifteen) {
 }
 
 TEST(TrainingData, CutsNonOverlappingWindowsPerComboAndSplitsBySequence) {
-  const auto path = write_dataset("training_windows.h5", {300, 130, 50, 60, 70, 80, 90, 100, 110, 120});
+  const auto path =
+      write_dataset("training_windows.h5", {300, 130, 50, 60, 70, 80, 90, 100, 110, 120});
   TrainingDataOptions options;
   const TrainingData data({path}, options);
   // Windows per combo: 300 -> 3 (125, 125, 50), 130 -> 2, the other 8 -> 1 each: 13 × 12 combos.
@@ -137,7 +139,8 @@ TEST(TrainingData, BatchesPadWithZerosAndMaskTheTail) {
   const auto acc = reader.read_frames("acc", 0, 1);
   EXPECT_NEAR(batch.imu[0][0][0].item<float>(), acc[0][0][0].item<float>() / 30, 1e-6);
   // Identity pose: r6d of identity = (1,0,0,0,1,0).
-  EXPECT_TRUE(at::equal(batch.pose[0][0].narrow(0, 0, 6), at::tensor({1.f, 0.f, 0.f, 0.f, 1.f, 0.f})));
+  EXPECT_TRUE(
+      at::equal(batch.pose[0][0].narrow(0, 0, 6), at::tensor({1.f, 0.f, 0.f, 0.f, 1.f, 0.f})));
 }
 
 TEST(BatchLoader, YieldsEveryItemOnceInASeededOrder) {

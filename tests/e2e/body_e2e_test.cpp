@@ -22,16 +22,23 @@ TEST(BodyE2E, ExportedBuiltinBodySynthesizesIdentically) {
   EXPECT_NE(r.out.find("wrote " + dir + "/builtin.npz"), std::string::npos);
   EXPECT_NE(r.out.find("| left_thigh"), std::string::npos);
 
-  ASSERT_EQ(run_cli("motions --out " + dir + "/amass --clips walking,jumping --duration-scale 0.2", dir).exit_code, 0);
-  ASSERT_EQ(run_cli("synth --amass " + dir + "/amass --out " + dir + "/a.h5 --no-progress", dir).exit_code, 0);
-  r = run_cli("synth --amass " + dir + "/amass --out " + dir + "/b.h5 --body-model " + dir + "/builtin.npz --no-progress",
+  ASSERT_EQ(
+      run_cli("motions --out " + dir + "/amass --clips walking,jumping --duration-scale 0.2", dir)
+          .exit_code,
+      0);
+  ASSERT_EQ(run_cli("synth --amass " + dir + "/amass --out " + dir + "/a.h5 --no-progress", dir)
+                .exit_code,
+            0);
+  r = run_cli("synth --amass " + dir + "/amass --out " + dir + "/b.h5 --body-model " + dir +
+                  "/builtin.npz --no-progress",
               dir);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const io::DatasetReader a(dir + "/a.h5"), b(dir + "/b.h5");
   ASSERT_EQ(a.num_frames(), b.num_frames());
-  EXPECT_TRUE(at::allclose(a.read_frames("acc", 0, a.num_frames()), b.read_frames("acc", 0, b.num_frames()), 1e-5,
-                           1e-4));
-  EXPECT_NE(a.attributes().body_model_sha256, b.attributes().body_model_sha256);  // the file's own hash
+  EXPECT_TRUE(at::allclose(a.read_frames("acc", 0, a.num_frames()),
+                           b.read_frames("acc", 0, b.num_frames()), 1e-5, 1e-4));
+  EXPECT_NE(a.attributes().body_model_sha256,
+            b.attributes().body_model_sha256);  // the file's own hash
 }
 
 TEST(BodyE2E, MissingModelFileIsBadInput) {

@@ -2,12 +2,12 @@
 // stderr (git's t/ style end-to-end tests, STYLE.md §8).
 #pragma once
 
+#include <sys/wait.h>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
-#include <sys/wait.h>
 
 namespace mp::e2e {
 

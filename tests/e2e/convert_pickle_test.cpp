@@ -62,11 +62,13 @@ TEST(ConvertPickle, SmplPickleBecomesALoadableBodyModel) {
   if (!have_numpy()) GTEST_SKIP() << "/usr/bin/python3 with numpy is not available";
   const std::string dir = testing::TempDir() + "/convert_pickle";
   fs::create_directories(dir);
-  const std::string script = dir + "/make.py", pkl = dir + "/basicmodel_m.pkl", npz = dir + "/smpl.npz";
+  const std::string script = dir + "/make.py", pkl = dir + "/basicmodel_m.pkl",
+                    npz = dir + "/smpl.npz";
   std::ofstream(script) << kMakePickle;
   ASSERT_EQ(std::system(("/usr/bin/python3 " + script + " " + pkl).c_str()), 0);
-  const int rc = std::system(("/usr/bin/python3 " + converter() + " --kind smpl " + pkl + " " + npz +
-                              " >" + dir + "/out.txt 2>&1").c_str());
+  const int rc = std::system(("/usr/bin/python3 " + converter() + " --kind smpl " + pkl + " " +
+                              npz + " >" + dir + "/out.txt 2>&1")
+                                 .c_str());
   ASSERT_EQ(rc, 0) << read_text(dir + "/out.txt");
   EXPECT_NE(read_text(dir + "/out.txt").find("wrote " + npz), std::string::npos);
   const auto model = body::BodyModel::load_npz(npz);
@@ -88,10 +90,12 @@ TEST(ConvertPickle, RejectsNonModelPicklesWithOneLine) {
   fs::create_directories(dir);
   std::ofstream(dir + "/junk.pkl") << "definitely not a pickle";
   const std::string out = dir + "/out.txt";
-  const int status = std::system(("/usr/bin/python3 " + converter() + " --kind smpl " + dir + "/junk.pkl " + dir +
-                                  "/x.npz >" + out + " 2>&1").c_str());
+  const int status = std::system(("/usr/bin/python3 " + converter() + " --kind smpl " + dir +
+                                  "/junk.pkl " + dir + "/x.npz >" + out + " 2>&1")
+                                     .c_str());
   EXPECT_EQ(WEXITSTATUS(status), 2);
-  EXPECT_EQ(read_text(out).rfind("error: " + dir + "/junk.pkl: not a readable pickle", 0), 0u) << read_text(out);
+  EXPECT_EQ(read_text(out).rfind("error: " + dir + "/junk.pkl: not a readable pickle", 0), 0u)
+      << read_text(out);
   EXPECT_FALSE(fs::exists(dir + "/x.npz"));
 }
 

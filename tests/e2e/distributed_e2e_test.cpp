@@ -2,8 +2,8 @@
 // doubled batch, a killed or missing rank stopping the others with a message, and
 // `synth --shard I/N` parts read as one against a single synth run.
 #include <ATen/ATen.h>
-#include <gtest/gtest.h>
 #include <arpa/inet.h>
+#include <gtest/gtest.h>
 #include <netinet/in.h>
 #include <signal.h>
 #include <sys/socket.h>
@@ -63,9 +63,13 @@ void write_dataset(const std::string& path, const std::vector<int64_t>& lengths)
     r.joints =
         body::forward_kinematics(r.pose, body::rest_shape(*body, at::Tensor()).joints).joints;
     r.tran = at::zeros({frames, 3});
-    r.acc = at::sin(t + static_cast<double>(s)).reshape({frames, 1, 1}).expand({frames, 5, 3}).contiguous();
+    r.acc = at::sin(t + static_cast<double>(s))
+                .reshape({frames, 1, 1})
+                .expand({frames, 5, 3})
+                .contiguous();
     r.ori = core::axis_angle_to_matrix(axis_angle.index_select(1, at::tensor({18, 19, 1, 2, 15})));
-    const auto left = r.joints.select(1, 10).select(1, 1), right = r.joints.select(1, 11).select(1, 1);
+    const auto left = r.joints.select(1, 10).select(1, 1),
+               right = r.joints.select(1, 11).select(1, 1);
     r.contact = at::stack({left <= right, right <= left}, 1).to(at::kByte);
     r.present = at::ones({frames, 5}, at::kByte);
     r.shape = at::zeros({10});
@@ -138,9 +142,10 @@ class DistributedE2E : public ::testing::Test {
   // each rank's own stream, so with them on the runs agree in distribution only.
   std::string train_args(const std::string& out, int64_t batch, int epochs,
                          const std::string& modules = "foot_contact") const {
-    return "train --data " + dir_ + "/data.h5 --out " + dir_ + "/" + out + " --module " +
-           modules + " --device cpu --threads 1 --no-progress"
-           " --set train.epochs=" + std::to_string(epochs) +
+    return "train --data " + dir_ + "/data.h5 --out " + dir_ + "/" + out + " --module " + modules +
+           " --device cpu --threads 1 --no-progress"
+           " --set train.epochs=" +
+           std::to_string(epochs) +
            " --set train.foot_contact.batch_size=" + std::to_string(batch) +
            " --set train.foot_contact.noise_std=0.0 --set train.dropout=0.0"
            " --set train.keep_best=5 --set data.window=10 --set data.val_fraction=0.0"
@@ -198,8 +203,7 @@ TEST_F(DistributedE2E, TwoProcessesReproduceOneProcessWithDoubleBatch) {
   // Resume of a distributed run with another process count continues from rank 0's state.
   const auto more = run_cli(train_args("two", 4, 3) + " --resume", dir_);
   ASSERT_EQ(more.exit_code, 0) << more.err;
-  EXPECT_NE(more.err.find("written by a run of 2 process(es); resuming with 1"),
-            std::string::npos)
+  EXPECT_NE(more.err.find("written by a run of 2 process(es); resuming with 1"), std::string::npos)
       << more.err;
   EXPECT_EQ(logged_losses(dir_ + "/two/foot_contact/log.jsonl").size(), 3u);
 }
@@ -221,9 +225,9 @@ TEST_F(DistributedE2E, KilledRankStopsTheOtherWithAMessage) {
   EXPECT_NE(code, 0);
   EXPECT_LT(seconds, timeout);
   const std::string text = run.err();
-  EXPECT_NE(text.find("error: train: rank 1 (pid " + std::to_string(rank1) +
-                      ") was killed by signal 9"),
-            std::string::npos)
+  EXPECT_NE(
+      text.find("error: train: rank 1 (pid " + std::to_string(rank1) + ") was killed by signal 9"),
+      std::string::npos)
       << text;
   // Rank 0's own error names the dead rank (recorded in the store by the launcher).
   EXPECT_NE(text.find("error: rank 0 of 2: "), std::string::npos) << text;
@@ -257,7 +261,8 @@ TEST_F(DistributedE2E, MissingRankTimesOutNamingIt) {
   const auto start = Clock::now();
   Background run(train_args("run", 1, 1) + " --timeout 2", dir_,
                  "RANK=0 WORLD_SIZE=2 LOCAL_RANK=0 LOCAL_WORLD_SIZE=1 MASTER_ADDR=127.0.0.1 "
-                 "MASTER_PORT=" + std::to_string(port));
+                 "MASTER_PORT=" +
+                     std::to_string(port));
   const int code = run.wait_for(30);
   const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
   ASSERT_NE(code, -1) << run.err();

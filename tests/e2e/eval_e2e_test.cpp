@@ -59,9 +59,10 @@ TEST_F(EvalE2E, WritesTablesJsonAndPlots) {
 }
 
 TEST_F(EvalE2E, EvaluatesThePhysicsRefinedStreamingOutput) {
-  const auto r = run_cli("eval --weights " + dir_ + "/model.pth --data " + dir_ + "/test.h5 --out " + dir_ +
-                             "/report --combos lw_rp --online --physics --no-mesh --no-progress",
-                         dir_);
+  const auto r =
+      run_cli("eval --weights " + dir_ + "/model.pth --data " + dir_ + "/test.h5 --out " + dir_ +
+                  "/report --combos lw_rp --online --physics --no-mesh --no-progress",
+              dir_);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("mode: online + physics"), std::string::npos) << r.out;
   const std::string json = read_text(dir_ + "/report/metrics.json");

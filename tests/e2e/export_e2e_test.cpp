@@ -43,7 +43,9 @@ TEST_F(ExportE2E, WritesAStepModelAndPrintsItsInterface) {
                              "/step.onnx --mode step --half --check-frames 8",
                          dir_);
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_NE(r.out.find("mode: step, float16 weights, opset 17, 6674994 parameters"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("mode: step, float16 weights, opset 17, 6674994 parameters"),
+            std::string::npos)
+      << r.out;
   EXPECT_NE(r.out.find("inputs: imu [1,60] joints_h [2,1,256]"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("tran_has_last_feet_next [1,1]"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("check: "), std::string::npos) << r.out;
@@ -58,8 +60,10 @@ TEST_F(ExportE2E, WritesAnOfflineModelWithoutTheCheck) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("opset 15"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("inputs: imu [1,T,60]"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("outputs: pose_local [T,24,3,3] joints [T,24,3] contact_prob [T,2] tran [T,3]"),
-            std::string::npos) << r.out;
+  EXPECT_NE(
+      r.out.find("outputs: pose_local [T,24,3,3] joints [T,24,3] contact_prob [T,2] tran [T,3]"),
+      std::string::npos)
+      << r.out;
   EXPECT_NE(r.out.find("check: not checked"), std::string::npos) << r.out;
   EXPECT_GT(fs::file_size(dir_ + "/offline.onnx"), 20'000'000u);  // 6.7 M float32 weights
 }
@@ -70,14 +74,15 @@ TEST_F(ExportE2E, RejectsAFileThatIsNotAModel) {
 }
 
 TEST_F(ExportE2E, RejectsAnUnknownMode) {
-  expect_error(run_cli("export --weights " + dir_ + "/model.pth --out " + dir_ +
-                           "/out.onnx --mode window",
-                       dir_),
-               "--mode = window: expected offline or step");
+  expect_error(
+      run_cli("export --weights " + dir_ + "/model.pth --out " + dir_ + "/out.onnx --mode window",
+              dir_),
+      "--mode = window: expected offline or step");
 }
 
 TEST_F(ExportE2E, RejectsAnUnwritableOutput) {
-  const auto r = run_cli("export --weights " + dir_ + "/model.pth --out " + dir_ + "/missing/out.onnx", dir_);
+  const auto r =
+      run_cli("export --weights " + dir_ + "/model.pth --out " + dir_ + "/missing/out.onnx", dir_);
   EXPECT_EQ(r.exit_code, 2) << r.err;
   EXPECT_NE(r.err.find(dir_ + "/missing"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(dir_ + "/missing"));

@@ -99,8 +99,8 @@ struct Fixtures {
 Fixtures* fixtures = nullptr;
 
 void make_dip(Fixtures& f) {
-  auto dip = [&](const std::string& folder, const std::string& rel, int64_t n, uint64_t seed, bool nan_only,
-                 bool drop_gt) {
+  auto dip = [&](const std::string& folder, const std::string& rel, int64_t n, uint64_t seed,
+                 bool nan_only, bool drop_gt) {
     at::manual_seed(seed);
     Arrays a;
     a["imu_acc"] = at::randn({n, 17, 3}, at::kDouble);
@@ -145,8 +145,8 @@ void make_totalcapture(Fixtures& f) {
   std::ofstream text(f.dir + "/vicon/S1/acting1/gt_skel_gbl_pos.txt");
   text << "Hips\tSpine\tHead\t\n" << std::setprecision(17);
   for (int64_t t = 0; t < 61; ++t) {
-    text << "1 2 3\t" << f.tc_spine[t][0].item<double>() << " " << f.tc_spine[t][1].item<double>() << " "
-         << f.tc_spine[t][2].item<double>() << "\t4 5 6\t\n";
+    text << "1 2 3\t" << f.tc_spine[t][0].item<double>() << " " << f.tc_spine[t][1].item<double>()
+         << " " << f.tc_spine[t][2].item<double>() << "\t4 5 6\t\n";
   }
 }
 
@@ -161,8 +161,8 @@ void make_imuposer(Fixtures& f) {
     auto ori_true = at::empty({n, 5, 3, 3}, at::kDouble);
     const std::vector<int64_t> joints = {18, 19, 1, 2, 15};
     for (int s = 0; s < 5; ++s) {
-      ori_true.select(1, s).copy_(
-          at::matmul(global.select(1, joints[s]), rotations(at::tensor({0.2, 0.1 * s, -0.3}, at::kDouble))));
+      ori_true.select(1, s).copy_(at::matmul(
+          global.select(1, joints[s]), rotations(at::tensor({0.2, 0.1 * s, -0.3}, at::kDouble))));
     }
     if (rel == "P1/0. startclapping") f.ip_ori_true = ori_true;
     const auto acc_true = at::sin(at::arange(n * 15, at::kDouble).view({n, 5, 3}) * 0.1);
@@ -175,7 +175,9 @@ void make_imuposer(Fixtures& f) {
     trans.select(1, 2).fill_(0.9);
     // The file stores `aa`: its root is in the z-up frame (the importer applies Rm).
     write_arrays(f.dir + "/IMUPoser/" + rel + ".torch.npz",
-                 {{"imu", imu}, {"pose", aa.narrow(0, 0, pose_frames).reshape({pose_frames, 72})}, {"trans", trans}});
+                 {{"imu", imu},
+                  {"pose", aa.narrow(0, 0, pose_frames).reshape({pose_frames, 72})},
+                  {"trans", trans}});
   };
   participant("P1/0. startclapping", 50, 21, 50);  // 25 Hz -> floor(49·30/25) + 1 = 59 frames
   participant("P1/1. Walking", 50, 22, 50);
@@ -197,8 +199,8 @@ class ImportE2E : public ::testing::Test {
     const std::string script = f.dir + "/make_pickles.py";
     std::ofstream(script) << kPickleScript;
     f.python_output = run_shell(python() + " " + script + " " + f.dir);
-    f.torch =
-        f.python_output.find("no torch") == std::string::npos && f.python_output.find("torch") != std::string::npos;
+    f.torch = f.python_output.find("no torch") == std::string::npos &&
+              f.python_output.find("torch") != std::string::npos;
   }
   static void TearDownTestSuite() {
     delete fixtures;
@@ -218,12 +220,19 @@ class ImportE2E : public ::testing::Test {
 };
 
 TEST_F(ImportE2E, DipWritesTrainAndTestSplitsAndCountsTheNanOnlySequence) {
-  const auto r = run_cli("import dip " + dir() + "/DIP_IMU --out " + dir() + "/dip --no-progress", dir());
+  const auto r =
+      run_cli("import dip " + dir() + "/DIP_IMU --out " + dir() + "/dip --no-progress", dir());
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_NE(r.out.find("wrote " + dir() + "/dip_train.h5 (2 sequences, 29 frames"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("wrote " + dir() + "/dip_test.h5 (2 sequences, 23 frames"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("wrote " + dir() + "/dip_train.h5 (2 sequences, 29 frames"),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("wrote " + dir() + "/dip_test.h5 (2 sequences, 23 frames"),
+            std::string::npos)
+      << r.out;
   EXPECT_NE(r.out.find("| NaN remaining after filling |         1 |"), std::string::npos) << r.out;
-  EXPECT_NE(r.err.find("warning: skipped s_01/02.pkl: NaN remaining after filling"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("warning: skipped s_01/02.pkl: NaN remaining after filling"),
+            std::string::npos)
+      << r.err;
   const io::DatasetReader train(dir() + "/dip_train.h5");
   EXPECT_EQ(train.names(), (std::vector<std::string>{"s_01/01.pkl", "s_02/01.pkl"}));
   EXPECT_EQ(train.offsets(), (std::vector<int64_t>{0, 14, 29}));
@@ -240,7 +249,8 @@ TEST_F(ImportE2E, DipWritesTrainAndTestSplitsAndCountsTheNanOnlySequence) {
 }
 
 TEST_F(ImportE2E, DipMissingKeyOrWrongLayoutIsExitTwoWithoutOutput) {
-  auto r = run_cli("import dip " + dir() + "/DIP_missing_key --out " + dir() + "/bad --no-progress", dir());
+  auto r = run_cli("import dip " + dir() + "/DIP_missing_key --out " + dir() + "/bad --no-progress",
+                   dir());
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("error: " + dir() +
                        "/DIP_missing_key/s_01/01.pkl: gt: missing; expected keys imu_acc, "
@@ -251,15 +261,20 @@ TEST_F(ImportE2E, DipMissingKeyOrWrongLayoutIsExitTwoWithoutOutput) {
   EXPECT_FALSE(fs::exists(dir() + "/bad_train.h5.tmp"));
   r = run_cli("import dip " + dir() + "/not_dip --out " + dir() + "/bad", dir());
   EXPECT_EQ(r.exit_code, 2);
-  EXPECT_EQ(r.err.rfind("error: " + dir() + "/not_dip: no DIP-IMU subject folders s_01 … s_10", 0), 0u) << r.err;
+  EXPECT_EQ(r.err.rfind("error: " + dir() + "/not_dip: no DIP-IMU subject folders s_01 … s_10", 0),
+            0u)
+      << r.err;
 }
 
 TEST_F(ImportE2E, TotalCaptureReordersRemovesBiasAddsViconTranslationAndHalvesTheRate) {
-  const auto r = run_cli(
-      "import totalcapture " + dir() + "/TC --vicon " + dir() + "/vicon --out " + dir() + "/tc --no-progress", dir());
+  const auto r = run_cli("import totalcapture " + dir() + "/TC --vicon " + dir() + "/vicon --out " +
+                             dir() + "/tc --no-progress",
+                         dir());
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_NE(r.out.find("wrote " + dir() + "/tc.h5 (1 sequences, 30 frames"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("sensor placement check on s1_acting1.pkl: every slot matches its bone"), std::string::npos)
+  EXPECT_NE(r.out.find("wrote " + dir() + "/tc.h5 (1 sequences, 30 frames"), std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("sensor placement check on s1_acting1.pkl: every slot matches its bone"),
+            std::string::npos)
       << r.out << r.err;
   EXPECT_NE(r.out.find("| no Vicon file"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("s5_acting3.pkl left out"), std::string::npos) << r.out;
@@ -283,9 +298,11 @@ TEST_F(ImportE2E, TotalCaptureReordersRemovesBiasAddsViconTranslationAndHalvesTh
                         at::tensor({-1.0, 1.0, -1.0}, at::kDouble))
                            .to(at::kFloat);
   const auto pose_60 = rotations(fixtures->tc_pose_aa.view({60, 24, 3})).to(at::kFloat);
-  const auto posed = body::pose_body(*model, pose_60, at::Tensor(), tran_60,
-                                     data::sensor_vertices(*model, data::sensor_set("transpose"), true));
-  const auto synthetic_mean = data::synthesize_acceleration(posed.vertices.to(at::kDouble), 60).mean(0);  // [6,3]
+  const auto posed =
+      body::pose_body(*model, pose_60, at::Tensor(), tran_60,
+                      data::sensor_vertices(*model, data::sensor_set("transpose"), true));
+  const auto synthetic_mean =
+      data::synthesize_acceleration(posed.vertices.to(at::kDouble), 60).mean(0);  // [6,3]
   for (int slot = 0; slot < 5; ++slot) {
     for (int axis = 0; axis < 3; ++axis) {
       const double expected = synthetic_mean[slot][axis].item<double>();
@@ -296,8 +313,8 @@ TEST_F(ImportE2E, TotalCaptureReordersRemovesBiasAddsViconTranslationAndHalvesTh
 }
 
 TEST_F(ImportE2E, TotalCaptureCompatKeepsSixtyFpsAndWarnsAboutThePlacement) {
-  const auto r = run_cli("import totalcapture --compat " + dir() + "/TC --vicon " + dir() + "/vicon --out " + dir() +
-                             "/tc_compat.h5 --no-progress",
+  const auto r = run_cli("import totalcapture --compat " + dir() + "/TC --vicon " + dir() +
+                             "/vicon --out " + dir() + "/tc_compat.h5 --no-progress",
                          dir());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.err.find("SENSOR PLACEMENT CHECK FAILED"), std::string::npos) << r.err;
@@ -307,15 +324,23 @@ TEST_F(ImportE2E, TotalCaptureCompatKeepsSixtyFpsAndWarnsAboutThePlacement) {
 }
 
 TEST_F(ImportE2E, ImuPoserFindsTheImuFrameResamplesToThirtyFpsAndAlignsThePose) {
-  if (!fixtures->torch) GTEST_SKIP() << python() << " has no torch: cannot write IMUPoser-style torch pickles";
-  const auto r = run_cli("import imuposer " + dir() + "/IMUPoser --out " + dir() + "/ip --no-progress", dir());
+  if (!fixtures->torch)
+    GTEST_SKIP() << python() << " has no torch: cannot write IMUPoser-style torch pickles";
+  const auto r =
+      run_cli("import imuposer " + dir() + "/IMUPoser --out " + dir() + "/ip --no-progress", dir());
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_NE(r.out.find("wrote " + dir() + "/ip_train.h5 (2 sequences, 118 frames"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("wrote " + dir() + "/ip_test.h5 (1 sequences, 29 frames"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("IMU frame (auto): 0 sequences as stored, 3 rotated by Rm"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("wrote " + dir() + "/ip_train.h5 (2 sequences, 118 frames"),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("wrote " + dir() + "/ip_test.h5 (1 sequences, 29 frames"), std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("IMU frame (auto): 0 sequences as stored, 3 rotated by Rm"),
+            std::string::npos)
+      << r.out;
   EXPECT_NE(r.out.find("| length mismatch"), std::string::npos) << r.out;
   const io::DatasetReader train(dir() + "/ip_train.h5");
-  EXPECT_EQ(train.names(), (std::vector<std::string>{"P1/0. startclapping.pkl", "P1/1. Walking.pkl"}));
+  EXPECT_EQ(train.names(),
+            (std::vector<std::string>{"P1/0. startclapping.pkl", "P1/1. Walking.pkl"}));
   const auto s = train.read_sequence(0);
   // Frame 0 is source frame 0; frame 6 is t = 0.2 s = source frame 5 exactly.
   EXPECT_TRUE(s.ori[0].allclose(fixtures->ip_ori_true[0].to(at::kFloat), 0, 1e-5));
@@ -327,29 +352,35 @@ TEST_F(ImportE2E, ImuPoserFindsTheImuFrameResamplesToThirtyFpsAndAlignsThePose) 
 }
 
 TEST_F(ImportE2E, ImuPoserCompatKeepsTheStoredImuAndTheNativeFrameCount) {
-  if (!fixtures->torch) GTEST_SKIP() << python() << " has no torch: cannot write IMUPoser-style torch pickles";
-  const auto r =
-      run_cli("import imuposer --compat " + dir() + "/IMUPoser --out " + dir() + "/ipc --no-progress", dir());
+  if (!fixtures->torch)
+    GTEST_SKIP() << python() << " has no torch: cannot write IMUPoser-style torch pickles";
+  const auto r = run_cli(
+      "import imuposer --compat " + dir() + "/IMUPoser --out " + dir() + "/ipc --no-progress",
+      dir());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const io::DatasetReader train(dir() + "/ipc_train.h5");
   EXPECT_EQ(train.offsets(), (std::vector<int64_t>{0, 50, 100}));
   const auto s = train.read_sequence(0);
-  const auto stored = at::matmul(data::imuposer_alignment().t(), fixtures->ip_ori_true[0]).to(at::kFloat);
+  const auto stored =
+      at::matmul(data::imuposer_alignment().t(), fixtures->ip_ori_true[0]).to(at::kFloat);
   EXPECT_TRUE(s.ori[0].allclose(stored, 0, 1e-5));
 }
 
 TEST_F(ImportE2E, RejectsOptionsOfOtherDatasets) {
   const auto r = run_cli("import dip " + dir() + "/DIP_IMU --out x --vicon " + dir(), dir());
   EXPECT_EQ(r.exit_code, 2);
-  EXPECT_EQ(r.err, "error: --vicon does not apply to 'import dip' (see 'mobileposer import --help')\n");
+  EXPECT_EQ(r.err,
+            "error: --vicon does not apply to 'import dip' (see 'mobileposer import --help')\n");
 }
 
 TEST_F(ImportE2E, NamesThePythonItNeedsWhenItIsMissing) {
   setenv("MP_PYTHON", "/nonexistent/python3", 1);
-  const auto r = run_cli("import dip " + dir() + "/DIP_IMU --out " + dir() + "/nopython --no-progress", dir());
+  const auto r =
+      run_cli("import dip " + dir() + "/DIP_IMU --out " + dir() + "/nopython --no-progress", dir());
   unsetenv("MP_PYTHON");
   EXPECT_EQ(r.exit_code, 2);
-  EXPECT_NE(r.err.find("error: import dip: needs /nonexistent/python3 with numpy (apt-get install python3-numpy)"),
+  EXPECT_NE(r.err.find("error: import dip: needs /nonexistent/python3 with numpy (apt-get install "
+                       "python3-numpy)"),
             std::string::npos)
       << r.err;
   EXPECT_FALSE(fs::exists(dir() + "/nopython_train.h5"));

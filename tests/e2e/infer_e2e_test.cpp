@@ -71,8 +71,9 @@ TEST_F(InferE2E, WritesNpzOfAllSequencesWithOffsets) {
                              "/test.h5 --combo lw_rp --out " + dir_ + "/pred.npz --no-progress",
                          dir_);
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_NE(r.out.find("wrote " + dir_ + "/pred.npz (npz, 2 sequences, 54 frames, combo lw_rp, offline"),
-            std::string::npos)
+  EXPECT_NE(
+      r.out.find("wrote " + dir_ + "/pred.npz (npz, 2 sequences, 54 frames, combo lw_rp, offline"),
+      std::string::npos)
       << r.out;
   const io::NpzReader npz(dir_ + "/pred.npz");
   EXPECT_EQ(npz.float_tensor("pose_local").sizes(), (at::IntArrayRef{54, 24, 3, 3}));
@@ -89,9 +90,9 @@ TEST_F(InferE2E, WritesNpzOfAllSequencesWithOffsets) {
 
 TEST_F(InferE2E, WritesABvhOfOneSequenceOnline) {
   const auto r = run_cli("infer --weights " + dir_ + "/model.pth --data " + dir_ +
-                       "/test.h5 --combo rw_lp_h --sequence 1 --online --format bvh --out " + dir_ +
-                       "/b.bvh --no-progress",
-                   dir_);
+                             "/test.h5 --combo rw_lp_h --sequence 1 --online --format bvh --out " +
+                             dir_ + "/b.bvh --no-progress",
+                         dir_);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   std::ifstream in(dir_ + "/b.bvh");
   std::string line;
@@ -100,7 +101,8 @@ TEST_F(InferE2E, WritesABvhOfOneSequenceOnline) {
   int joints = 0, motion_lines = 0, values = -1;
   bool in_motion = false;
   while (std::getline(in, line)) {
-    if (line.find("ROOT ") != std::string::npos || line.find("JOINT ") != std::string::npos) ++joints;
+    if (line.find("ROOT ") != std::string::npos || line.find("JOINT ") != std::string::npos)
+      ++joints;
     if (line == "MOTION") in_motion = true;
     if (in_motion && line.rfind("Frames: ", 0) == 0) {
       EXPECT_EQ(line, "Frames: 30");
@@ -131,7 +133,8 @@ TEST_F(InferE2E, ReadsAnImuRecordingAndStreamsIt) {
     csv << t / 30.0;
     for (int s = 0; s < 5; ++s) {
       if (s == 0 || s == 3) {
-        csv << "," << 0.1 * t << ",0.5,-1," << "0.9,0.1,0.3,0.2";
+        csv << "," << 0.1 * t << ",0.5,-1,"
+            << "0.9,0.1,0.3,0.2";
       } else {
         csv << ",,,,,,,";
       }
@@ -140,14 +143,16 @@ TEST_F(InferE2E, ReadsAnImuRecordingAndStreamsIt) {
   }
   csv.close();
   // With the physics refinement, its parameters from a [physics] section given by --set.
-  const auto r = run_cli("stream --weights " + dir_ + "/model.pth --imu " + dir_ + "/rec.csv --every 5 --out " +
-                  dir_ + "/stream.npz --no-progress --physics --set physics.coeff_jvel=0.5",
-              dir_);
+  const auto r = run_cli("stream --weights " + dir_ + "/model.pth --imu " + dir_ +
+                             "/rec.csv --every 5 --out " + dir_ +
+                             "/stream.npz --no-progress --physics --set physics.coeff_jvel=0.5",
+                         dir_);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("call 0: warm-up"), std::string::npos) << r.out;
   // combo from the filled slots
   EXPECT_NE(r.out.find("(lw_rp, window, physics)"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("25 calls, 20 frames out, latency 5 frames; per call median"), std::string::npos)
+  EXPECT_NE(r.out.find("25 calls, 20 frames out, latency 5 frames; per call median"),
+            std::string::npos)
       << r.out;
   EXPECT_EQ(io::NpzReader(dir_ + "/stream.npz").float_tensor("pose_local").size(0), 20);
 }
@@ -203,12 +208,13 @@ TEST_F(InferE2E, DamagedDatasetsGiveOneErrorLineExitTwoAndNoOutput) {
     std::string path, message;
   };
   const std::vector<Case> cases = {
-      {truncated_path, "error: " + truncated_path + ": cannot open HDF5 file (truncated or corrupt?)"},
+      {truncated_path,
+       "error: " + truncated_path + ": cannot open HDF5 file (truncated or corrupt?)"},
   };
   for (const auto& c : cases) {
     fs::remove(dir_ + "/bad.npz");
-    const auto r = run_cli("infer --weights " + dir_ + "/model.pth --data " + c.path + " --combo lw_rp --out " + dir_ +
-                               "/bad.npz --no-progress",
+    const auto r = run_cli("infer --weights " + dir_ + "/model.pth --data " + c.path +
+                               " --combo lw_rp --out " + dir_ + "/bad.npz --no-progress",
                            dir_);
     EXPECT_EQ(r.exit_code, 2) << r.err;
     EXPECT_EQ(r.err.rfind(c.message, 0), 0u) << r.err;

@@ -21,10 +21,13 @@ TEST(MotionsE2E, WritesClipsInTheAmassLayoutAtSeveralRates) {
   EXPECT_NE(r.out.find("wrote " + dir + "/amass/Generated (10 clips"), std::string::npos) << r.out;
   const auto files = data::find_motion_files(dir + "/amass", {"_poses.npz"});
   ASSERT_EQ(files.size(), 10u);
-  for (const auto& f : files) EXPECT_EQ(std::count(f.begin(), f.end(), '/'), 2) << f;  // Generated/<subject>/<clip>
-  const auto synth = run_cli("synth --amass " + dir + "/amass --out " + dir + "/m.h5 --no-progress", dir);
+  for (const auto& f : files)
+    EXPECT_EQ(std::count(f.begin(), f.end(), '/'), 2) << f;  // Generated/<subject>/<clip>
+  const auto synth =
+      run_cli("synth --amass " + dir + "/amass --out " + dir + "/m.h5 --no-progress", dir);
   ASSERT_EQ(synth.exit_code, 0) << synth.err;
-  EXPECT_NE(synth.out.find("|   resampled to target rate      |     1 |"), std::string::npos) << synth.out;
+  EXPECT_NE(synth.out.find("|   resampled to target rate      |     1 |"), std::string::npos)
+      << synth.out;
   const io::DatasetReader reader(dir + "/m.h5");
   EXPECT_EQ(reader.num_sequences(), 10);
 }

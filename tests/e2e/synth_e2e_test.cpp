@@ -17,13 +17,15 @@ namespace fs = std::filesystem;
 class SynthE2E : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = testing::TempDir() + "/synth_e2e_" + ::testing::UnitTest::GetInstance()->current_test_info()->name();
+    dir_ = testing::TempDir() + "/synth_e2e_" +
+           ::testing::UnitTest::GetInstance()->current_test_info()->name();
     fs::remove_all(dir_);
     fs::create_directories(dir_ + "/amass/SetA/subject1");
     fs::create_directories(dir_ + "/amass/TotalCapture/s1");
     write_clip(dir_ + "/amass/SetA/subject1/walk_poses.npz", 120, 240);
     write_clip(dir_ + "/amass/SetA/subject1/wave_poses.npz", 100, 150);  // resampled
-    write_clip(dir_ + "/amass/SetA/subject1/tiny_poses.npz", 60, 20);    // 10 frames at 30 fps: too short
+    write_clip(dir_ + "/amass/SetA/subject1/tiny_poses.npz", 60,
+               20);  // 10 frames at 30 fps: too short
     write_clip(dir_ + "/amass/TotalCapture/s1/test_poses.npz", 60, 100);  // excluded test set
     std::ofstream(dir_ + "/amass/SetA/subject1/broken_poses.npz") << "not a zip file";
     std::ofstream(dir_ + "/amass/SetA/subject1/shape.npz") << "ignored: no _poses suffix";
@@ -33,7 +35,7 @@ class SynthE2E : public ::testing::Test {
     data::AmassMotion m;
     const auto t = at::arange(frames, at::kDouble) / fps;
     m.poses = at::zeros({frames, 156}, at::kDouble);
-    m.poses.select(1, 0).fill_(-M_PI / 2);                   // z-up root alignment: stand upright
+    m.poses.select(1, 0).fill_(-M_PI / 2);  // z-up root alignment: stand upright
     m.poses.select(1, 16 * 3 + 2).copy_(0.5 * at::sin(3 * t));  // left shoulder waves
     m.trans = at::zeros({frames, 3}, at::kDouble);
     m.trans.select(1, 0).copy_(t);  // walks 1 m/s along x
@@ -48,16 +50,21 @@ class SynthE2E : public ::testing::Test {
 };
 
 TEST_F(SynthE2E, WritesDatasetAndSummary) {
-  const auto r = run_cli("synth --amass " + dir_ + "/amass --out " + dir_ + "/train.h5 --jobs 2 --no-progress", dir_);
+  const auto r = run_cli(
+      "synth --amass " + dir_ + "/amass --out " + dir_ + "/train.h5 --jobs 2 --no-progress", dir_);
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_NE(r.out.find("wrote " + dir_ + "/train.h5 (2 sequences, 105 frames"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("wrote " + dir_ + "/train.h5 (2 sequences, 105 frames"), std::string::npos)
+      << r.out;
   EXPECT_NE(r.err.find("built-in body"), std::string::npos) << r.err;
-  EXPECT_NE(r.err.find("warning: skipped " + dir_ + "/amass/SetA/subject1/broken_poses.npz"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("warning: skipped " + dir_ + "/amass/SetA/subject1/broken_poses.npz"),
+            std::string::npos)
+      << r.err;
   EXPECT_NE(r.out.find("| skipped: too short"), std::string::npos);
   const io::DatasetReader reader(dir_ + "/train.h5");
   ASSERT_EQ(reader.num_sequences(), 2);
   // Sorted order; 240 frames at 120 Hz -> 60 frames; 150 frames at 100 Hz -> floor(149·0.3)+1 = 45.
-  EXPECT_EQ(reader.names(), (std::vector<std::string>{"SetA/subject1/walk_poses.npz", "SetA/subject1/wave_poses.npz"}));
+  EXPECT_EQ(reader.names(), (std::vector<std::string>{"SetA/subject1/walk_poses.npz",
+                                                      "SetA/subject1/wave_poses.npz"}));
   EXPECT_EQ(reader.offsets(), (std::vector<int64_t>{0, 60, 105}));
   const auto walk = reader.read_sequence(0);
   // y-up: AMASS x stays x, so the root walks +x at 1 m/s: 1/30 m per frame.
@@ -67,9 +74,12 @@ TEST_F(SynthE2E, WritesDatasetAndSummary) {
 }
 
 TEST_F(SynthE2E, ResumeSkipsFinishedFiles) {
-  ASSERT_EQ(run_cli("synth --amass " + dir_ + "/amass --out " + dir_ + "/t.h5 --no-progress", dir_).exit_code, 0);
+  ASSERT_EQ(run_cli("synth --amass " + dir_ + "/amass --out " + dir_ + "/t.h5 --no-progress", dir_)
+                .exit_code,
+            0);
   write_clip(dir_ + "/amass/SetA/subject1/zzz_poses.npz", 60, 90);
-  const auto r = run_cli("synth --amass " + dir_ + "/amass --out " + dir_ + "/t.h5 --resume --no-progress", dir_);
+  const auto r = run_cli(
+      "synth --amass " + dir_ + "/amass --out " + dir_ + "/t.h5 --resume --no-progress", dir_);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.err.find("2 files already done"), std::string::npos) << r.err;
   const io::DatasetReader reader(dir_ + "/t.h5");
@@ -78,10 +88,12 @@ TEST_F(SynthE2E, ResumeSkipsFinishedFiles) {
 }
 
 TEST_F(SynthE2E, CompatDropsNonStandardRatesAndKeepsTotalCapture) {
-  const auto r = run_cli("synth --compat --amass " + dir_ + "/amass --out " + dir_ + "/c.h5 --no-progress", dir_);
+  const auto r = run_cli(
+      "synth --compat --amass " + dir_ + "/amass --out " + dir_ + "/c.h5 --no-progress", dir_);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const io::DatasetReader reader(dir_ + "/c.h5");
-  EXPECT_EQ(reader.names(), (std::vector<std::string>{"SetA/subject1/walk_poses.npz", "TotalCapture/s1/test_poses.npz"}));
+  EXPECT_EQ(reader.names(), (std::vector<std::string>{"SetA/subject1/walk_poses.npz",
+                                                      "TotalCapture/s1/test_poses.npz"}));
 }
 
 TEST_F(SynthE2E, BadInputGivesOneErrorLineExitTwoAndNoOutput) {
@@ -90,9 +102,12 @@ TEST_F(SynthE2E, BadInputGivesOneErrorLineExitTwoAndNoOutput) {
   EXPECT_EQ(r.err, "error: " + dir_ + "/nowhere: not a folder\n");
   EXPECT_FALSE(fs::exists(dir_ + "/x.h5"));
 
-  r = run_cli("synth --amass " + dir_ + "/amass --out " + dir_ + "/missing_dir/x.h5 --no-progress", dir_);
+  r = run_cli("synth --amass " + dir_ + "/amass --out " + dir_ + "/missing_dir/x.h5 --no-progress",
+              dir_);
   EXPECT_EQ(r.exit_code, 2);
-  EXPECT_NE(r.err.find("error: " + dir_ + "/missing_dir/x.h5: cannot write: folder"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("error: " + dir_ + "/missing_dir/x.h5: cannot write: folder"),
+            std::string::npos)
+      << r.err;
 
   r = run_cli("synth --fsp 30", dir_);
   EXPECT_EQ(r.exit_code, 2);
@@ -102,7 +117,8 @@ TEST_F(SynthE2E, BadInputGivesOneErrorLineExitTwoAndNoOutput) {
                   "/amass/SetA/subject1/broken_poses.npz",
               dir_);
   EXPECT_EQ(r.exit_code, 2);
-  EXPECT_EQ(r.err.rfind("error: " + dir_ + "/amass/SetA/subject1/broken_poses.npz: ", 0), 0u) << r.err;
+  EXPECT_EQ(r.err.rfind("error: " + dir_ + "/amass/SetA/subject1/broken_poses.npz: ", 0), 0u)
+      << r.err;
   EXPECT_FALSE(fs::exists(dir_ + "/y.h5"));
   EXPECT_FALSE(fs::exists(dir_ + "/y.h5.tmp"));
 
@@ -121,7 +137,9 @@ TEST_F(SynthE2E, HelpListsOptionsWithDefaultsAndAnExample) {
 }
 
 TEST_F(SynthE2E, InspectPrintsTheDatasetTable) {
-  ASSERT_EQ(run_cli("synth --amass " + dir_ + "/amass --out " + dir_ + "/i.h5 --no-progress", dir_).exit_code, 0);
+  ASSERT_EQ(run_cli("synth --amass " + dir_ + "/amass --out " + dir_ + "/i.h5 --no-progress", dir_)
+                .exit_code,
+            0);
   const auto r = run_cli("inspect " + dir_ + "/i.h5", dir_);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("SetA/subject1/walk_poses.npz"), std::string::npos);
@@ -138,11 +156,14 @@ namespace {
 
 TEST_F(SynthE2E, ReadsItsConfigAndRejectsUnknownKeys) {
   const std::string config = std::string(MP_SOURCE_DIR_FALLBACK) + "/configs/synth.toml";
-  auto r = run_cli("synth --config " + config + " --amass " + dir_ + "/amass --out " + dir_ + "/cfg.h5 --no-progress",
+  auto r = run_cli("synth --config " + config + " --amass " + dir_ + "/amass --out " + dir_ +
+                       "/cfg.h5 --no-progress",
                    dir_);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   std::ofstream(dir_ + "/bad.toml") << "[synth]\nfps = 30\nfsp = 60\n";
-  r = run_cli("synth --config " + dir_ + "/bad.toml --amass " + dir_ + "/amass --out " + dir_ + "/bad.h5", dir_);
+  r = run_cli(
+      "synth --config " + dir_ + "/bad.toml --amass " + dir_ + "/amass --out " + dir_ + "/bad.h5",
+      dir_);
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_EQ(r.err.rfind("error: " + dir_ + "/bad.toml:3: unknown key 'synth.fsp'", 0), 0u) << r.err;
   EXPECT_FALSE(fs::exists(dir_ + "/bad.h5"));

@@ -53,8 +53,8 @@ class ViewE2E : public ::testing::Test {
     const std::string script = source_dir() + "/tests/view/browser_check.js";
     CommandResult r;
     const std::string out = dir_ + "/.browser_out";
-    const std::string command = "timeout 300 node " + script + " --dir " + view_dir +
-                                " --frames " + std::to_string(frames) + " " + extra + " >" + out +
+    const std::string command = "timeout 300 node " + script + " --dir " + view_dir + " --frames " +
+                                std::to_string(frames) + " " + extra + " >" + out +
                                 " 2>&1 </dev/null";
     const int status = std::system(command.c_str());
     r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
@@ -73,8 +73,8 @@ TEST_F(ViewE2E, WritesASelfContainedFolder) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("wrote " + dir_ + "/view (2 sequences, 76 frames"), std::string::npos)
       << r.out;
-  for (const char* f : {"index.html", "viewer.js", "three.js", "data/index.js", "data/item_0.js",
-                        "data/item_1.js"})
+  for (const char* f :
+       {"index.html", "viewer.js", "three.js", "data/index.js", "data/item_0.js", "data/item_1.js"})
     EXPECT_TRUE(fs::is_regular_file(dir_ + "/view/" + f)) << f;
   EXPECT_FALSE(fs::exists(dir_ + "/view.tmp"));
   // The page references only files in the folder.
@@ -98,8 +98,8 @@ TEST_F(ViewE2E, ShowsTheBodiesInHeadlessChromium) {
               dir_);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_TRUE(fs::exists(dir_ + "/view_mesh/data/mesh.js"));
-  const auto check = browser_check(dir_ + "/view_mesh", 36,
-                                   "--item item_1 --screenshot " + dir_ + "/viewer.png");
+  const auto check =
+      browser_check(dir_ + "/view_mesh", 36, "--item item_1 --screenshot " + dir_ + "/viewer.png");
   if (check.exit_code == 77) GTEST_SKIP() << check.out;
   EXPECT_EQ(check.exit_code, 0) << check.out;
   EXPECT_NE(check.out.find("browser_check: file: ok (36 frames, item item_1"), std::string::npos)
@@ -108,9 +108,10 @@ TEST_F(ViewE2E, ShowsTheBodiesInHeadlessChromium) {
 }
 
 TEST_F(ViewE2E, ShowsOneSequenceOfAOneSequencePrediction) {
-  auto r = run_cli("infer --weights " + dir_ + "/model.pth --data " + dir_ +
-                       "/test.h5 --combo rp --sequence 1 --out " + dir_ + "/pred1.npz --no-progress",
-                   dir_);
+  auto r =
+      run_cli("infer --weights " + dir_ + "/model.pth --data " + dir_ +
+                  "/test.h5 --combo rp --sequence 1 --out " + dir_ + "/pred1.npz --no-progress",
+              dir_);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   r = run_cli("view --data " + dir_ + "/test.h5 --pred " + dir_ + "/pred1.npz --sequence 1 --out " +
                   dir_ + "/view1 --no-progress",
@@ -155,10 +156,11 @@ TEST_F(ViewE2E, BadInputNamesBothFilesExitsTwoAndWritesNoFolder) {
 }
 
 TEST_F(ViewE2E, EvalHtmlLinksIntoAViewerOfTheWorstItems) {
-  const auto r = run_cli("eval --weights " + dir_ + "/model.pth --data " + dir_ + "/test.h5 --out " +
-                             dir_ + "/report --combos lw_rp,rp --html --html-worst 1 --no-mesh "
-                             "--no-progress",
-                         dir_);
+  const auto r =
+      run_cli("eval --weights " + dir_ + "/model.pth --data " + dir_ + "/test.h5 --out " + dir_ +
+                  "/report --combos lw_rp,rp --html --html-worst 1 --no-mesh "
+                  "--no-progress",
+              dir_);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("wrote " + dir_ + "/report/report.html"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("wrote " + dir_ + "/report/view (2 items"), std::string::npos) << r.out;
@@ -175,9 +177,8 @@ TEST_F(ViewE2E, EvalHtmlLinksIntoAViewerOfTheWorstItems) {
   ASSERT_NE(at, std::string::npos) << index;
   const int64_t frames = std::stoll(index.substr(at + 9));
   EXPECT_TRUE(frames == 40 || frames == 36) << frames;
-  const auto check =
-      browser_check(dir_ + "/report/view", frames,
-                    "--http no --report " + dir_ + "/report/report.html");
+  const auto check = browser_check(dir_ + "/report/view", frames,
+                                   "--http no --report " + dir_ + "/report/report.html");
   if (check.exit_code == 77) GTEST_SKIP() << check.out;
   EXPECT_EQ(check.exit_code, 0) << check.out;
   EXPECT_NE(check.out.find("browser_check: report: ok"), std::string::npos) << check.out;

@@ -400,8 +400,8 @@ TEST_F(EvaluateItem, PlausibilityMeasuresThePredictedFeetInTheWorld) {
     EXPECT_NEAR(values[static_cast<size_t>(index_of(metrics, "ground_penetration_cm"))].mean, 3.0,
                 1e-6);
     EXPECT_NEAR(
-        values[static_cast<size_t>(index_of(metrics, "ground_penetration_frames_pct"))].mean,
-        100.0, 1e-9);
+        values[static_cast<size_t>(index_of(metrics, "ground_penetration_frames_pct"))].mean, 100.0,
+        1e-9);
     EXPECT_NEAR(values[static_cast<size_t>(index_of(metrics, "gt_foot_skating_cm_s"))].mean, 0.0,
                 1e-9);
   }

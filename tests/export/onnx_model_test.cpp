@@ -27,7 +27,8 @@ std::vector<std::string> names(const std::vector<TensorInfo>& infos) {
 TEST(GateOrder, MapsLibTorchIfgoToOnnxIofc) {
   // Rows of block k hold the value k: LibTorch i=0, f=1, g=2, o=3 -> ONNX i, o, f, c(=g).
   const int64_t H = 3;
-  const auto w = at::arange(4, at::kFloat).repeat_interleave(H).unsqueeze(1).expand({4 * H, 2}).contiguous();
+  const auto w =
+      at::arange(4, at::kFloat).repeat_interleave(H).unsqueeze(1).expand({4 * H, 2}).contiguous();
   const auto converted = detail::to_onnx_gate_order(w);
   const std::vector<float> expected = {0, 3, 1, 2};
   for (int64_t block = 0; block < 4; ++block) {
@@ -67,9 +68,9 @@ TEST(OnnxModel, StepModelCarriesTheDocumentedState) {
   OnnxModelOptions o;
   o.mode = ExportMode::kStep;
   const auto built = build_onnx_model(model.net, o);
-  const std::vector<std::string> state = {"joints_h", "joints_c", "pose_h", "pose_c",
-                                          "contact_h", "contact_c", "velocity_h", "velocity_c",
-                                          "tran_root", "tran_last_feet", "tran_has_last_feet"};
+  const std::vector<std::string> state = {
+      "joints_h",   "joints_c",   "pose_h",    "pose_c",         "contact_h",         "contact_c",
+      "velocity_h", "velocity_c", "tran_root", "tran_last_feet", "tran_has_last_feet"};
   auto inputs = state;
   inputs.insert(inputs.begin(), "imu");
   EXPECT_EQ(names(built.inputs), inputs);

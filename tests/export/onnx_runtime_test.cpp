@@ -26,7 +26,8 @@ using testing_support::max_diff;
 using testing_support::named;
 
 void write(const std::string& path, const std::string& bytes) {
-  std::ofstream(path, std::ios::binary).write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  std::ofstream(path, std::ios::binary)
+      .write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
 }
 
 class OnnxRuntimeCheck : public ::testing::Test {
@@ -91,7 +92,8 @@ TEST_F(OnnxRuntimeCheck, OfflineModelMatchesLibTorchAndInfer) {
   const double floor_y = 0.0;
   const auto found = run(ExportMode::kOffline, false, imu, floor_y);
   const auto expected = libtorch_reference(model_.net, imu, ExportMode::kOffline, floor_y);
-  for (const auto& [name, value] : expected) EXPECT_LT(max_diff(named(found, name), value), 1e-4) << name;
+  for (const auto& [name, value] : expected)
+    EXPECT_LT(max_diff(named(found, name), value), 1e-4) << name;
   const auto without_floor = libtorch_reference(model_.net, imu, ExportMode::kOffline, -100.0);
   EXPECT_GT(max_diff(named(without_floor, "tran"), named(expected, "tran")), 1e-3)
       << "the floor rule did not act; the test would not see it";
@@ -108,7 +110,8 @@ TEST_F(OnnxRuntimeCheck, OfflineModelRunsOneFrame) {
   const auto imu = masked_imu(1, 5);
   const auto found = run(ExportMode::kOffline, false, imu, -0.9);
   const auto expected = libtorch_reference(model_.net, imu, ExportMode::kOffline, -0.9);
-  for (const auto& [name, value] : expected) EXPECT_LT(max_diff(named(found, name), value), 1e-4) << name;
+  for (const auto& [name, value] : expected)
+    EXPECT_LT(max_diff(named(found, name), value), 1e-4) << name;
 }
 
 TEST_F(OnnxRuntimeCheck, StepModelMatchesLibTorchAndInfersLowLatencyStream) {
@@ -117,7 +120,8 @@ TEST_F(OnnxRuntimeCheck, StepModelMatchesLibTorchAndInfersLowLatencyStream) {
   const double floor_y = 0.0;
   const auto found = run(ExportMode::kStep, false, imu, floor_y);
   const auto expected = libtorch_reference(model_.net, imu, ExportMode::kStep, floor_y);
-  for (const auto& [name, value] : expected) EXPECT_LT(max_diff(named(found, name), value), 1e-4) << name;
+  for (const auto& [name, value] : expected)
+    EXPECT_LT(max_diff(named(found, name), value), 1e-4) << name;
   infer::StreamingOptions options;
   options.low_latency = true;
   const infer::StreamingPipeline pipeline(model_, floor_y, options);

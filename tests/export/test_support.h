@@ -46,15 +46,16 @@ inline at::Tensor masked_imu(int64_t frames, uint64_t seed = 11) {
 
 inline std::string run_onnx_script() {
   const char* source = std::getenv("MP_SOURCE_DIR");
-  return std::string(source != nullptr ? source : MP_SOURCE_DIR_FALLBACK) + "/web/tools/run_onnx.mjs";
+  return std::string(source != nullptr ? source : MP_SOURCE_DIR_FALLBACK) +
+         "/web/tools/run_onnx.mjs";
 }
 
 // Skips the calling test (with the reason) when node or web/node_modules is missing.
-#define MP_REQUIRE_ONNX_RUNTIME(runtime)                                                       \
-  do {                                                                                         \
-    if (!(runtime).available()) {                                                              \
-      GTEST_SKIP() << "ONNX Runtime check skipped: " << (runtime).unavailable_reason();        \
-    }                                                                                          \
+#define MP_REQUIRE_ONNX_RUNTIME(runtime)                                                \
+  do {                                                                                  \
+    if (!(runtime).available()) {                                                       \
+      GTEST_SKIP() << "ONNX Runtime check skipped: " << (runtime).unavailable_reason(); \
+    }                                                                                   \
   } while (0)
 
 }  // namespace mp::exporting::testing_support

@@ -1,8 +1,8 @@
 // IMU recording CSV: layout, absent slots, errors naming line and column (imu_csv.h).
 #include "infer/imu_csv.h"
 
-#include <gtest/gtest.h>
 #include <ATen/ATen.h>
+#include <gtest/gtest.h>
 
 #include <fstream>
 #include <string>
@@ -53,15 +53,18 @@ TEST(ReadImuCsv, NamesLineAndColumnOfBadInput) {
   std::string bad = row(0.2);
   bad.replace(0, bad.find(','), "abc");
   std::ofstream(temp("number.csv")) << header() << row(0) << bad;
-  EXPECT_NE(error_of(temp("number.csv")).find("line 3: t: expected a number, found 'abc'"), std::string::npos)
+  EXPECT_NE(error_of(temp("number.csv")).find("line 3: t: expected a number, found 'abc'"),
+            std::string::npos)
       << error_of(temp("number.csv"));
   std::string partial = row(0.1);
   partial.replace(partial.find(",1,2,3"), 6, ",1,,3");
   std::ofstream(temp("partial.csv")) << header() << row(0) << partial;
-  EXPECT_NE(error_of(temp("partial.csv")).find("line 3: rp_ax..: expected all 7 values"), std::string::npos)
+  EXPECT_NE(error_of(temp("partial.csv")).find("line 3: rp_ax..: expected all 7 values"),
+            std::string::npos)
       << error_of(temp("partial.csv"));
   std::ofstream(temp("time.csv")) << header() << row(0.1) << row(0.1);
-  EXPECT_NE(error_of(temp("time.csv")).find("line 3: t: expected increasing times"), std::string::npos);
+  EXPECT_NE(error_of(temp("time.csv")).find("line 3: t: expected increasing times"),
+            std::string::npos);
   EXPECT_NE(error_of(temp("nofile.csv")).find("cannot read"), std::string::npos);
 }
 

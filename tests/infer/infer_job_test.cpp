@@ -2,8 +2,8 @@
 // format and selection errors before any output (infer_job.h).
 #include "infer/infer_job.h"
 
-#include <gtest/gtest.h>
 #include <ATen/ATen.h>
+#include <gtest/gtest.h>
 
 #include <filesystem>
 

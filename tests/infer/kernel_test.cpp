@@ -1,8 +1,8 @@
 // The inference kernels (src/infer/detail): products, cells, the task pool and the per-frame
 // post-processing against their ATen / models counterparts.
-#include <gtest/gtest.h>
 #include <ATen/ATen.h>
 #include <ATen/Parallel.h>
+#include <gtest/gtest.h>
 
 #include <atomic>
 #include <functional>

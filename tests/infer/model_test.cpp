@@ -2,8 +2,8 @@
 // written by Python's torch.save with the original's module layout (method.md §5.4).
 #include "infer/model.h"
 
-#include <gtest/gtest.h>
 #include <ATen/ATen.h>
+#include <gtest/gtest.h>
 
 #include <cstdlib>
 #include <filesystem>
@@ -37,14 +37,16 @@ TEST(LoadModel, ReadsSaveWeightsFilesAndTheSidecar) {
   models::MobilePoserNet saved;
   const auto path = temp("net.pth");
   models::save_weights(*saved, path);
-  std::ofstream(path + ".json") << "{\"config\": {\"lr\": 0.001}, \"fps\": 25.0, \"sensor_set\": \"transpose\"}";
+  std::ofstream(path + ".json")
+      << "{\"config\": {\"lr\": 0.001}, \"fps\": 25.0, \"sensor_set\": \"transpose\"}";
   const auto loaded = load_model(path);
   EXPECT_FALSE(loaded.net->is_training());
   EXPECT_DOUBLE_EQ(loaded.fps, 25.0);
   EXPECT_EQ(loaded.sensor_set, "transpose");
   const auto a = models::state_dict(*saved), b = models::state_dict(*loaded.net);
   ASSERT_EQ(a.size(), b.size());
-  for (size_t i = 0; i < a.size(); ++i) EXPECT_TRUE(at::equal(a[i].second, b[i].second)) << a[i].first;
+  for (size_t i = 0; i < a.size(); ++i)
+    EXPECT_TRUE(at::equal(a[i].second, b[i].second)) << a[i].first;
   std::filesystem::remove(path + ".json");
   EXPECT_DOUBLE_EQ(load_model(path).fps, 30.0);  // no sidecar: the method's 30 fps
 }
@@ -55,27 +57,35 @@ TEST(LoadModel, RejectsASidecarThatIsNotJsonOrHasWrongTypes) {
   const auto path = temp("sidecar_net.pth");
   models::save_weights(*saved, path);
   std::ofstream(path + ".json") << "{\"fps\": \"thirty\"}";
-  EXPECT_NE(error_of([&] { load_model(path); }).find(path + ".json: fps: expected a number, found string"),
+  EXPECT_NE(error_of([&] {
+              load_model(path);
+            }).find(path + ".json: fps: expected a number, found string"),
             std::string::npos);
   std::ofstream(path + ".json") << "{\"fps\": 30, \"sensor_set\": 5}";
-  EXPECT_NE(error_of([&] { load_model(path); }).find(path + ".json: sensor_set: expected a string, found number"),
+  EXPECT_NE(error_of([&] {
+              load_model(path);
+            }).find(path + ".json: sensor_set: expected a string, found number"),
             std::string::npos);
   std::ofstream(path + ".json") << "{\"fps\": 30,";
-  EXPECT_NE(error_of([&] { load_model(path); }).find(path + ".json: invalid JSON"), std::string::npos);
+  EXPECT_NE(error_of([&] { load_model(path); }).find(path + ".json: invalid JSON"),
+            std::string::npos);
   std::ofstream(path + ".json") << "{\"fps\": -2}";
-  EXPECT_NE(error_of([&] { load_model(path); }).find(path + ".json: fps: expected > 0"), std::string::npos);
+  EXPECT_NE(error_of([&] { load_model(path); }).find(path + ".json: fps: expected > 0"),
+            std::string::npos);
   std::filesystem::remove(path + ".json");
 }
 
 TEST(LoadModel, NamesFileAndKeyOnBadInput) {
-  EXPECT_NE(error_of([] { load_model(temp("missing.pth")); }).find(temp("missing.pth")), std::string::npos);
+  EXPECT_NE(error_of([] { load_model(temp("missing.pth")); }).find(temp("missing.pth")),
+            std::string::npos);
   at::manual_seed(3);
   models::MobilePoserNet net;
   auto tensors = models::state_dict(*net);
   tensors.erase(tensors.begin());  // drop pose.pose.linear1.weight
   io::save_state_dict(temp("partial.pth"), tensors);
   const auto message = error_of([] { load_model(temp("partial.pth")); });
-  EXPECT_NE(message.find(temp("partial.pth") + ": pose.pose.linear1.weight: missing"), std::string::npos)
+  EXPECT_NE(message.find(temp("partial.pth") + ": pose.pose.linear1.weight: missing"),
+            std::string::npos)
       << message;
 }
 

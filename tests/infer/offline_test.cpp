@@ -2,14 +2,14 @@
 // Velocity state rule (method.md §5.5, §5.6, D1).
 #include "infer/offline.h"
 
-#include <gtest/gtest.h>
 #include <ATen/ATen.h>
 #include <c10/core/GradMode.h>
+#include <gtest/gtest.h>
 
 #include "body/body_model.h"
 #include "body/forward_kinematics.h"
-#include "body/test_body.h"
 #include "body/joint_sets.h"
+#include "body/test_body.h"
 #include "core/error.h"
 #include "infer/physics_hook.h"
 #include "infer/test_inputs.h"
@@ -135,7 +135,8 @@ TEST(MakePhysicsOptimizer, RejectsABodyWithoutTheFeetTheContactModelNeeds) {
   arrays.rest_joints = arrays.rest_joints.clone();
   arrays.rest_joints[11][1] = 0.5f;
   expect_bad(arrays, "highfoot.npz: rest joints: joint 11 (foot)");
-  EXPECT_NO_THROW(make_physics_optimizer(*testing_body::make_test_body(), physics::OptimizerOptions()));
+  EXPECT_NO_THROW(
+      make_physics_optimizer(*testing_body::make_test_body(), physics::OptimizerOptions()));
 }
 
 TEST(PredictOffline, RejectsABadImuShape) {

@@ -2,8 +2,8 @@
 // AMASS reader, the prediction npz keys (output_formats.h).
 #include "infer/output_formats.h"
 
-#include <gtest/gtest.h>
 #include <ATen/ATen.h>
+#include <gtest/gtest.h>
 
 #include <fstream>
 #include <sstream>
@@ -60,9 +60,9 @@ TEST(WriteBvh, HasTheSmplHierarchyAndOneMotionLinePerFrame) {
   std::istringstream s(lines[motion + 3 + 2]);  // frame 2
   for (double v; s >> v;) values.push_back(v);
   ASSERT_EQ(values.size(), 6u + 23 * 3);
-  EXPECT_NEAR(values[2], 0.2, 1e-6);     // Zposition = tran z
-  EXPECT_NEAR(values[3], 0.0, 1e-4);     // root Xrotation
-  EXPECT_NEAR(values[4], 30.0, 1e-4);    // root Yrotation, degrees
+  EXPECT_NEAR(values[2], 0.2, 1e-6);   // Zposition = tran z
+  EXPECT_NEAR(values[3], 0.0, 1e-4);   // root Xrotation
+  EXPECT_NEAR(values[4], 30.0, 1e-4);  // root Yrotation, degrees
   // Joints are written depth first in id order: 0, 1, 4, 7, 10, 2, 5, 8, 11, 3, 6, 9, 12, 15,
   // 13, 16, 18, ...: the left elbow is 16th after the root, its channels start at 6 + 15·3.
   EXPECT_NEAR(values[6 + 15 * 3 + 2], 45.0, 1e-4);
@@ -91,10 +91,11 @@ TEST(WriteAmassNpz, RoundTripsThroughTheAmassConversion) {
 }
 
 TEST(WritePredictionNpz, ConcatenatesSequencesWithOffsetsAndNames) {
-  write_prediction_npz(temp("p.npz"), {{"a", simple_prediction(3)}, {"b", simple_prediction(4)}}, 30);
+  write_prediction_npz(temp("p.npz"), {{"a", simple_prediction(3)}, {"b", simple_prediction(4)}},
+                       30);
   const io::NpzReader npz(temp("p.npz"));
-  EXPECT_EQ(npz.keys(), (std::vector<std::string>{"contact_prob", "fps", "joints", "names", "offsets",
-                                                  "pose_local", "tran"}));
+  EXPECT_EQ(npz.keys(), (std::vector<std::string>{"contact_prob", "fps", "joints", "names",
+                                                  "offsets", "pose_local", "tran"}));
   EXPECT_EQ(npz.float_tensor("pose_local").size(0), 7);
   EXPECT_FLOAT_EQ(npz.float_tensor("contact_prob")[0][0].item<float>(), 0.5f);  // sigmoid(0)
   EXPECT_EQ(npz.tensor("offsets").to(at::kLong)[1].item<int64_t>(), 3);

@@ -2,9 +2,9 @@
 // optimized window kernel against the straightforward full forward (method.md §8, D1–D4).
 #include "infer/streaming.h"
 
-#include <gtest/gtest.h>
 #include <ATen/ATen.h>
 #include <c10/core/GradMode.h>
+#include <gtest/gtest.h>
 #include <torch/nn/modules/rnn.h>
 
 #include <vector>
@@ -214,7 +214,8 @@ TEST(Streaming, CompatResetKeepsTheVelocityState) {
   const auto first = run_stream(pipeline, state, imu);
   state.reset();
   const auto second = run_stream(pipeline, state, imu);
-  // Same window contents (pose identical) but the Velocity LSTM continued (D1): translation differs.
+  // Same window contents (pose identical) but the Velocity LSTM continued (D1): translation
+  // differs.
   EXPECT_TRUE(at::allclose(first[5].joints, second[5].joints));
   EXPECT_GT(max_diff(first[5].tran, second[5].tran), 0.0);
 }
@@ -290,7 +291,8 @@ TEST(Streaming, LowLatencyCarriesForwardStatesAndRestartsReverseDirections) {
 }
 
 TEST(Streaming, LowLatencyHandlesModulesOfDifferentHiddenSizes) {
-  expect_low_latency_matches_reference_steps(seeded_model(7, testing_inputs::distinct_hidden_sizes()));
+  expect_low_latency_matches_reference_steps(
+      seeded_model(7, testing_inputs::distinct_hidden_sizes()));
 }
 
 TEST(Streaming, RejectsAFrameOfTheWrongSize) {

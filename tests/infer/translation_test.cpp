@@ -2,8 +2,8 @@
 // (method.md §7, §8.1, §8.2, D2, D4).
 #include "infer/translation.h"
 
-#include <gtest/gtest.h>
 #include <ATen/ATen.h>
+#include <gtest/gtest.h>
 
 #include <cmath>
 
@@ -50,7 +50,7 @@ TEST(FuseTranslation, RootMovesForwardWhenTheContactFootMovesBack) {
     joints[t][11][2] = 0.3f * t;
   }
   auto logits = at::zeros({T, 2});
-  logits.select(1, 0).fill_(kSure);   // left foot in contact: w = 1, k = 0
+  logits.select(1, 0).fill_(kSure);  // left foot in contact: w = 1, k = 0
   logits.select(1, 1).fill_(-kSure);
   auto velocity = at::full({T, 24, 3}, 7.f);  // ignored with w = 1
   const auto tran = fuse_translation(joints, logits, velocity, floor_y, {});
@@ -107,9 +107,9 @@ TEST(FuseTranslation, BlendsWithTheClampedProbabilityWeight) {
 }
 
 TEST(FuseTranslation, RejectsMismatchedShapes) {
-  EXPECT_THROW(fuse_translation(at::zeros({3, 24, 3}), at::zeros({2, 2}), at::zeros({3, 24, 3}),
-                                -1, {}),
-               Error);
+  EXPECT_THROW(
+      fuse_translation(at::zeros({3, 24, 3}), at::zeros({2, 2}), at::zeros({3, 24, 3}), -1, {}),
+      Error);
   TranslationOptions bad;
   bad.contact_low = 0.9;
   bad.contact_high = 0.5;
@@ -150,8 +150,7 @@ TEST(OnlineTranslation, CompatWeightsRawLogitsAndUsesStoredFeet) {
 TEST(FloorHeight, IsTheLowestZeroPoseFootJoint) {
   const auto model = body::BodyModel::builtin();
   const auto joints = body::rest_shape(*model, at::Tensor()).joints;
-  const double expected =
-      std::min(joints[10][1].item<double>(), joints[11][1].item<double>());
+  const double expected = std::min(joints[10][1].item<double>(), joints[11][1].item<double>());
   EXPECT_DOUBLE_EQ(floor_height(*model), expected);
   EXPECT_LT(expected, -0.5);  // feet well below the pelvis
   const auto feet = rest_feet(*model);

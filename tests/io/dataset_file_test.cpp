@@ -140,7 +140,8 @@ namespace {
 
 std::vector<SequenceRecord> several_records() {
   std::vector<SequenceRecord> records;
-  for (int i = 0; i < 9; ++i) records.push_back(make_record("s" + std::to_string(i), 1 + (i * 5) % 7, 0.5f + i));
+  for (int i = 0; i < 9; ++i)
+    records.push_back(make_record("s" + std::to_string(i), 1 + (i * 5) % 7, 0.5f + i));
   return records;
 }
 
@@ -164,7 +165,8 @@ TEST(DatasetFile, WritesChunksCompressedOnOtherThreadsAtEveryLevel) {
   const auto records = several_records();
   for (int level : {0, 1, 6}) {
     SCOPED_TRACE(level);
-    const std::string path = testing::TempDir() + "/dataset_chunks_" + std::to_string(level) + ".h5";
+    const std::string path =
+        testing::TempDir() + "/dataset_chunks_" + std::to_string(level) + ".h5";
     DatasetWriterOptions options;
     options.compression_level = level;
     options.chunk_frames = 4;
@@ -183,11 +185,12 @@ TEST(DatasetFile, WritesChunksCompressedOnOtherThreadsAtEveryLevel) {
     }
     expect_records(DatasetReader(path), records);
   }
-  EXPECT_THROW(DatasetWriter(testing::TempDir() + "/x.h5", attributes(), [] {
-                 DatasetWriterOptions o;
-                 o.compression_level = 10;
-                 return o;
-               }()),
+  EXPECT_THROW(DatasetWriter(testing::TempDir() + "/x.h5", attributes(),
+                             [] {
+                               DatasetWriterOptions o;
+                               o.compression_level = 10;
+                               return o;
+                             }()),
                Error);
 }
 
@@ -229,9 +232,9 @@ struct ForeignFile {
   Strings attributes = Strings::kFixedAscii;
   std::vector<std::string> sequence_names = {"walk/a_poses.npz", "run/b_poses.npz"};
   std::vector<int64_t> offsets = {0, 3, 7};
-  bool names_as_int = false;  // bad: /sequences/names holds int32
+  bool names_as_int = false;     // bad: /sequences/names holds int32
   bool pose_rank_wrong = false;  // bad: pose stored as [N,24,9]
-  int nan_frame = -1;  // bad: NaN in /frames/pose at this frame
+  int nan_frame = -1;            // bad: NaN in /frames/pose at this frame
 };
 
 hid_t string_type_of(Strings form, size_t fixed_size) {
@@ -246,8 +249,8 @@ hid_t string_type_of(Strings form, size_t fixed_size) {
   return type;
 }
 
-void write_strings(hid_t parent, const char* name, const std::vector<std::string>& values, Strings form,
-                   bool attribute, bool scalar) {
+void write_strings(hid_t parent, const char* name, const std::vector<std::string>& values,
+                   Strings form, bool attribute, bool scalar) {
   size_t width = 1;
   for (const auto& v : values) width = std::max(width, v.size());
   const hid_t type = string_type_of(form, width);
@@ -259,7 +262,8 @@ void write_strings(hid_t parent, const char* name, const std::vector<std::string
     std::memcpy(&fixed[i * width], values[i].data(), values[i].size());
     pointers.push_back(values[i].c_str());
   }
-  const void* data = form == Strings::kFixedAscii ? static_cast<const void*>(fixed.data()) : pointers.data();
+  const void* data =
+      form == Strings::kFixedAscii ? static_cast<const void*>(fixed.data()) : pointers.data();
   if (attribute) {
     const hid_t a = H5Acreate2(parent, name, type, space, H5P_DEFAULT, H5P_DEFAULT);
     H5Awrite(a, type, data);
@@ -274,9 +278,11 @@ void write_strings(hid_t parent, const char* name, const std::vector<std::string
 }
 
 template <typename T>
-void write_array(hid_t parent, const char* name, hid_t file_type, hid_t memory_type, const std::vector<hsize_t>& dims,
-                 const std::vector<T>& values) {
-  const hid_t space = dims.empty() ? H5Screate(H5S_SCALAR) : H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr);
+void write_array(hid_t parent, const char* name, hid_t file_type, hid_t memory_type,
+                 const std::vector<hsize_t>& dims, const std::vector<T>& values) {
+  const hid_t space = dims.empty()
+                          ? H5Screate(H5S_SCALAR)
+                          : H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr);
   const hid_t d = H5Dcreate2(parent, name, file_type, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
   H5Dwrite(d, memory_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data());
   H5Dclose(d);
@@ -335,8 +341,8 @@ void write_foreign_file(const std::string& path, const ForeignFile& spec) {
     contact[f * 2 + 1] = 1;
   }
   if (spec.nan_frame >= 0) pose[spec.nan_frame * 24 * 9 + 4] = std::nan("");
-  const std::vector<hsize_t> pose_dims = spec.pose_rank_wrong ? std::vector<hsize_t>{un, 24, 9}
-                                                               : std::vector<hsize_t>{un, 24, 3, 3};
+  const std::vector<hsize_t> pose_dims =
+      spec.pose_rank_wrong ? std::vector<hsize_t>{un, 24, 9} : std::vector<hsize_t>{un, 24, 3, 3};
   write_array(frames, "pose", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, pose_dims, pose);
   write_array(frames, "acc", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {un, 5, 3}, acc);
   write_array(frames, "ori", H5T_IEEE_F32LE, H5T_NATIVE_FLOAT, {un, 5, 3, 3}, ori);
@@ -348,7 +354,8 @@ void write_foreign_file(const std::string& path, const ForeignFile& spec) {
   write_array(sequences, "offsets", H5T_STD_I32LE, H5T_NATIVE_INT32, {offsets.size()}, offsets);
   const hsize_t s = spec.offsets.size() - 1;
   if (spec.names_as_int) {
-    write_array(sequences, "names", H5T_STD_I32LE, H5T_NATIVE_INT32, {4}, std::vector<int32_t>{1, 2, 3, 4});
+    write_array(sequences, "names", H5T_STD_I32LE, H5T_NATIVE_INT32, {4},
+                std::vector<int32_t>{1, 2, 3, 4});
   } else {
     write_strings(sequences, "names", spec.sequence_names, spec.names, false, false);
   }
@@ -375,13 +382,17 @@ void expect_foreign_contents(const DatasetReader& reader, const std::vector<std:
   EXPECT_FLOAT_EQ(second.pose[2][5][2][2].item<float>(), 1.f);
   EXPECT_FLOAT_EQ(second.acc[0][4][2].item<float>(), 3.4f);
   EXPECT_FLOAT_EQ(second.tran[3][0].item<float>(), 6.f);
-  EXPECT_TRUE(at::equal(second.contact, at::tensor({1, 1, 0, 1, 1, 1, 0, 1}, at::kByte).reshape({4, 2})));
+  EXPECT_TRUE(
+      at::equal(second.contact, at::tensor({1, 1, 0, 1, 1, 1, 0, 1}, at::kByte).reshape({4, 2})));
   EXPECT_TRUE(at::equal(second.present, at::ones({4, 5}, at::kByte)));
   EXPECT_FLOAT_EQ(reader.shapes()[1][3].item<float>(), 3.25f);
 }
 
 TEST(DatasetFile, ReadsFixedAndVariableLengthStringsAndConvertsNumericTypes) {
-  const std::vector<std::string> utf8_names = {"\xC3\x9C" "bung/a_poses.npz", "run/b_\xC3\xA9.npz"};
+  const std::vector<std::string> utf8_names = {
+      "\xC3\x9C"
+      "bung/a_poses.npz",
+      "run/b_\xC3\xA9.npz"};
   const std::vector<std::pair<ForeignFile, std::vector<std::string>>> cases = [&] {
     std::vector<std::pair<ForeignFile, std::vector<std::string>>> out;
     ForeignFile fixed;  // numpy S strings everywhere (h5py: np.array([b'...']))
@@ -421,16 +432,21 @@ TEST(DatasetFile, NamesFileDatasetAndWhatIsWrongForBadInput) {
   ForeignFile spec;
   spec.names_as_int = true;
   write_foreign_file(path, spec);
-  EXPECT_EQ(reader_error(path), path + ": /sequences/names: expected a 1-d string dataset, found int32 (4,)");
+  EXPECT_EQ(reader_error(path),
+            path + ": /sequences/names: expected a 1-d string dataset, found int32 (4,)");
   spec = ForeignFile();
   spec.sequence_names = {"only_one.npz"};
   write_foreign_file(path, spec);
-  EXPECT_EQ(reader_error(path),
-            path + ": /sequences/names: expected 2 names (one per sequence of /sequences/offsets), found 1");
+  EXPECT_EQ(
+      reader_error(path),
+      path +
+          ": /sequences/names: expected 2 names (one per sequence of /sequences/offsets), found 1");
   spec = ForeignFile();
   spec.pose_rank_wrong = true;
   write_foreign_file(path, spec);
-  EXPECT_EQ(reader_error(path), path + ": /frames/pose: expected shape [7,24,3,3], found [7,24,9] (float64 (7, 24, 9))");
+  EXPECT_EQ(
+      reader_error(path),
+      path + ": /frames/pose: expected shape [7,24,3,3], found [7,24,9] (float64 (7, 24, 9))");
 }
 
 // Our own compressed file with one chunk's deflate stream damaged, and the same file cut short.
@@ -463,14 +479,16 @@ TEST(DatasetFile, NamesCorruptChunksAndTruncatedFiles) {
     f.write(junk.data(), static_cast<std::streamsize>(junk.size()));
   }
   const std::string corrupt = reader_error(path);
-  EXPECT_EQ(corrupt.rfind(path + ": /frames/pose: cannot read frames [0, 12); expected readable stored data, "
-                                 "found a truncated or corrupt chunk",
-                          0),
+  EXPECT_EQ(corrupt.rfind(
+                path + ": /frames/pose: cannot read frames [0, 12); expected readable stored data, "
+                       "found a truncated or corrupt chunk",
+                0),
             0u)
       << corrupt;
   fs::resize_file(path, address + stored / 2);
   const std::string truncated = reader_error(path);
-  EXPECT_EQ(truncated.rfind(path + ": cannot open HDF5 file (truncated or corrupt?)", 0), 0u) << truncated;
+  EXPECT_EQ(truncated.rfind(path + ": cannot open HDF5 file (truncated or corrupt?)", 0), 0u)
+      << truncated;
   EXPECT_NE(truncated.find("eof"), std::string::npos) << truncated;
 }
 

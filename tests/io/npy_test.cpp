@@ -275,7 +275,8 @@ TEST(ParseNpy, RejectsMalformedInputWithClearErrors) {
 // The header as numpy's np.save writes it: the dict, spaces, '\n', data at a multiple of 64.
 std::vector<uint8_t> numpy_layout(const std::string& descr, const std::string& shape,
                                   const std::vector<uint8_t>& data) {
-  std::string header = "{'descr': '" + descr + "', 'fortran_order': False, 'shape': " + shape + ", }";
+  std::string header =
+      "{'descr': '" + descr + "', 'fortran_order': False, 'shape': " + shape + ", }";
   header.resize((10 + header.size() + 1 + 63) / 64 * 64 - 10 - 1, ' ');
   return make_npy(header + "\n", data);
 }
@@ -284,7 +285,8 @@ std::vector<uint8_t> numpy_layout(const std::string& descr, const std::string& s
 // for big-endian.
 std::vector<uint8_t> int_bytes(int64_t value, int size, bool big) {
   std::vector<uint8_t> out;
-  for (int b = 0; b < size; ++b) out.push_back(static_cast<uint8_t>(static_cast<uint64_t>(value) >> (8 * b)));
+  for (int b = 0; b < size; ++b)
+    out.push_back(static_cast<uint8_t>(static_cast<uint64_t>(value) >> (8 * b)));
   if (big) std::reverse(out.begin(), out.end());
   return out;
 }
@@ -296,12 +298,15 @@ TEST(ParseNpy, ReadsEveryIntegerDtypeInEveryByteOrder) {
     std::vector<int64_t> values;
     at::ScalarType natural;
   };
-  const std::vector<Case> cases = {
-      {'i', 1, {-128, 0, 127}, at::kChar},           {'i', 2, {-32768, 1, 32767}, at::kShort},
-      {'i', 4, {INT32_MIN, 2, INT32_MAX}, at::kInt}, {'i', 8, {INT64_MIN, 3, INT64_MAX}, at::kLong},
-      {'u', 1, {0, 1, 255}, at::kByte},              {'u', 2, {0, 2, 65535}, at::kInt},
-      {'u', 4, {0, 3, 4294967295}, at::kLong},       {'u', 8, {0, 4, INT64_MAX}, at::kLong},
-      {'b', 1, {0, 1, 1}, at::kBool}};
+  const std::vector<Case> cases = {{'i', 1, {-128, 0, 127}, at::kChar},
+                                   {'i', 2, {-32768, 1, 32767}, at::kShort},
+                                   {'i', 4, {INT32_MIN, 2, INT32_MAX}, at::kInt},
+                                   {'i', 8, {INT64_MIN, 3, INT64_MAX}, at::kLong},
+                                   {'u', 1, {0, 1, 255}, at::kByte},
+                                   {'u', 2, {0, 2, 65535}, at::kInt},
+                                   {'u', 4, {0, 3, 4294967295}, at::kLong},
+                                   {'u', 8, {0, 4, INT64_MAX}, at::kLong},
+                                   {'b', 1, {0, 1, 1}, at::kBool}};
   for (const Case& c : cases) {
     for (const char order : {'<', '>', '|', '='}) {
       const bool big = order == '>' && c.size > 1;
@@ -346,7 +351,8 @@ TEST(ParseNpy, ReadsEveryFloatDtypeInEveryByteOrder) {
       EXPECT_EQ(a.to_float()[1].item<float>(), -0.25f);
     }
   }
-  EXPECT_EQ(parse(numpy_layout("<f2", "(2,)", little[0].second)).to_tensor().scalar_type(), at::kHalf);
+  EXPECT_EQ(parse(numpy_layout("<f2", "(2,)", little[0].second)).to_tensor().scalar_type(),
+            at::kHalf);
 }
 
 TEST(ParseNpy, ConvertsToTheCallersDtypeWithRangeChecks) {
@@ -363,25 +369,32 @@ TEST(ParseNpy, ConvertsToTheCallersDtypeWithRangeChecks) {
   const NpyArray faces =
       parse(numpy_layout("<u4", "(3,)", bytes_of(std::vector<uint32_t>{0, 4294967295u, 6889})));
   EXPECT_EQ(faces.to_tensor(at::kLong)[1].item<int64_t>(), 4294967295);
-  EXPECT_EQ(error_of(faces, at::kInt), "test.npz: x: value 4294967295 at index 1 does not fit int32 (found <u4)");
-  const NpyArray negative = parse(numpy_layout("<i8", "(2,)", bytes_of(std::vector<int64_t>{3, -1})));
-  EXPECT_EQ(error_of(negative, at::kByte), "test.npz: x: value -1 at index 1 does not fit uint8 (found <i8)");
-  EXPECT_EQ(error_of(negative, at::kBool), "test.npz: x: value 3 at index 0 does not fit bool (found <i8)");
+  EXPECT_EQ(error_of(faces, at::kInt),
+            "test.npz: x: value 4294967295 at index 1 does not fit int32 (found <u4)");
+  const NpyArray negative =
+      parse(numpy_layout("<i8", "(2,)", bytes_of(std::vector<int64_t>{3, -1})));
+  EXPECT_EQ(error_of(negative, at::kByte),
+            "test.npz: x: value -1 at index 1 does not fit uint8 (found <i8)");
+  EXPECT_EQ(error_of(negative, at::kBool),
+            "test.npz: x: value 3 at index 0 does not fit bool (found <i8)");
   const NpyArray huge =
       parse(numpy_layout("<u8", "(2,)", bytes_of(std::vector<uint64_t>{1, 18446744073709551615u})));
-  EXPECT_NE(error_of(huge, at::kLong).find("value 18446744073709551615 at index 1 does not fit int64"),
-            std::string::npos);
+  EXPECT_NE(
+      error_of(huge, at::kLong).find("value 18446744073709551615 at index 1 does not fit int64"),
+      std::string::npos);
   EXPECT_THROW(huge.to_tensor(), Error);
   EXPECT_EQ(huge.to_tensor(at::kDouble)[1].item<double>(), 18446744073709551615.0);
   // Floats become integers only when integral and in range.
   const NpyArray whole = parse(numpy_layout("<f8", "(2,)", bytes_of(std::vector<double>{3, -7})));
   EXPECT_EQ(whole.to_tensor(at::kLong)[1].item<int64_t>(), -7);
-  const NpyArray fraction = parse(numpy_layout("<f8", "(2,)", bytes_of(std::vector<double>{3, 1.5})));
+  const NpyArray fraction =
+      parse(numpy_layout("<f8", "(2,)", bytes_of(std::vector<double>{3, 1.5})));
   EXPECT_NE(error_of(fraction, at::kLong).find("value 1.5"), std::string::npos);
   const NpyArray nan = parse(numpy_layout("<f4", "(1,)", bytes_of(std::vector<float>{NAN})));
   EXPECT_NE(error_of(nan, at::kInt).find("does not fit int32 (found <f4)"), std::string::npos);
   // Strings are not numbers.
-  EXPECT_NE(error_of(parse(numpy_layout("|S2", "()", {'o', 'k'})), at::kLong).find("expected a numeric array"),
+  EXPECT_NE(error_of(parse(numpy_layout("|S2", "()", {'o', 'k'})), at::kLong)
+                .find("expected a numeric array"),
             std::string::npos);
 }
 

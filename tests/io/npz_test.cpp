@@ -302,12 +302,14 @@ np.savez(sys.argv[1] + '/numpy_dtypes.npz', **arrays)
 )"),
             0);
   const NpzReader reader(temp_path("numpy_dtypes.npz"));
-  for (const char* type : {"b1", "i1", "i2", "i4", "i8", "u1", "u2", "u4", "u8", "f2", "f4", "f8"}) {
+  for (const char* type :
+       {"b1", "i1", "i2", "i4", "i8", "u1", "u2", "u4", "u8", "f2", "f4", "f8"}) {
     for (const char* order : {"_little", "_big"}) {
       const std::string key = std::string(type) + order;
       SCOPED_TRACE(key);
-      const at::Tensor expected = std::string(type) == "b1" ? at::tensor({0., 1., 1., 1.}).reshape({2, 2})
-                                                            : at::tensor({0., 1., 5., 100.}).reshape({2, 2});
+      const at::Tensor expected = std::string(type) == "b1"
+                                      ? at::tensor({0., 1., 1., 1.}).reshape({2, 2})
+                                      : at::tensor({0., 1., 5., 100.}).reshape({2, 2});
       EXPECT_TRUE(at::equal(reader.read(key).to_tensor(at::kDouble), expected));
       EXPECT_TRUE(at::equal(reader.float_tensor(key), expected.to(at::kFloat)));
       if (type[0] != 'f') {
@@ -320,7 +322,9 @@ np.savez(sys.argv[1] + '/numpy_dtypes.npz', **arrays)
     reader.read("objects");
     ADD_FAILURE() << "object array read";
   } catch (const Error& e) {
-    EXPECT_EQ(std::string(e.what()).rfind(temp_path("numpy_dtypes.npz") + ": objects: object arrays (|O)", 0), 0u)
+    EXPECT_EQ(std::string(e.what()).rfind(
+                  temp_path("numpy_dtypes.npz") + ": objects: object arrays (|O)", 0),
+              0u)
         << e.what();
   }
 }

@@ -12,9 +12,13 @@
 namespace mp::live {
 namespace {
 
-Eigen::Matrix3d rot(double angle, Eigen::Vector3d axis) { return Eigen::AngleAxisd(angle, axis.normalized()).toRotationMatrix(); }
+Eigen::Matrix3d rot(double angle, Eigen::Vector3d axis) {
+  return Eigen::AngleAxisd(angle, axis.normalized()).toRotationMatrix();
+}
 
-double diff(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) { return (a - b).cwiseAbs().maxCoeff(); }
+double diff(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
+  return (a - b).cwiseAbs().maxCoeff();
+}
 
 TEST(MeanQuaternion, AveragesAcrossTheSignAmbiguity) {
   const Eigen::Quaterniond q(Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 3).normalized()));
@@ -26,7 +30,8 @@ TEST(MeanQuaternion, AveragesAcrossTheSignAmbiguity) {
 
 TEST(Calibration, RecoversThePhoneFrameMountingsAndOffsets) {
   // G: IMU world <- SMPL (z up, a heading), B: bone <- device mounting, b: device-world bias.
-  const Eigen::Matrix3d G = rot(0.9, Eigen::Vector3d::UnitZ()) * rot(M_PI / 2, Eigen::Vector3d::UnitX());
+  const Eigen::Matrix3d G =
+      rot(0.9, Eigen::Vector3d::UnitZ()) * rot(M_PI / 2, Eigen::Vector3d::UnitX());
   const Eigen::Matrix3d B = rot(1.1, Eigen::Vector3d(0.3, -1, 0.2));
   const Eigen::Vector3d bias(0.3, -0.1, 0.05);
   // Step 1: the phone held in the SMPL frame, with a little hand tremor averaging out.
@@ -84,12 +89,15 @@ TEST(CalibrationFile, RoundTripsAndRejectsBadFiles) {
     }
   };
   expect_error("{", "not valid JSON");
-  expect_error(R"({"format": "mobileposer-calibration", "smpl_from_imu": [1,0,0,0,1,0,0,0], "devices": {}})",
-               "smpl_from_imu: expected an array of 9 numbers, found 8 entries");
-  expect_error(R"({"format": "mobileposer-calibration", "smpl_from_imu": [2,0,0,0,1,0,0,0,1], "devices": {}})",
-               "expected a rotation matrix");
-  expect_error(R"({"format": "mobileposer-calibration", "smpl_from_imu": [1,0,0,0,1,0,0,0,1], "devices": {"nose": {}}})",
-               "devices.nose: unknown device");
+  expect_error(
+      R"({"format": "mobileposer-calibration", "smpl_from_imu": [1,0,0,0,1,0,0,0], "devices": {}})",
+      "smpl_from_imu: expected an array of 9 numbers, found 8 entries");
+  expect_error(
+      R"({"format": "mobileposer-calibration", "smpl_from_imu": [2,0,0,0,1,0,0,0,1], "devices": {}})",
+      "expected a rotation matrix");
+  expect_error(
+      R"({"format": "mobileposer-calibration", "smpl_from_imu": [1,0,0,0,1,0,0,0,1], "devices": {"nose": {}}})",
+      "devices.nose: unknown device");
   expect_error(R"({"format": "x"})", "format");
 }
 

@@ -87,18 +87,20 @@ TEST_F(LiveLoopback, ReplayIntoLiveReproducesStreamOnThe30HzGrid) {
     const std::string to = "127.0.0.1:" + std::to_string(port);
     const std::string bin = e2e::binary();
     const std::string script =
-        "cd " + dir_ + " && rm -f live.err live.rc && mkdir -p out\n"
-        "(" + bin + " live --weights model.pth --listen " + to +
+        "cd " + dir_ +
+        " && rm -f live.err live.rc && mkdir -p out\n"
+        "(" +
+        bin + " live --weights model.pth --listen " + to +
         " --calibrate-seconds 0.5 --idle-exit 3 --out out/pred.npz --record out/packets.csv"
         " --send 127.0.0.1:9 >live.out 2>live.err; echo $? >live.rc) &\n"
         "for i in $(seq 400); do grep -q \"listening on\" live.err 2>/dev/null && break; "
         "test -s live.rc && break; sleep 0.05; done\n"
-        "test -s live.rc || " + bin + " replay --data test.h5 --combo lw_rp_h --to " + to +
-        " --speed 4 --calibrate-seconds 0.5 --phone-hz 30 --watch-hz 30 --headphone-hz 30 >replay.out 2>&1\n"
+        "test -s live.rc || " +
+        bin + " replay --data test.h5 --combo lw_rp_h --to " + to +
+        " --speed 4 --calibrate-seconds 0.5 --phone-hz 30 --watch-hz 30 --headphone-hz 30 "
+        ">replay.out 2>&1\n"
         "wait\n";
-    {
-      std::ofstream(dir_ + "/loopback.sh") << script;
-    }
+    { std::ofstream(dir_ + "/loopback.sh") << script; }
     ASSERT_EQ(std::system(("bash " + dir_ + "/loopback.sh").c_str()), 0);
     const auto err = e2e::read_text(dir_ + "/live.err");
     if (err.find("already in use") != std::string::npos) continue;
@@ -106,7 +108,8 @@ TEST_F(LiveLoopback, ReplayIntoLiveReproducesStreamOnThe30HzGrid) {
     break;
   }
   const auto out = e2e::read_text(dir_ + "/live.out");
-  EXPECT_NE(out.find("wrote out/pred.npz (" + std::to_string(kFrames) + " frames)"), std::string::npos)
+  EXPECT_NE(out.find("wrote out/pred.npz (" + std::to_string(kFrames) + " frames)"),
+            std::string::npos)
       << out << e2e::read_text(dir_ + "/live.err") << e2e::read_text(dir_ + "/replay.out");
   EXPECT_NE(out.find("wrote out/calibration.json"), std::string::npos) << out;
   EXPECT_NE(out.find("ignored: malformed 0"), std::string::npos) << out;
@@ -176,19 +179,20 @@ TEST(UdpReceiver, APortInUseIsBadInputNamingThePort) {
     ADD_FAILURE() << "bound twice";
   } catch (const Error& e) {
     EXPECT_EQ(e.kind(), Error::Kind::kBadInput);
-    EXPECT_NE(std::string(e.what()).find("port " + std::to_string(port) + " is already in use"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("port " + std::to_string(port) + " is already in use"),
+              std::string::npos);
   }
 }
 
 TEST_F(LiveLoopback, CliPortInUseIsOneLineAndExit2) {
   UdpReceiver holder({"127.0.0.1", 0, 0}, "--listen");
   const int port = holder.ports().front();
-  const auto r = e2e::run_cli("live --weights " + dir_ + "/model.pth --listen 127.0.0.1:" + std::to_string(port) +
-                                  " --duration 1",
+  const auto r = e2e::run_cli("live --weights " + dir_ + "/model.pth --listen 127.0.0.1:" +
+                                  std::to_string(port) + " --duration 1",
                               dir_ + "/busy");
   EXPECT_EQ(r.exit_code, 2) << r.err;
-  EXPECT_NE(r.err.find("error: --listen 127.0.0.1:" + std::to_string(port) + ": port " + std::to_string(port) +
-                       " is already in use"),
+  EXPECT_NE(r.err.find("error: --listen 127.0.0.1:" + std::to_string(port) + ": port " +
+                       std::to_string(port) + " is already in use"),
             std::string::npos)
       << r.err;
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;

@@ -38,7 +38,8 @@ TEST(FrameJson, HasTheDocumentedFields) {
   EXPECT_NEAR(j["time"].get<double>(), 0.1, 1e-6);
   EXPECT_EQ(j["combo"], "lw_rp");
   ASSERT_EQ(j["pose_local"].size(), 216u);
-  EXPECT_NEAR(j["pose_local"][5].get<double>(), f.output.pose_local[0][1][2].item<double>(), 1e-6);  // row-major
+  EXPECT_NEAR(j["pose_local"][5].get<double>(), f.output.pose_local[0][1][2].item<double>(),
+              1e-6);  // row-major
   EXPECT_NEAR(j["tran"][0].get<double>(), 0.3, 1e-6);
   EXPECT_NEAR(j["contact_prob"][0].get<double>(), 0.5, 1e-6);  // sigmoid(0)
   EXPECT_NEAR(j["latency_ms"].get<double>(), 1.25, 1e-9);
@@ -73,7 +74,8 @@ TEST(FrameCollector, WritesInfersKeysPlusTimeAndCombo) {
   EXPECT_EQ(npz.float_tensor("pose_local").sizes(), (at::IntArrayRef{4, 24, 3, 3}));
   EXPECT_EQ(npz.float_tensor("joints").sizes(), (at::IntArrayRef{4, 24, 3}));
   EXPECT_NEAR(npz.float_tensor("tran")[3][0].item<double>(), 0.3, 1e-6);
-  EXPECT_NEAR(npz.float_tensor("contact_prob")[0][1].item<double>(), 1 / (1 + std::exp(-2.0)), 1e-6);
+  EXPECT_NEAR(npz.float_tensor("contact_prob")[0][1].item<double>(), 1 / (1 + std::exp(-2.0)),
+              1e-6);
   EXPECT_NEAR(npz.tensor("time")[2].item<double>(), 2 / 30.0, 1e-12);
   EXPECT_EQ(npz.read("combo").to_strings().at(1), "lw_rp");
 }

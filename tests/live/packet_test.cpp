@@ -32,7 +32,8 @@ TEST(ParsePacket, ReadsTwelveFloatsAndEveryDevice) {
   EXPECT_TRUE(r.packet->has_euler);
   EXPECT_DOUBLE_EQ(r.packet->euler_rad[2], 0.3);
   EXPECT_EQ(parse_packet("right;watch:1 2 0 0 0 0 0 0 1").packet->device, Device::kRightWatch);
-  EXPECT_EQ(parse_packet("left;headphone:1 2 0 0 0 0 0 0 1").packet->device, Device::kLeftHeadphone);
+  EXPECT_EQ(parse_packet("left;headphone:1 2 0 0 0 0 0 0 1").packet->device,
+            Device::kLeftHeadphone);
 }
 
 TEST(ParsePacket, IgnoresStop) {
@@ -61,10 +62,11 @@ TEST(ParsePacket, ClassifiesEveryBadInput) {
   EXPECT_EQ(fault_of("left;phone:1 2 nan 0 0 0 0 0 1"), Fault::kBadValue);
   EXPECT_EQ(fault_of("left;phone:1 2 0 0 0 0 0 0 inf"), Fault::kBadValue);
   EXPECT_EQ(fault_of("left;phone:1 2 0 0 0 0 0 0 0"), Fault::kBadValue);  // zero quaternion
-  EXPECT_EQ(fault_of(std::string("left;phone:1 2 0 0 0 0 0 0 1") + std::string(3000, ' ')), Fault::kOversized);
+  EXPECT_EQ(fault_of(std::string("left;phone:1 2 0 0 0 0 0 0 1") + std::string(3000, ' ')),
+            Fault::kOversized);
   EXPECT_EQ(fault_of("left;phone:1 2 0 0 0 0 0 0 1\xff"), Fault::kNotUtf8);
   EXPECT_EQ(fault_of("left;phone:1 2 0 0 0 0 0 0 \xc3"), Fault::kNotUtf8);  // cut sequence
-  EXPECT_EQ(fault_of(std::string("\xc0\xaf")), Fault::kNotUtf8);              // overlong
+  EXPECT_EQ(fault_of(std::string("\xc0\xaf")), Fault::kNotUtf8);            // overlong
   // A datagram the receiver saw longer than its buffer is oversized whatever it kept.
   EXPECT_EQ(parse_packet(kPhone, 5000).fault, Fault::kOversized);
 }

@@ -27,14 +27,15 @@ TEST(DatasetPackets, SendsEachDeviceAtItsRateAndClock) {
     const auto parsed = parse_packet(p.payload);
     ASSERT_TRUE(parsed.packet) << p.payload;
     EXPECT_EQ(p.port_index, static_cast<int>(parsed.packet->device));
-    if (!count[parsed.packet->device]++) first_sensor[parsed.packet->device] = parsed.packet->sensor_s;
+    if (!count[parsed.packet->device]++)
+      first_sensor[parsed.packet->device] = parsed.packet->sensor_s;
     EXPECT_NEAR(parsed.packet->unix_s - 1.7e9, p.receive_s, 1e-5);
   }
   // 3 s (two 1 s phases + 1 s of motion) at 60, 60, 25 Hz, both ends included.
   EXPECT_EQ(count[Device::kLeftWatch], 181);
   EXPECT_EQ(count[Device::kRightPhone], 181);
   EXPECT_EQ(count[Device::kLeftHeadphone], 76);
-  EXPECT_EQ(count.size(), 3u);  // lw_rp_h
+  EXPECT_EQ(count.size(), 3u);                                                     // lw_rp_h
   EXPECT_NE(first_sensor[Device::kLeftWatch], first_sensor[Device::kRightPhone]);  // own clocks
 }
 

@@ -41,7 +41,8 @@ class LiveSessionTest : public ::testing::Test {
     delete sequence_;
   }
 
-  static ReplayOptions replay_options(double phone_hz = 30, double watch_hz = 30, double headphone_hz = 30) {
+  static ReplayOptions replay_options(double phone_hz = 30, double watch_hz = 30,
+                                      double headphone_hz = 30) {
     ReplayOptions o;
     o.data = "x";
     o.calibrate_seconds = 0.5;
@@ -57,11 +58,12 @@ class LiveSessionTest : public ::testing::Test {
 
   // Feeds datagrams in order, processing after each, as the socket loop does.
   static SessionRun run(const std::vector<RecordedPacket>& datagrams, SessionOptions options = {},
-                 const infer::StreamingPipeline* pipeline = nullptr) {
+                        const infer::StreamingPipeline* pipeline = nullptr) {
     if (options.calibrate_seconds == 3) options.calibrate_seconds = 0.5;
     SessionRun r;
-    LiveSession session(pipeline ? *pipeline : *pipeline_, options, [&](const LiveFrame& f) { r.frames.push_back(f); },
-                        [] { return 0.0; });
+    LiveSession session(
+        pipeline ? *pipeline : *pipeline_, options,
+        [&](const LiveFrame& f) { r.frames.push_back(f); }, [] { return 0.0; });
     session.on_message = [&](const std::string& m) { r.messages.push_back(m); };
     for (const auto& d : datagrams) {
       session.receive(d.payload, d.payload.size(), d.receive_s);
@@ -95,7 +97,9 @@ infer::LoadedModel* LiveSessionTest::model_ = nullptr;
 infer::StreamingPipeline* LiveSessionTest::pipeline_ = nullptr;
 testing_fixtures::SmoothSequence* LiveSessionTest::sequence_ = nullptr;
 
-double diff(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) { return (a - b).cwiseAbs().maxCoeff(); }
+double diff(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
+  return (a - b).cwiseAbs().maxCoeff();
+}
 
 TEST_F(LiveSessionTest, CalibrationRecoversTheRigsFrameMountingsAndBiases) {
   const auto r = run(packets(replay_options()));
@@ -104,8 +108,11 @@ TEST_F(LiveSessionTest, CalibrationRecoversTheRigsFrameMountingsAndBiases) {
   for (Device d : {Device::kLeftWatch, Device::kRightPhone, Device::kLeftHeadphone}) {
     const int i = static_cast<int>(d);
     ASSERT_TRUE(r.calibration.devices[i].has_value()) << device_name(d);
-    EXPECT_LT(diff(r.calibration.devices[i]->device_to_bone, rig.mounting[i].transpose()), 1e-6) << device_name(d);
-    EXPECT_LT(diff(r.calibration.devices[i]->acc_offset, rig.imu_from_smpl.transpose() * rig.bias[i]), 1e-6);
+    EXPECT_LT(diff(r.calibration.devices[i]->device_to_bone, rig.mounting[i].transpose()), 1e-6)
+        << device_name(d);
+    EXPECT_LT(
+        diff(r.calibration.devices[i]->acc_offset, rig.imu_from_smpl.transpose() * rig.bias[i]),
+        1e-6);
   }
   EXPECT_FALSE(r.calibration.devices[static_cast<int>(Device::kRightWatch)].has_value());
   EXPECT_EQ(r.counters.calibration_ticks, 30);  // 2 steps × 0.5 s × 30 Hz
@@ -114,7 +121,8 @@ TEST_F(LiveSessionTest, CalibrationRecoversTheRigsFrameMountingsAndBiases) {
 TEST_F(LiveSessionTest, ReproducesTheStreamingPipelineOnThe30HzGrid) {
   const auto r = run(packets(replay_options()));
   infer::StreamState state(*pipeline_);
-  const auto expected = infer::stack_outputs(infer::run_stream(*pipeline_, state, masked_imu(*sequence_, "lw_rp_h")));
+  const auto expected =
+      infer::stack_outputs(infer::run_stream(*pipeline_, state, masked_imu(*sequence_, "lw_rp_h")));
   ASSERT_EQ(static_cast<int64_t>(r.frames.size()), kFrames);
   EXPECT_LT(max_diff(poses(r.frames), expected.pose_local), 1e-3);
   EXPECT_LT(max_diff(trans(r.frames), expected.tran), 1e-3);
@@ -128,7 +136,8 @@ TEST_F(LiveSessionTest, ReproducesTheStreamingPipelineOnThe30HzGrid) {
 TEST_F(LiveSessionTest, StaysCloseWhenDevicesSendAt60And25Hz) {
   const auto r = run(packets(replay_options(60, 60, 25)));
   infer::StreamState state(*pipeline_);
-  const auto expected = infer::stack_outputs(infer::run_stream(*pipeline_, state, masked_imu(*sequence_, "lw_rp_h")));
+  const auto expected =
+      infer::stack_outputs(infer::run_stream(*pipeline_, state, masked_imu(*sequence_, "lw_rp_h")));
   ASSERT_EQ(static_cast<int64_t>(r.frames.size()), kFrames);
   // The earbuds' 25 Hz samples are interpolated onto the 30 Hz ticks; the motion is smooth.
   EXPECT_LT(max_diff(poses(r.frames), expected.pose_local), 0.05);
@@ -141,7 +150,8 @@ TEST_F(LiveSessionTest, LowLatencyModeMatchesToo) {
   const infer::StreamingPipeline low(*model_, -0.9, o);
   const auto r = run(packets(replay_options()), {}, &low);
   infer::StreamState state(low);
-  const auto expected = infer::stack_outputs(infer::run_stream(low, state, masked_imu(*sequence_, "lw_rp_h")));
+  const auto expected =
+      infer::stack_outputs(infer::run_stream(low, state, masked_imu(*sequence_, "lw_rp_h")));
   ASSERT_EQ(static_cast<int64_t>(r.frames.size()), kFrames);
   EXPECT_LT(max_diff(poses(r.frames), expected.pose_local), 1e-3);
 }
@@ -149,9 +159,13 @@ TEST_F(LiveSessionTest, LowLatencyModeMatchesToo) {
 TEST_F(LiveSessionTest, CountsAndIgnoresBadDatagrams) {
   const auto clean = packets(replay_options());
   std::vector<RecordedPacket> noisy;
-  const std::vector<std::string> garbage = {
-      "garbage", "left;phone:1 2 3", std::string(3000, 'x'), "left;phone:1 2 0 0 0 0 0 0 1\xfe",
-      "up;phone:1 2 0 0 0 0 0 0 1", "left;watch:1 2 nan 0 0 0 0 0 1", "stop"};
+  const std::vector<std::string> garbage = {"garbage",
+                                            "left;phone:1 2 3",
+                                            std::string(3000, 'x'),
+                                            "left;phone:1 2 0 0 0 0 0 0 1\xfe",
+                                            "up;phone:1 2 0 0 0 0 0 0 1",
+                                            "left;watch:1 2 nan 0 0 0 0 0 1",
+                                            "stop"};
   for (size_t i = 0; i < clean.size(); ++i) {
     noisy.push_back(clean[i]);
     if (i % 10 == 5) {
@@ -192,7 +206,8 @@ TEST_F(LiveSessionTest, AFloodStaysBoundedAndKeepsTheClock) {
 TEST_F(LiveSessionTest, DropsASilentDeviceAfterHalfASecond) {
   SessionOptions options;
   options.calibration = Calibration{};
-  for (Device d : {Device::kLeftWatch, Device::kRightPhone}) options.calibration->devices[static_cast<int>(d)] = DeviceCalibration{};
+  for (Device d : {Device::kLeftWatch, Device::kRightPhone})
+    options.calibration->devices[static_cast<int>(d)] = DeviceCalibration{};
   std::vector<RecordedPacket> datagrams;
   for (int i = 0; i <= 60; ++i) {  // 2 s at 30 Hz; the watch stops after 1 s
     const double t = i / 30.0;
@@ -220,7 +235,8 @@ TEST_F(LiveSessionTest, DropsASilentDeviceAfterHalfASecond) {
 TEST_F(LiveSessionTest, PausesWithAWarningOnAnUntrainedSet) {
   SessionOptions options;
   options.calibration = Calibration{};
-  for (Device d : {Device::kLeftWatch, Device::kRightWatch}) options.calibration->devices[static_cast<int>(d)] = DeviceCalibration{};
+  for (Device d : {Device::kLeftWatch, Device::kRightWatch})
+    options.calibration->devices[static_cast<int>(d)] = DeviceCalibration{};
   std::vector<RecordedPacket> datagrams;
   for (int i = 0; i < 30; ++i) {
     datagrams.push_back({i / 30.0, 0, packet_text(Device::kLeftWatch, i / 30.0)});
@@ -230,7 +246,8 @@ TEST_F(LiveSessionTest, PausesWithAWarningOnAnUntrainedSet) {
   EXPECT_TRUE(r.frames.empty());
   EXPECT_EQ(r.counters.paused_ticks, 30);
   bool warned = false;
-  for (const auto& m : r.messages) warned = warned || m.find("slots lw_rw are not a trained combo") != std::string::npos;
+  for (const auto& m : r.messages)
+    warned = warned || m.find("slots lw_rw are not a trained combo") != std::string::npos;
   EXPECT_TRUE(warned);
 }
 
@@ -240,8 +257,10 @@ TEST_F(LiveSessionTest, CompatFeedsRpFromTheLeftPhone) {
   options.calibration = Calibration{};
   options.calibration->devices[static_cast<int>(Device::kLeftPhone)] = DeviceCalibration{};
   std::vector<RecordedPacket> datagrams;
-  for (int i = 0; i < 10; ++i) datagrams.push_back({i / 30.0, 0, packet_text(Device::kLeftPhone, i / 30.0)});
-  datagrams.push_back({0.4, 0, packet_text(Device::kRightHeadphone, 0.4)});  // no entry in the original's map
+  for (int i = 0; i < 10; ++i)
+    datagrams.push_back({i / 30.0, 0, packet_text(Device::kLeftPhone, i / 30.0)});
+  datagrams.push_back(
+      {0.4, 0, packet_text(Device::kRightHeadphone, 0.4)});  // no entry in the original's map
   const auto r = run(datagrams, options);
   ASSERT_FALSE(r.frames.empty());
   EXPECT_EQ(r.frames.front().combo, "rp");

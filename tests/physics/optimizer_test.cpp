@@ -181,17 +181,23 @@ TEST(OptimizerOptions, ShippedConfigListsEveryKeyWithItsDefault) {
   EXPECT_DOUBLE_EQ(o.effective_kd_angular(), d.effective_kd_angular());
   EXPECT_DOUBLE_EQ(o.effective_kp_linear(), d.effective_kp_linear());
   EXPECT_DOUBLE_EQ(o.effective_kd_linear(), d.effective_kd_linear());
-  for (auto [a, b] : {std::pair{o.coeff_jvel, d.coeff_jvel}, {o.coeff_lambda, d.coeff_lambda},
-                      {o.coeff_virtual, d.coeff_virtual}, {o.coeff_tau, d.coeff_tau},
-                      {o.friction_mu, d.friction_mu}, {o.support_half_side_m, d.support_half_side_m},
+  for (auto [a, b] : {std::pair{o.coeff_jvel, d.coeff_jvel},
+                      {o.coeff_lambda, d.coeff_lambda},
+                      {o.coeff_virtual, d.coeff_virtual},
+                      {o.coeff_tau, d.coeff_tau},
+                      {o.friction_mu, d.friction_mu},
+                      {o.support_half_side_m, d.support_half_side_m},
                       {o.foot_contact_margin_m, d.foot_contact_margin_m},
                       {o.foot_contact_probability, d.foot_contact_probability},
                       {o.min_contact_height_m, d.min_contact_height_m},
                       {o.nonfoot_max_slide_mps, d.nonfoot_max_slide_mps},
                       {o.nonfoot_max_rise_mps, d.nonfoot_max_rise_mps},
-                      {o.foot_prob_pin, d.foot_prob_pin}, {o.foot_prob_clamp, d.foot_prob_clamp},
-                      {o.foot_bound_eps_mps, d.foot_bound_eps_mps}, {o.blowup_norm, d.blowup_norm},
-                      {o.vel_scale, d.vel_scale}, {o.fps, d.fps}}) {
+                      {o.foot_prob_pin, d.foot_prob_pin},
+                      {o.foot_prob_clamp, d.foot_prob_clamp},
+                      {o.foot_bound_eps_mps, d.foot_bound_eps_mps},
+                      {o.blowup_norm, d.blowup_norm},
+                      {o.vel_scale, d.vel_scale},
+                      {o.fps, d.fps}}) {
     EXPECT_DOUBLE_EQ(a, b);
   }
   EXPECT_EQ(o.max_qp_iterations, d.max_qp_iterations);
@@ -425,7 +431,8 @@ TEST(PhysicsOptimizer, InitialVelocityFromInputStartsWithTheMotion) {
     }
     for (int t = 2; t < 6; ++t) {
       const PhysicsOutput out = optimizer.step(state, input_at(t));
-      lag[init ? 1 : 0] += Eigen::AngleAxisd(out.pose[18].transpose() * input_at(t).pose[18]).angle();
+      lag[init ? 1 : 0] +=
+          Eigen::AngleAxisd(out.pose[18].transpose() * input_at(t).pose[18]).angle();
     }
     // A reset starts over: the next frame is a first frame again.
     state.reset();

@@ -150,7 +150,8 @@ TEST(TrainOptions, FingerprintIgnoresEpochsOnly) {
 TEST(TrainOptions, ReadsDropoutAndRejectsItOutsideUnitInterval) {
   auto o = TrainOptions::from_config(core::Config::parse("[train]\ndropout = 0.0\n", "d.toml"));
   EXPECT_EQ(o.dropout, 0.0);
-  EXPECT_NE(o.module_fingerprint(ModuleKind::kJoints), TrainOptions().module_fingerprint(ModuleKind::kJoints));
+  EXPECT_NE(o.module_fingerprint(ModuleKind::kJoints),
+            TrainOptions().module_fingerprint(ModuleKind::kJoints));
   o.data = {"x.h5"};
   o.out = "run";
   EXPECT_NO_THROW(o.validate());

@@ -37,8 +37,8 @@ infer::Prediction prediction(int64_t frames) {
 
 TEST(WorstItems, KeepsTheLargestPerComboWorstFirst) {
   WorstItems worst(2, "mpjpe_cm", false);
-  const double values[][3] = {{0, 0, 0.10}, {1, 0, 0.30}, {2, 0, 0.20}, {3, 0, 0.05},
-                              {0, 1, 0.50}, {1, 1, 0.01}};
+  const double values[][3] = {{0, 0, 0.10}, {1, 0, 0.30}, {2, 0, 0.20},
+                              {3, 0, 0.05}, {0, 1, 0.50}, {1, 1, 0.01}};
   for (const auto& v : values) {
     worst.add(item_with_mpjpe(static_cast<int64_t>(v[0]), static_cast<int>(v[1]), v[2]),
               prediction(4));

@@ -38,12 +38,18 @@ std::vector<uint8_t> unbase64(const std::string& text) {
   int bits = 0;
   for (const char c : text) {
     int v;
-    if (c >= 'A' && c <= 'Z') v = c - 'A';
-    else if (c >= 'a' && c <= 'z') v = c - 'a' + 26;
-    else if (c >= '0' && c <= '9') v = c - '0' + 52;
-    else if (c == '+') v = 62;
-    else if (c == '/') v = 63;
-    else continue;  // '=' padding
+    if (c >= 'A' && c <= 'Z')
+      v = c - 'A';
+    else if (c >= 'a' && c <= 'z')
+      v = c - 'a' + 26;
+    else if (c >= '0' && c <= '9')
+      v = c - '0' + 52;
+    else if (c == '+')
+      v = 62;
+    else if (c == '/')
+      v = 63;
+    else
+      continue;  // '=' padding
     buffer = (buffer << 6) | static_cast<uint32_t>(v);
     bits += 6;
     if (bits >= 8) {
@@ -105,8 +111,8 @@ TEST_F(ViewerTest, WritesPageScriptsAndFloat32Data) {
   EXPECT_EQ(summary.items, 2);
   EXPECT_EQ(summary.frames, 16);
   EXPECT_GT(summary.bytes, 10 * 24 * 3 * 4);
-  for (const char* f : {"index.html", "viewer.js", "three.js", "data/index.js", "data/item_0.js",
-                        "data/item_1.js"})
+  for (const char* f :
+       {"index.html", "viewer.js", "three.js", "data/index.js", "data/item_0.js", "data/item_1.js"})
     EXPECT_TRUE(fs::is_regular_file(dir_ + "/view/" + f)) << f;
   EXPECT_FALSE(fs::exists(dir_ + "/view/data/mesh.js"));  // no mesh asked for
   EXPECT_FALSE(fs::exists(dir_ + "/view.tmp"));
@@ -162,7 +168,8 @@ TEST_F(ViewerTest, ReplacesAnEarlierViewerButNoOtherFolder) {
   const auto model = body::BodyModel::builtin();
   const std::vector<ViewerItem> items = {view_testing::random_item(4, 1)};
   write_viewer(items, *model, options_, dir_ + "/view");
-  const auto again = write_viewer({view_testing::random_item(7, 2)}, *model, options_, dir_ + "/view");
+  const auto again =
+      write_viewer({view_testing::random_item(7, 2)}, *model, options_, dir_ + "/view");
   EXPECT_EQ(again.frames, 7);
   fs::create_directories(dir_ + "/mine");
   view_testing::write_text(dir_ + "/mine/notes.txt", "keep");

@@ -56,11 +56,20 @@ void set_tensor(onnx::TensorProto* t, const std::string& name, const at::Tensor&
   t->set_name(name);
   for (int64_t d : c.sizes()) t->add_dims(d);
   switch (c.scalar_type()) {
-    case at::kFloat: t->set_data_type(onnx::TensorProto::FLOAT); break;
-    case at::kHalf: t->set_data_type(onnx::TensorProto::FLOAT16); break;
-    case at::kDouble: t->set_data_type(onnx::TensorProto::DOUBLE); break;
-    case at::kLong: t->set_data_type(onnx::TensorProto::INT64); break;
-    default: MP_CHECK(false, "onnx constant " + name + ": unsupported dtype");
+    case at::kFloat:
+      t->set_data_type(onnx::TensorProto::FLOAT);
+      break;
+    case at::kHalf:
+      t->set_data_type(onnx::TensorProto::FLOAT16);
+      break;
+    case at::kDouble:
+      t->set_data_type(onnx::TensorProto::DOUBLE);
+      break;
+    case at::kLong:
+      t->set_data_type(onnx::TensorProto::INT64);
+      break;
+    default:
+      MP_CHECK(false, "onnx constant " + name + ": unsupported dtype");
   }
   // raw_data is little-endian, as the tensors are on every machine we build for.
   t->set_raw_data(std::string(static_cast<const char*>(c.data_ptr()), c.nbytes()));

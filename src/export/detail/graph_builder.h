@@ -29,7 +29,8 @@ class GraphBuilder {
 
   // Adds a node; returns its outputs (named "<hint>_<n>", or `names` when given).
   std::vector<std::string> nodes(const std::string& op, const std::vector<std::string>& inputs,
-                                 int outputs, const std::vector<onnx::AttributeProto>& attributes = {},
+                                 int outputs,
+                                 const std::vector<onnx::AttributeProto>& attributes = {},
                                  const std::vector<std::string>& names = {});
   std::string node(const std::string& op, const std::vector<std::string>& inputs,
                    const std::vector<onnx::AttributeProto>& attributes = {},
@@ -42,7 +43,7 @@ class GraphBuilder {
   // "<hint>_<n>" (returned).
   std::string constant(const std::string& hint, const at::Tensor& value);
   std::string ints(const std::vector<int64_t>& values);  // 1-D int64 constant
-  std::string scalar_double(double value);                // [1] float64 constant
+  std::string scalar_double(double value);               // [1] float64 constant
 
   void input(const std::string& name, int32_t elem_type, const Dims& dims);
   void output(const std::string& name, int32_t elem_type, const Dims& dims);

@@ -57,8 +57,8 @@ void post_process_frame(const float* r6d, float* local) {
     float* out = local + j * 9;
     for (int r = 0; r < 3; ++r) {
       for (int c = 0; c < 3; ++c) {
-        out[r * 3 + c] = a[0 * 3 + r] * b[0 * 3 + c] + a[1 * 3 + r] * b[1 * 3 + c] +
-                         a[2 * 3 + r] * b[2 * 3 + c];
+        out[r * 3 + c] =
+            a[0 * 3 + r] * b[0 * 3 + c] + a[1 * 3 + r] * b[1 * 3 + c] + a[2 * 3 + r] * b[2 * 3 + c];
       }
     }
   }

@@ -126,7 +126,8 @@ MP_AVX2 void gemm_packed_avx2(const float* x, int64_t n, int64_t ldx, const Pack
     const int64_t i1 = std::min(n, i0 + kRowChunk);
     for (int64_t p = 0; p < panels; ++p) {
       int64_t i = i0;
-      for (; i + 3 <= i1; i += 3) packed_rows_avx2<3>(x, i, ldx, w, p, b, addend, ld_addend, y, ldy, relu);
+      for (; i + 3 <= i1; i += 3)
+        packed_rows_avx2<3>(x, i, ldx, w, p, b, addend, ld_addend, y, ldy, relu);
       for (; i < i1; ++i) packed_rows_avx2<1>(x, i, ldx, w, p, b, addend, ld_addend, y, ldy, relu);
     }
   }
@@ -145,11 +146,13 @@ MP_AVX2 inline void packed_gemv_group_avx2(const PackedMatrix& w, int64_t p, con
     const __m256 xb = _mm256_broadcast_ss(x + q);
     for (int g = 0; g < G; ++g) {
       const float* wq = w.panel(p + g) + q * kPanel;
-      for (int c = 0; c < 4; ++c) acc[g][c] = _mm256_fmadd_ps(xb, _mm256_loadu_ps(wq + 8 * c), acc[g][c]);
+      for (int c = 0; c < 4; ++c)
+        acc[g][c] = _mm256_fmadd_ps(xb, _mm256_loadu_ps(wq + 8 * c), acc[g][c]);
     }
   }
   for (int g = 0; g < G; ++g) {
-    for (int c = 0; c < 4; ++c) store8(acc[g][c], (p + g) * kPanel + 8 * c, w.rows, b, nullptr, y, false);
+    for (int c = 0; c < 4; ++c)
+      store8(acc[g][c], (p + g) * kPanel + 8 * c, w.rows, b, nullptr, y, false);
   }
 }
 
@@ -212,8 +215,10 @@ MP_AVX512 void gemm_packed_avx512(const float* x, int64_t n, int64_t ldx, const 
     const int64_t i1 = std::min(n, i0 + kRowChunk);
     for (int64_t p = 0; p < panels; ++p) {
       int64_t i = i0;
-      for (; i + 6 <= i1; i += 6) packed_rows_avx512<6>(x, i, ldx, w, p, b, addend, ld_addend, y, ldy, relu);
-      for (; i < i1; ++i) packed_rows_avx512<1>(x, i, ldx, w, p, b, addend, ld_addend, y, ldy, relu);
+      for (; i + 6 <= i1; i += 6)
+        packed_rows_avx512<6>(x, i, ldx, w, p, b, addend, ld_addend, y, ldy, relu);
+      for (; i < i1; ++i)
+        packed_rows_avx512<1>(x, i, ldx, w, p, b, addend, ld_addend, y, ldy, relu);
     }
   }
 }
@@ -268,8 +273,8 @@ MP_AVX2 inline __m256 exp_avx2(__m256 x) {
   y = _mm256_fmadd_ps(y, x, _mm256_set1_ps(1.6666665459E-1f));
   y = _mm256_fmadd_ps(y, x, _mm256_set1_ps(5.0000001201E-1f));
   y = _mm256_fmadd_ps(y, _mm256_mul_ps(x, x), _mm256_add_ps(x, _mm256_set1_ps(1.f)));
-  const __m256i n = _mm256_slli_epi32(
-      _mm256_add_epi32(_mm256_cvtps_epi32(fx), _mm256_set1_epi32(127)), 23);
+  const __m256i n =
+      _mm256_slli_epi32(_mm256_add_epi32(_mm256_cvtps_epi32(fx), _mm256_set1_epi32(127)), 23);
   return _mm256_mul_ps(y, _mm256_castsi256_ps(n));
 }
 
@@ -283,8 +288,8 @@ MP_AVX2 inline __m256 sigmoid_avx2(__m256 x) {
 MP_AVX2 inline __m256 tanh_avx2(__m256 x) {
   const __m256 one = _mm256_set1_ps(1.f);
   const __m256 two = _mm256_set1_ps(2.f);
-  return _mm256_sub_ps(
-      one, _mm256_div_ps(two, _mm256_add_ps(one, exp_avx2(_mm256_mul_ps(two, x)))));
+  return _mm256_sub_ps(one,
+                       _mm256_div_ps(two, _mm256_add_ps(one, exp_avx2(_mm256_mul_ps(two, x)))));
 }
 
 MP_AVX2 void cell_avx2(float* gates, float* c, float* h, int64_t hidden, bool zero_state) {

@@ -17,7 +17,7 @@ namespace mp::infer::detail {
 
 namespace {
 
-constexpr int64_t kImu = models::kImuInputSize;     // 60
+constexpr int64_t kImu = models::kImuInputSize;         // 60
 constexpr int64_t kJoints = models::kJointsOutputSize;  // 72
 constexpr int64_t kUnit = models::kJointsImuInputSize;  // 132
 
@@ -254,8 +254,8 @@ SequenceOutput forward_sequence(const NetworkKernel& kernel, const at::Tensor& i
   auto c0 = buffer(T * 2 * Hc), c1 = buffer(T * 2 * Hc);
   auto v0 = buffer(T * Hv), v1 = buffer(T * Hv);
   // Layer 0 of the downstream modules, each task with its own Linear1.
-  auto layer0 = [&](const RnnWeights& w, int d, float* out, int64_t out_stride, float* h,
-                    float* c, bool zero) {
+  auto layer0 = [&](const RnnWeights& w, int d, float* out, int64_t out_stride, float* h, float* c,
+                    bool zero) {
     auto joints = buffer(T * kJoints), a = buffer(T * w.hidden), gates = buffer(T * 4 * w.hidden);
     gemm_packed(x, T, kImu, w.linear1_imu, ptr(w.b1), nullptr, 0, a.data(), w.hidden);
     downstream_input(w, joints_part[0].data(), joints_part[1].data(), T, a.data(), w.hidden,
@@ -268,10 +268,12 @@ SequenceOutput forward_sequence(const NetworkKernel& kernel, const at::Tensor& i
     layer0(V, 0, v0.data(), Hv, velocity_state.h.data(), velocity_state.c.data(), velocity_zero);
   });
   for (int d = 0; d < 2; ++d) {
-    tasks.emplace_back([&, d] { layer0(P, d, p0.data() + d * Hp, 2 * Hp, nullptr, nullptr, true); });
+    tasks.emplace_back(
+        [&, d] { layer0(P, d, p0.data() + d * Hp, 2 * Hp, nullptr, nullptr, true); });
   }
   for (int d = 0; d < 2; ++d) {
-    tasks.emplace_back([&, d] { layer0(C, d, c0.data() + d * Hc, 2 * Hc, nullptr, nullptr, true); });
+    tasks.emplace_back(
+        [&, d] { layer0(C, d, c0.data() + d * Hc, 2 * Hc, nullptr, nullptr, true); });
   }
   run();
 
@@ -288,8 +290,8 @@ SequenceOutput forward_sequence(const NetworkKernel& kernel, const at::Tensor& i
   });
   auto layer1 = [&](const RnnWeights& w, int d, const float* in, float* y, float* part) {
     auto gates = buffer(T * 4 * w.hidden);
-    direction_pass(w.lstm[1][d], w.hidden, in, 2 * w.hidden, d == 0 ? 0 : T - 1,
-                   d == 0 ? T - 1 : 0, gates.data(), y + d * w.hidden, 2 * w.hidden);
+    direction_pass(w.lstm[1][d], w.hidden, in, 2 * w.hidden, d == 0 ? 0 : T - 1, d == 0 ? T - 1 : 0,
+                   gates.data(), y + d * w.hidden, 2 * w.hidden);
     linear2_half(w, d, y, T, part);
   };
   for (int d = 0; d < 2; ++d) {
@@ -393,8 +395,7 @@ FrameValues forward_window(const NetworkKernel& kernel, WindowBuffers& b, int64_
   const auto& P = kernel.pose;
   const auto& C = kernel.contact;
   const auto& V = kernel.velocity;
-  const int64_t W = b.window, O = output, H = J.hidden, Hp = P.hidden, Hc = C.hidden,
-                Hv = V.hidden;
+  const int64_t W = b.window, O = output, H = J.hidden, Hp = P.hidden, Hc = C.hidden, Hv = V.hidden;
   const int64_t head = b.head;
   FrameValues values;
   Tasks tasks;
@@ -424,7 +425,8 @@ FrameValues forward_window(const NetworkKernel& kernel, WindowBuffers& b, int64_
   run();
   const float* part0 = b.tasks[0].part.data();
   const float* part1 = b.tasks[1].part.data();
-  for (int64_t q = 0; q < kJoints; ++q) values.joints[q] = part0[O * kJoints + q] + part1[O * kJoints + q];
+  for (int64_t q = 0; q < kJoints; ++q)
+    values.joints[q] = part0[O * kJoints + q] + part1[O * kJoints + q];
 
   if (velocity_state.h.size() != static_cast<size_t>(2 * Hv)) {
     velocity_state.h.assign(2 * Hv, 0.f);
@@ -481,8 +483,8 @@ FrameValues forward_window(const NetworkKernel& kernel, WindowBuffers& b, int64_
                   values.velocity.data());
     });
   }
-  auto layer1 = [&](const RnnWeights& w, int d, const std::vector<float>& in,
-                    std::vector<float>& y, WindowBuffers::Task& t) {
+  auto layer1 = [&](const RnnWeights& w, int d, const std::vector<float>& in, std::vector<float>& y,
+                    WindowBuffers::Task& t) {
     const int64_t Hw = w.hidden;
     direction_pass(w.lstm[1][d], Hw, in.data(), 2 * Hw, d == 0 ? 0 : W - 1, O, t.gates.data(),
                    y.data() + d * Hw, 2 * Hw);
@@ -497,7 +499,8 @@ FrameValues forward_window(const NetworkKernel& kernel, WindowBuffers& b, int64_
   }
   run();
   if (velocity_whole_window) velocity_state.zero = false;
-  for (int64_t q = 0; q < P.n_out; ++q) values.pose_r6d[q] = b.tasks[2].part[q] + b.tasks[3].part[q];
+  for (int64_t q = 0; q < P.n_out; ++q)
+    values.pose_r6d[q] = b.tasks[2].part[q] + b.tasks[3].part[q];
   for (int64_t q = 0; q < C.n_out; ++q) values.contact[q] = b.tasks[4].part[q] + b.tasks[5].part[q];
   return values;
 }
@@ -528,11 +531,11 @@ void bidirectional_step(const RnnWeights& w, const float* input,
                         bool zero, float* out) {
   const int64_t H = w.hidden;
   float* s = scratch_for(13 * H);
-  float* in = s;          // 2H: input of the current layer (layer 0 uses H)
-  float* y = s + 2 * H;   // 2H: output of the current layer, forward | reverse
-  float* g = s + 4 * H;   // 4H
-  float* g2 = s + 8 * H;  // 4H
-  float* cb = s + 12 * H; // H: reverse-direction cell
+  float* in = s;           // 2H: input of the current layer (layer 0 uses H)
+  float* y = s + 2 * H;    // 2H: output of the current layer, forward | reverse
+  float* g = s + 4 * H;    // 4H
+  float* g2 = s + 8 * H;   // 4H
+  float* cb = s + 12 * H;  // H: reverse-direction cell
   gemv_packed(w.linear1, input, ptr(w.b1), in);
   for (int64_t q = 0; q < H; ++q) in[q] = std::max(in[q], 0.f);
   for (int layer = 0; layer < 2; ++layer) {

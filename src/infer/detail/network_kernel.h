@@ -19,20 +19,20 @@ namespace mp::infer::detail {
 
 // One direction of one LSTM layer; float32, contiguous, CPU.
 struct LstmDirectionWeights {
-  at::Tensor bias;     // [4H] = b_ih + b_hh
+  at::Tensor bias;      // [4H] = b_ih + b_hh
   PackedMatrix ih, hh;  // W_ih [4H, in], W_hh [4H, H]
 };
 
 struct RnnWeights {
   int64_t n_in = 0, hidden = 0, n_out = 0;
   bool bidirectional = false;
-  at::Tensor b1;                               // Linear1 bias [H]
+  at::Tensor b1;                                            // Linear1 bias [H]
   std::array<std::array<LstmDirectionWeights, 2>, 2> lstm;  // [layer][direction]
-  at::Tensor b2;                               // Linear2 bias [n_out]
-  PackedMatrix linear1;                        // all of W1 [H, n_in]
-  PackedMatrix linear1_joints, linear1_imu;    // W1 columns 0:72 and 72:132 (downstream modules)
-  std::array<PackedMatrix, 2> linear2_half;    // W2 [n_out, H·dirs] columns d·H:(d+1)·H
-                                               // (unidirectional: [0] = W2)
+  at::Tensor b2;                                            // Linear2 bias [n_out]
+  PackedMatrix linear1;                                     // all of W1 [H, n_in]
+  PackedMatrix linear1_joints, linear1_imu;  // W1 columns 0:72 and 72:132 (downstream modules)
+  std::array<PackedMatrix, 2> linear2_half;  // W2 [n_out, H·dirs] columns d·H:(d+1)·H
+                                             // (unidirectional: [0] = W2)
   int64_t directions() const { return bidirectional ? 2 : 1; }
 };
 

@@ -100,7 +100,8 @@ class Pool {
     uint64_t seen = generation_.load(std::memory_order_acquire);
     for (;;) {
       // A short spin (~0.1 ms) catches the next round of the same frame without a futex wake-up.
-      for (int spin = 0; spin < 2000 && generation_.load(std::memory_order_acquire) == seen; ++spin) {
+      for (int spin = 0; spin < 2000 && generation_.load(std::memory_order_acquire) == seen;
+           ++spin) {
         cpu_relax();
       }
       std::shared_ptr<Round> round;

@@ -46,7 +46,6 @@ std::vector<std::string> split(const std::string& text) {
 
 std::string csv_number(double value) { return std::isfinite(value) ? json_number(value) : "nan"; }
 
-
 TrainState read_state_fields(torch::serialize::InputArchive& archive, const std::string& path) {
   c10::IValue value;
   if (!archive.try_read("format", value) || !value.isString() ||

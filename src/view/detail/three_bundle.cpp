@@ -73,9 +73,10 @@ void check_no_module_syntax(const std::string& source, const std::string& where)
       const size_t n = std::char_traits<char>::length(keyword);
       if (source.compare(p, n, keyword) == 0 && p + n < source.size() &&
           (source[p + n] == ' ' || source[p + n] == '{' || source[p + n] == '*')) {
-        throw Error::internal(where + ": an import/export statement this three.js joiner does "
-                                      "not know; the pinned three version (web/package.json) "
-                                      "changed?");
+        throw Error::internal(where +
+                              ": an import/export statement this three.js joiner does "
+                              "not know; the pinned three version (web/package.json) "
+                              "changed?");
       }
     }
     const size_t next = source.find('\n', p);
@@ -94,8 +95,7 @@ std::string object_literal(const std::vector<std::pair<std::string, std::string>
 
 }  // namespace
 
-std::string three_classic_script(const std::string& core_source,
-                                 const std::string& module_source) {
+std::string three_classic_script(const std::string& core_source, const std::string& module_source) {
   const std::string core_where = "three.core.js", module_where = "three.module.js";
   constexpr const char* kFrom = " from './three.core.js';";
 
@@ -114,8 +114,9 @@ std::string three_classic_script(const std::string& core_source,
   const auto imports = find_statement(module, "import", kFrom, false);
   const auto reexports = find_statement(module, "export", kFrom, false);
   if (imports.begin == std::string::npos || reexports.begin == std::string::npos) {
-    throw Error::internal(module_where +
-                          ": no import/export from './three.core.js' (three.js build layout changed?)");
+    throw Error::internal(
+        module_where +
+        ": no import/export from './three.core.js' (three.js build layout changed?)");
   }
   std::vector<std::pair<std::string, std::string>> bindings, exports;
   for (const auto& s : parse_specifiers(imports.specifiers, module_where))
