@@ -1,6 +1,4 @@
 # One GoogleTest executable per library, plus end-to-end tests of the CLI.
 foreach(lib core io body data models train physics infer eval export live view e2e)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${lib}/CMakeLists.txt AND NOT lib IN_LIST MP_SKIP_LIBS)
-    add_subdirectory(${lib})
-  endif()
+  add_subdirectory(${lib})
 endforeach()

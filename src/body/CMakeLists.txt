@@ -1,5 +1,1 @@
-set(MP_BODY_SOURCES body_model.cpp forward_kinematics.cpp lbs.cpp)
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/builtin_body.cpp)
-  list(APPEND MP_BODY_SOURCES builtin_body.cpp)
-endif()
-mp_library(body SOURCES ${MP_BODY_SOURCES} DEPS mp::io)
+mp_library(body SOURCES body_model.cpp builtin_body.cpp forward_kinematics.cpp lbs.cpp DEPS mp::io)

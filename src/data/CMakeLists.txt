@@ -1,9 +1,15 @@
-set(MP_DATA_SOURCES amass.cpp sensor_set.cpp synthesis.cpp synthesize_dataset.cpp device_combo.cpp
-                    training_data.cpp synth_benchmark.cpp)
-foreach(source motions.cpp import_common.cpp import_dip.cpp import_totalcapture.cpp import_imuposer.cpp)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${source})
-    list(APPEND MP_DATA_SOURCES ${source})
-  endif()
-endforeach()
+set(MP_DATA_SOURCES
+    amass.cpp
+    device_combo.cpp
+    import_common.cpp
+    import_dip.cpp
+    import_imuposer.cpp
+    import_totalcapture.cpp
+    motions.cpp
+    sensor_set.cpp
+    synth_benchmark.cpp
+    synthesis.cpp
+    synthesize_dataset.cpp
+    training_data.cpp)
 mp_library(data SOURCES ${MP_DATA_SOURCES} DEPS mp::body)
 set_source_files_properties(import_common.cpp PROPERTIES COMPILE_DEFINITIONS MP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -1,5 +1,2 @@
-set(MP_BODY_TESTS body_model_test.cpp forward_kinematics_test.cpp)
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/builtin_body_test.cpp)
-  list(APPEND MP_BODY_TESTS builtin_body_test.cpp)
-endif()
-mp_test(body SOURCES ${MP_BODY_TESTS} DEPS mp::body)
+mp_test(body SOURCES body_model_test.cpp builtin_body_test.cpp forward_kinematics_test.cpp
+        DEPS mp::body)

@@ -1,8 +1,10 @@
-set(MP_DATA_TESTS amass_test.cpp synthesis_test.cpp)
-list(APPEND MP_DATA_TESTS training_data_test.cpp)
-foreach(source motions_test.cpp synthesize_dataset_test.cpp import_common_test.cpp import_dip_test.cpp import_totalcapture_test.cpp import_imuposer_test.cpp)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${source})
-    list(APPEND MP_DATA_TESTS ${source})
-  endif()
-endforeach()
-mp_test(data SOURCES ${MP_DATA_TESTS} DEPS mp::data)
+mp_test(data
+        SOURCES amass_test.cpp
+                import_common_test.cpp
+                import_dip_test.cpp
+                import_imuposer_test.cpp
+                import_totalcapture_test.cpp
+                motions_test.cpp
+                synthesis_test.cpp
+                training_data_test.cpp
+        DEPS mp::data)

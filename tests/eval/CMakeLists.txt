@@ -1,5 +1,1 @@
-set(MP_EVAL_TESTS metrics_test.cpp)
-if(TARGET mp_infer)
-  list(APPEND MP_EVAL_TESTS evaluate_test.cpp report_test.cpp)
-endif()
-mp_test(eval SOURCES ${MP_EVAL_TESTS} DEPS mp::eval)
+mp_test(eval SOURCES metrics_test.cpp evaluate_test.cpp report_test.cpp DEPS mp::eval)
