@@ -8,17 +8,11 @@
 #include "core/error.h"
 #include "core/rotations.h"
 #include "core/tensor_check.h"
+#include "core/world_frame.h"
 #include "io/npz.h"
 
 namespace mp::data {
 namespace {
-
-// (x, y, z) -> (x, z, -y): AMASS z-up world to the y-up world (method.md §2.4).
-at::Tensor z_up_to_y_up(at::ScalarType dtype) {
-  return at::tensor({1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, -1.0, 0.0}, at::kDouble)
-      .reshape({3, 3})
-      .to(dtype);
-}
 
 std::string read_gender(const io::NpzReader& npz) {
   if (!npz.has("gender")) return "";
@@ -195,7 +189,7 @@ SmplSequence convert_amass(const AmassMotion& motion, const AmassConversionOptio
   }
   // Rotations in float64 until the end: the root alignment and slerp stay exact to float32.
   auto rot = core::axis_angle_to_matrix(aa);
-  const auto align = z_up_to_y_up(at::kDouble);
+  const auto align = core::z_up_to_y_up(at::kDouble);
   rot.select(1, 0).copy_(at::matmul(align, rot.select(1, 0)));
   tran = at::matmul(tran, align.t());
   SmplSequence out;

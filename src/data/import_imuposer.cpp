@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "body/forward_kinematics.h"
+#include "core/constants.h"
 #include "core/error.h"
 #include "core/log.h"
 #include "core/progress.h"
@@ -25,7 +26,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-constexpr double kRadToDeg = 180.0 / M_PI;
+constexpr double kRadToDeg = 180.0 / core::kPi;
 constexpr int kHeadJoint = 15;
 constexpr int kHeadSlot = 4;
 
@@ -162,7 +163,7 @@ ImportSummary import_imuposer(const ImuPoserImportOptions& options) {
   writers.add_split("test", split_path(options.out_prefix, "test"));
 
   const auto rm = imuposer_alignment();
-  const double threshold_rad = options.consistency_threshold_deg * M_PI / 180.0;
+  const double threshold_rad = options.consistency_threshold_deg * core::kPi / 180.0;
   int64_t chose_stored = 0, chose_rotated = 0, ambiguous = 0;
   std::vector<std::string> relative;
   for (const auto& f : files) relative.push_back(f.relative);

@@ -17,6 +17,7 @@
 
 #include "body/forward_kinematics.h"
 #include "body/lbs.h"
+#include "core/constants.h"
 #include "core/error.h"
 #include "core/log.h"
 #include "core/progress.h"
@@ -31,8 +32,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-constexpr double kPlacementLimitRad = 25.0 * M_PI / 180.0;
-constexpr double kRadToDeg = 180.0 / M_PI;
+constexpr double kPlacementLimitRad = 25.0 * core::kPi / 180.0;
+constexpr double kRadToDeg = 180.0 / core::kPi;
 // Candidate bones of the placement check (D10): forearms, thighs, lower legs, head, pelvis.
 constexpr std::array<int, 8> kCandidateBones = {18, 19, 1, 2, 4, 5, 15, 0};
 

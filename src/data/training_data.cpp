@@ -8,12 +8,12 @@
 #include <cmath>
 #include <filesystem>
 #include <numeric>
-#include <random>
 
 #include "body/forward_kinematics.h"
 #include "body/joint_sets.h"
 #include "core/error.h"
 #include "core/log.h"
+#include "core/random.h"
 #include "core/rotations.h"
 #include "io/dataset_file.h"
 
@@ -149,13 +149,13 @@ TrainingData::TrainingData(const std::vector<std::string>& paths,
       }
     }
   }
-  std::mt19937_64 rng(options.split_seed);
+  core::Random rng(options.split_seed);
   const int64_t num_sequences = static_cast<int64_t>(sequences_.size());
   if (options.by_sequence && num_sequences >= 2 && options.val_fraction > 0) {
     // Differs from the original (method.md D15): whole sequences go to one fold.
     std::vector<int32_t> order(num_sequences);
     std::iota(order.begin(), order.end(), 0);
-    std::shuffle(order.begin(), order.end(), rng);
+    rng.shuffle(order.begin(), order.end());
     const int64_t val_count = std::clamp<int64_t>(
         std::llround(options.val_fraction * num_sequences), 1, num_sequences - 1);
     std::vector<bool> is_val(num_sequences, false);
@@ -169,7 +169,7 @@ TrainingData::TrainingData(const std::vector<std::string>& paths,
     if (options.by_sequence && options.val_fraction > 0) {
       core::log_warning("train: only one sequence: validation uses a window-level split");
     }
-    std::shuffle(items.begin(), items.end(), rng);
+    rng.shuffle(items.begin(), items.end());
     const auto train_count = static_cast<size_t>(
         std::floor((1.0 - options.val_fraction) * static_cast<double>(items.size())));
     train_items_.assign(items.begin(), items.begin() + static_cast<std::ptrdiff_t>(train_count));
@@ -221,8 +221,8 @@ std::vector<std::vector<WindowItem>> batch_groups(std::vector<WindowItem> items,
                                                   bool shuffle, bool drop_last, uint64_t seed) {
   MP_CHECK_INPUT(batch_size > 0, "batch_size must be > 0");
   if (shuffle) {
-    std::mt19937_64 rng(seed);
-    std::shuffle(items.begin(), items.end(), rng);
+    core::Random rng(seed);
+    rng.shuffle(items.begin(), items.end());
   }
   std::vector<std::vector<WindowItem>> groups;
   for (size_t i = 0; i < items.size(); i += static_cast<size_t>(batch_size)) {

@@ -105,7 +105,7 @@ at::Tensor velocity_targets(const at::Tensor& joints, const at::Tensor& tran, do
 // mask [N,5] bool (slots outside it become zeros, the whole 3×3 included).
 at::Tensor imu_input(const at::Tensor& acc, const at::Tensor& ori, const at::Tensor& slot_mask);
 
-// The batches of one epoch: `items` shuffled with mt19937_64(seed) when `shuffle`, cut into
+// The batches of one epoch: `items` shuffled by core::Random(seed) when `shuffle`, cut into
 // groups of batch_size in that order; the last, smaller one is dropped when `drop_last`.
 std::vector<std::vector<WindowItem>> batch_groups(std::vector<WindowItem> items, int64_t batch_size,
                                                   bool shuffle, bool drop_last, uint64_t seed);

@@ -9,6 +9,7 @@
 #include "body/forward_kinematics.h"
 #include "body/joint_sets.h"
 #include "body/lbs.h"
+#include "core/constants.h"
 #include "core/error.h"
 #include "core/rotations.h"
 #include "core/tensor_check.h"
@@ -17,7 +18,7 @@ namespace mp::eval {
 
 namespace {
 
-constexpr double kRadToDeg = 180.0 / M_PI;
+constexpr double kRadToDeg = 180.0 / core::kPi;
 
 std::string number(double v) {
   std::string s = std::to_string(v);

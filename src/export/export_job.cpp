@@ -8,6 +8,7 @@
 
 #include "body/body_model.h"
 #include "core/atomic_file.h"
+#include "core/constants.h"
 #include "core/error.h"
 #include "core/rotations.h"
 #include "core/tensor_check.h"
@@ -74,8 +75,8 @@ at::Tensor check_input(int64_t frames) {
     const double phase = 0.7 * static_cast<double>(s + 1);
     const auto k = at::arange(3, at::kDouble).unsqueeze(0);
     // Accelerations up to ~6 m/s² (÷30 as the network input) and rotations up to ~1 rad.
-    acc.select(1, slots[s]).copy_(0.2 * at::sin(2 * M_PI * 1.3 * t + phase + k));
-    axis_angle.select(1, slots[s]).copy_(0.8 * at::sin(2 * M_PI * 0.4 * t + phase + 2 * k));
+    acc.select(1, slots[s]).copy_(0.2 * at::sin(2 * core::kPi * 1.3 * t + phase + k));
+    axis_angle.select(1, slots[s]).copy_(0.8 * at::sin(2 * core::kPi * 0.4 * t + phase + 2 * k));
   }
   auto ori = core::axis_angle_to_matrix(axis_angle).reshape({frames, 5, 9});
   for (int64_t slot : {1, 2, 4}) ori.select(1, slot).zero_();

@@ -11,9 +11,11 @@
 
 #include "body/body_model.h"
 #include "core/atomic_file.h"
+#include "core/constants.h"
 #include "core/error.h"
 #include "core/rotations.h"
 #include "core/tensor_check.h"
+#include "core/world_frame.h"
 #include "data/amass.h"
 #include "io/npy.h"
 #include "io/npz.h"
@@ -34,11 +36,6 @@ std::string format_number(double v) {
   char buffer[32];
   std::snprintf(buffer, sizeof buffer, "%.6f", std::abs(v) < 5e-7 ? 0.0 : v);
   return buffer;
-}
-
-// AMASS z-up → our y-up is (x, y, z) → (x, z, −y) (method.md §2.4); this is its inverse.
-at::Tensor y_up_to_z_up() {
-  return at::tensor({1.0, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 1.0, 0.0}, at::kDouble).reshape({3, 3});
 }
 
 }  // namespace
@@ -120,7 +117,7 @@ void write_bvh(const std::string& path, const Prediction& prediction, const body
   char frame_time[32];
   std::snprintf(frame_time, sizeof frame_time, "%.8f", 1.0 / fps);
   out << "MOTION\nFrames: " << T << "\nFrame Time: " << frame_time << "\n";
-  constexpr double kDeg = 57.295779513082320876;  // 180 / π
+  constexpr double kDeg = 180 / core::kPi;
   for (int64_t f = 0; f < T; ++f) {
     std::string line;
     for (int k = 0; k < 3; ++k) line += format_number(t[f * 3 + k]) + " ";
@@ -149,7 +146,7 @@ void write_amass_npz(const std::string& path, const Prediction& prediction, doub
   check_prediction(prediction, path);
   const int64_t T = prediction.pose_local.size(0);
   auto local = prediction.pose_local.to(at::kDouble).clone();
-  const auto align = y_up_to_z_up();
+  const auto align = core::z_up_to_y_up().t();  // the inverse of method.md §2.4
   local.select(1, 0).copy_(at::matmul(align, local.select(1, 0)));
   const auto aa = core::matrix_to_axis_angle(local);  // [T,24,3]
   auto poses = at::zeros({T, 156}, at::kDouble);

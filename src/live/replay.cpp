@@ -8,6 +8,7 @@
 #include <cmath>
 #include <thread>
 
+#include "core/constants.h"
 #include "core/error.h"
 #include "core/interrupt.h"
 #include "core/log.h"
@@ -51,7 +52,7 @@ const ReplayRig& replay_rig() {
     ReplayRig r;
     // CoreMotion's reference frame is z up: SMPL's y up becomes z, plus an arbitrary heading.
     r.imu_from_smpl =
-        rotation(0.6, Eigen::Vector3d::UnitZ()) * rotation(M_PI / 2, Eigen::Vector3d::UnitX());
+        rotation(0.6, Eigen::Vector3d::UnitZ()) * rotation(core::kPi / 2, Eigen::Vector3d::UnitX());
     for (int d = 0; d < kNumDevices; ++d) {
       r.mounting[d] = rotation(0.4 + 0.3 * d, Eigen::Vector3d(1.0 + d, -0.5, 0.3 * d - 0.7));
       r.bias[d] = Eigen::Vector3d(0.02 * (d + 1), -0.03, 0.01 * d);

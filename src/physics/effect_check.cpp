@@ -5,13 +5,14 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/constants.h"
 #include "core/error.h"
 #include "physics/dynamics.h"
 
 namespace mp::physics {
 namespace {
 
-constexpr double kRadToDeg = 57.29577951308232;
+constexpr double kRadToDeg = 180 / core::kPi;
 
 double mean_angle_deg(const std::vector<Pose>& a, const std::vector<Pose>& b) {
   double sum = 0;

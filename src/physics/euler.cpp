@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/constants.h"
+
 namespace mp::physics {
 
 Eigen::Matrix3d euler_xyz_to_matrix(const Eigen::Vector3d& angles) {
@@ -32,10 +34,9 @@ Eigen::Vector3d matrix_to_euler_xyz(const Eigen::Matrix3d& r) {
 }
 
 double wrap_angle(double x) {
-  constexpr double kPi = 3.14159265358979323846;
-  const double wrapped = x - 2 * kPi * std::floor((x + kPi) / (2 * kPi));
+  const double wrapped = x - 2 * core::kPi * std::floor((x + core::kPi) / (2 * core::kPi));
   // floor can land exactly on +π through rounding; [−π, π) excludes it.
-  return wrapped >= kPi ? wrapped - 2 * kPi : wrapped;
+  return wrapped >= core::kPi ? wrapped - 2 * core::kPi : wrapped;
 }
 
 }  // namespace mp::physics

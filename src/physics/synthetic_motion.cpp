@@ -4,16 +4,15 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
-#include <random>
 #include <sstream>
 
+#include "core/constants.h"
 #include "core/error.h"
+#include "core/random.h"
 #include "physics/dynamics.h"
 
 namespace mp::physics {
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
 
 Eigen::Matrix3d rot(const Eigen::Vector3d& rotation_vector) {
   const double angle = rotation_vector.norm();
@@ -24,7 +23,7 @@ Eigen::Matrix3d rot(const Eigen::Vector3d& rotation_vector) {
 Pose clean_pose_at(double t, SyntheticMotionKind kind) {
   Pose pose;
   pose.fill(Eigen::Matrix3d::Identity());
-  const double w = 2 * kPi;
+  const double w = 2 * core::kPi;
   // Upper body: slow torso twist and sway, arms lowered from the T-pose and swinging, elbows, head.
   for (const size_t spine : {3, 6, 9}) {
     pose[spine] = rot({0, 0.05 * std::sin(w * 0.3 * t), 0.02 * std::sin(w * 0.2 * t)});
@@ -122,12 +121,13 @@ SyntheticMotion synthetic_motion(const CharacterModel& model,
   }
   const double floor_y = std::min(model.rest_joints()(10, 1), model.rest_joints()(11, 1));
 
-  std::mt19937 rng(options.seed);
-  std::normal_distribution<double> normal(0.0, 1.0);
+  core::Random rng(options.seed);
   for (size_t f = 0; f < frames; ++f) {
     PhysicsInput& in = motion.input[f];
     for (size_t j = 0; j < kNumSmplJoints; ++j) {
-      const Eigen::Vector3d noise(normal(rng), normal(rng), normal(rng));
+      // One declarator each: the arguments of a constructor are evaluated in no fixed order.
+      const double n0 = rng.normal(), n1 = rng.normal(), n2 = rng.normal();
+      const Eigen::Vector3d noise(n0, n1, n2);
       in.pose[j] = motion.clean_pose[f][j] * rot(options.pose_noise_rad * noise);
     }
     const size_t prev = f == 0 ? 0 : f - 1;
@@ -136,7 +136,7 @@ SyntheticMotion synthetic_motion(const CharacterModel& model,
         (positions[next] - positions[prev]) * (options.fps / static_cast<double>(next - prev));
     for (int j = 0; j < kNumSmplJoints; ++j) {
       for (int a = 0; a < 3; ++a) {
-        in.joint_velocity(j, a) += options.velocity_noise_mps * normal(rng);
+        in.joint_velocity(j, a) += options.velocity_noise_mps * rng.normal();
       }
     }
     for (int side = 0; side < 2; ++side) {

@@ -17,6 +17,7 @@
 
 #include "body/body_model.h"
 #include "body/forward_kinematics.h"
+#include "core/constants.h"
 #include "core/error.h"
 #include "core/rotations.h"
 #include "core/runtime.h"
@@ -142,8 +143,8 @@ void write_synthetic_training_dataset(const std::string& path, int64_t sequences
   for (int64_t s = 0; s < sequences; ++s) {
     // Smooth rotations: per joint and axis a sinusoid of 0.2-1 Hz (at 30 fps), up to 0.5 rad.
     const auto amplitude = uniform({1, 24, 3}, -0.5, 0.5);
-    const auto omega = uniform({1, 24, 3}, 2 * M_PI * 0.2 / 30, 2 * M_PI * 1.0 / 30);
-    const auto phase = uniform({1, 24, 3}, 0, 2 * M_PI);
+    const auto omega = uniform({1, 24, 3}, 2 * core::kPi * 0.2 / 30, 2 * core::kPi * 1.0 / 30);
+    const auto phase = uniform({1, 24, 3}, 0, 2 * core::kPi);
     io::SequenceRecord r;
     r.name = "synthetic_" + std::to_string(s);
     r.pose = core::axis_angle_to_matrix(amplitude * torch::sin(omega * t + phase));

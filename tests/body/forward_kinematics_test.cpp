@@ -8,6 +8,7 @@
 
 #include "body/lbs.h"
 #include "body/test_body.h"
+#include "core/constants.h"
 #include "core/rotations.h"
 
 namespace mp::body {
@@ -32,7 +33,7 @@ TEST(ForwardKinematics, IdentityPoseGivesRestJointsPlusTranslation) {
 TEST(ForwardKinematics, HipRotationMovesItsChainOnly) {
   const auto rest = testing_body::test_rest_joints() - testing_body::test_rest_joints()[0];
   auto pose = identity_pose(1);
-  pose[0][1].copy_(rot_z(M_PI / 2));  // left hip +90° about z: (x, y) -> (-y, x)
+  pose[0][1].copy_(rot_z(core::kPi / 2));  // left hip +90° about z: (x, y) -> (-y, x)
   const auto fk = forward_kinematics(pose, rest);
   // Left knee: hip (0.1,-0.1,0) + Rz·(0,-0.35,0) = (0.1+0.35, -0.1, 0).
   EXPECT_NEAR(fk.joints[0][4][0].item<float>(), 0.45f, 1e-6);
@@ -41,15 +42,15 @@ TEST(ForwardKinematics, HipRotationMovesItsChainOnly) {
   EXPECT_NEAR(fk.joints[0][10][0].item<float>(), 0.88f, 1e-6);
   EXPECT_NEAR(fk.joints[0][10][2].item<float>(), 0.1f, 1e-6);
   EXPECT_TRUE(at::allclose(fk.joints[0][5], rest[5]));  // right leg untouched
-  EXPECT_TRUE(at::allclose(fk.global_rot[0][7], rot_z(M_PI / 2), 1e-6, 1e-6));
+  EXPECT_TRUE(at::allclose(fk.global_rot[0][7], rot_z(core::kPi / 2), 1e-6, 1e-6));
 }
 
 TEST(ForwardKinematics, RootRotationRotatesEverythingAboutTheRoot) {
   const auto rest = testing_body::test_rest_joints() - testing_body::test_rest_joints()[0];
   auto pose = identity_pose(1);
-  pose[0][0].copy_(rot_z(M_PI));
+  pose[0][0].copy_(rot_z(core::kPi));
   const auto fk = forward_kinematics(pose, rest);
-  EXPECT_TRUE(at::allclose(fk.joints[0], at::matmul(rest, rot_z(M_PI).t()), 1e-6, 1e-6));
+  EXPECT_TRUE(at::allclose(fk.joints[0], at::matmul(rest, rot_z(core::kPi).t()), 1e-6, 1e-6));
 }
 
 TEST(GlobalLocal, RoundTripsRandomPoses) {
@@ -66,7 +67,7 @@ TEST(GlobalLocal, RoundTripsRandomPoses) {
 TEST(Lbs, RigidVerticesFollowTheirJoint) {
   const auto model = testing_body::make_test_body();
   auto pose = identity_pose(1);
-  pose[0][1].copy_(rot_z(M_PI / 2));
+  pose[0][1].copy_(rot_z(core::kPi / 2));
   const auto tran = at::tensor({0.f, 1.f, 0.f}).reshape({1, 3});
   const auto posed = pose_body(*model, pose, at::Tensor(), tran, {2 * 4 + 1, 2 * 5 + 1});
   // Knee vertex = knee + Rz·(0.03,0,0) = (0.45, -0.1, 0) + (0, 0.03, 0), plus tran.
@@ -80,7 +81,7 @@ TEST(Lbs, RigidVerticesFollowTheirJoint) {
 TEST(Lbs, BlendedWeightsAverageTheTransforms) {
   const auto rest = testing_body::test_rest_joints() - testing_body::test_rest_joints()[0];
   auto pose = identity_pose(1);
-  pose[0][1].copy_(rot_z(M_PI / 2));
+  pose[0][1].copy_(rot_z(core::kPi / 2));
   const auto fk = forward_kinematics(pose, rest);
   auto weights = at::zeros({1, 24});
   weights[0][0] = 0.5f;

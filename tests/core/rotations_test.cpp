@@ -6,6 +6,8 @@
 
 #include <cmath>
 
+#include "core/constants.h"
+
 namespace mp::core {
 namespace {
 
@@ -18,7 +20,7 @@ at::Tensor random_axis_angle(int64_t n, double max_angle) {
 }
 
 TEST(AxisAngle, QuarterTurnAboutZMapsXToY) {
-  const auto r = axis_angle_to_matrix(at::tensor({0.0, 0.0, M_PI / 2}, at::kDouble));
+  const auto r = axis_angle_to_matrix(at::tensor({0.0, 0.0, kPi / 2}, at::kDouble));
   const auto x = at::tensor({1.0, 0.0, 0.0}, at::kDouble);
   const auto y = at::matmul(r, x);
   EXPECT_NEAR(y[0].item<double>(), 0.0, 1e-12);
@@ -32,14 +34,14 @@ TEST(AxisAngle, ZeroGivesIdentity) {
 }
 
 TEST(AxisAngle, RoundTripsIncludingNearPi) {
-  auto aa = random_axis_angle(500, M_PI - 1e-4);
+  auto aa = random_axis_angle(500, kPi - 1e-4);
   const auto back = matrix_to_axis_angle(axis_angle_to_matrix(aa));
   EXPECT_LT((back - aa).abs().max().item<double>(), 1e-6);
   // Exactly pi: the axis is defined up to sign, so compare matrices.
-  const auto pi = at::tensor({0.0, M_PI, 0.0}, at::kDouble);
+  const auto pi = at::tensor({0.0, kPi, 0.0}, at::kDouble);
   const auto r = axis_angle_to_matrix(pi);
   EXPECT_TRUE(at::allclose(axis_angle_to_matrix(matrix_to_axis_angle(r)), r, 1e-9, 1e-9));
-  EXPECT_NEAR(rotation_angle(r).item<double>(), M_PI, 1e-9);
+  EXPECT_NEAR(rotation_angle(r).item<double>(), kPi, 1e-9);
 }
 
 TEST(AxisAngle, TinyAnglesStayAccurate) {
@@ -57,7 +59,7 @@ TEST(R6d, IsFirstTwoColumnsColumnByColumn) {
 }
 
 TEST(R6d, RoundTripsRotations) {
-  const auto r = axis_angle_to_matrix(random_axis_angle(200, M_PI)).to(at::kFloat);
+  const auto r = axis_angle_to_matrix(random_axis_angle(200, kPi)).to(at::kFloat);
   EXPECT_LT((r6d_to_matrix(matrix_to_r6d(r)) - r).abs().max().item<float>(), 1e-5);
 }
 
@@ -70,17 +72,17 @@ TEST(R6d, GramSchmidtOrthonormalisesAndZeroesNaN) {
 }
 
 TEST(Quaternion, MatchesAxisAngleAndRoundTrips) {
-  const auto aa = random_axis_angle(300, M_PI);
+  const auto aa = random_axis_angle(300, kPi);
   const auto r = axis_angle_to_matrix(aa);
   const auto q = matrix_to_quaternion(r);
   EXPECT_TRUE((q.select(-1, 0) >= 0).all().item<bool>());
   EXPECT_LT((quaternion_to_matrix(q) - r).abs().max().item<double>(), 1e-9);
   // q = (cos θ/2, sin θ/2 · axis)
-  const auto half = at::tensor({M_PI / 3}, at::kDouble);
+  const auto half = at::tensor({kPi / 3}, at::kDouble);
   const auto q60 =
-      matrix_to_quaternion(axis_angle_to_matrix(at::tensor({M_PI / 3, 0.0, 0.0}, at::kDouble)));
-  EXPECT_NEAR(q60[0].item<double>(), std::cos(M_PI / 6), 1e-12);
-  EXPECT_NEAR(q60[1].item<double>(), std::sin(M_PI / 6), 1e-12);
+      matrix_to_quaternion(axis_angle_to_matrix(at::tensor({kPi / 3, 0.0, 0.0}, at::kDouble)));
+  EXPECT_NEAR(q60[0].item<double>(), std::cos(kPi / 6), 1e-12);
+  EXPECT_NEAR(q60[1].item<double>(), std::sin(kPi / 6), 1e-12);
 }
 
 TEST(Slerp, ReturnsEndpointsAtZeroAndOne) {

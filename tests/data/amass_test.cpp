@@ -6,6 +6,7 @@
 
 #include <cmath>
 
+#include "core/constants.h"
 #include "core/error.h"
 #include "core/rotations.h"
 #include "io/npz.h"
@@ -51,7 +52,7 @@ TEST(ConvertAmass, RotatesRootAndTranslationIntoYUp) {
   auto m = make_motion(8, 30);
   m.trans.copy_(at::tensor({1.0, 2.0, 3.0}, at::kDouble).expand({8, 3}));
   // Root: 90° about z (AMASS up axis).
-  m.poses.narrow(1, 0, 3).copy_(at::tensor({0.0, 0.0, M_PI / 2}, at::kDouble).expand({8, 3}));
+  m.poses.narrow(1, 0, 3).copy_(at::tensor({0.0, 0.0, core::kPi / 2}, at::kDouble).expand({8, 3}));
   m.poses.narrow(1, 3, 3).fill_(0.2);  // joint 1 unchanged by the alignment
   const auto s = convert_amass(m, AmassConversionOptions{});
   // (x, y, z) -> (x, z, -y)
@@ -59,7 +60,7 @@ TEST(ConvertAmass, RotatesRootAndTranslationIntoYUp) {
   const auto a =
       at::tensor({1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, -1.0, 0.0}, at::kDouble).reshape({3, 3});
   const auto root =
-      at::matmul(a, core::axis_angle_to_matrix(at::tensor({0.0, 0.0, M_PI / 2}, at::kDouble)));
+      at::matmul(a, core::axis_angle_to_matrix(at::tensor({0.0, 0.0, core::kPi / 2}, at::kDouble)));
   EXPECT_TRUE(at::allclose(s.local_rot[0][0], root.to(at::kFloat), 1e-6, 1e-6));
   EXPECT_TRUE(at::allclose(
       s.local_rot[0][1], core::axis_angle_to_matrix(at::full({3}, 0.2, at::kDouble)).to(at::kFloat),

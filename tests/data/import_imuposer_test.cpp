@@ -6,6 +6,7 @@
 
 #include <cmath>
 
+#include "core/constants.h"
 #include "core/error.h"
 #include "core/rotations.h"
 
@@ -41,7 +42,7 @@ TEST(CheckImuFrame, PicksStoredWhenTheSensorSharesThePoseFrame) {
   const auto check = check_imu_frame(m.head, sensor);
   EXPECT_NEAR(check.stored_rad, 0, 1e-6);
   EXPECT_GT(check.rotated_rad, 0.3);
-  EXPECT_EQ(choose_imu_frame(check, 25 * M_PI / 180, "P1/a.pkl"), ImuFrame::kStored);
+  EXPECT_EQ(choose_imu_frame(check, 25 * core::kPi / 180, "P1/a.pkl"), ImuFrame::kStored);
 }
 
 TEST(CheckImuFrame, PicksRotatedWhenTheSensorIsInTheUnalignedFrame) {
@@ -51,7 +52,7 @@ TEST(CheckImuFrame, PicksRotatedWhenTheSensorIsInTheUnalignedFrame) {
   const auto check = check_imu_frame(m.head, sensor);
   EXPECT_NEAR(check.rotated_rad, 0, 1e-6);
   EXPECT_GT(check.stored_rad, 0.3);
-  EXPECT_EQ(choose_imu_frame(check, 25 * M_PI / 180, "P1/a.pkl"), ImuFrame::kRotated);
+  EXPECT_EQ(choose_imu_frame(check, 25 * core::kPi / 180, "P1/a.pkl"), ImuFrame::kRotated);
 }
 
 TEST(CheckImuFrame, FailsLoudlyWhenNeitherHypothesisIsConsistent) {
@@ -60,7 +61,7 @@ TEST(CheckImuFrame, FailsLoudlyWhenNeitherHypothesisIsConsistent) {
   const auto unrelated = core::axis_angle_to_matrix(at::randn({100, 3}, at::kDouble));
   const auto check = check_imu_frame(m.head, unrelated);
   try {
-    choose_imu_frame(check, 25 * M_PI / 180, "P1/a.pkl");
+    choose_imu_frame(check, 25 * core::kPi / 180, "P1/a.pkl");
     FAIL();
   } catch (const Error& e) {
     EXPECT_EQ(e.kind(), Error::Kind::kBadInput);

@@ -11,6 +11,7 @@
 
 #include "body/body_model.h"
 #include "body/forward_kinematics.h"
+#include "core/constants.h"
 #include "core/error.h"
 #include "core/rotations.h"
 
@@ -250,10 +251,10 @@ TEST(GenerateMotion, TurningClipsChangeTheHeading) {
     double turned = 0, previous = 0;
     for (int64_t f = 0; f < j.size(0); ++f) {
       const double heading = std::atan2(j[f][1][2] - j[f][2][2], j[f][1][0] - j[f][2][0]);
-      if (f > 0) turned += std::abs(std::remainder(heading - previous, 2 * 3.14159265358979));
+      if (f > 0) turned += std::abs(std::remainder(heading - previous, 2 * core::kPi));
       previous = heading;
     }
-    EXPECT_GT(turned, 3.14159265358979 / 2) << static_cast<int>(kind);
+    EXPECT_GT(turned, core::kPi / 2) << static_cast<int>(kind);
   }
 }
 

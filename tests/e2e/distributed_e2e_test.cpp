@@ -21,6 +21,7 @@
 
 #include "body/body_model.h"
 #include "body/forward_kinematics.h"
+#include "core/constants.h"
 #include "core/rotations.h"
 #include "data/amass.h"
 #include "data/training_data.h"
@@ -282,7 +283,7 @@ TEST(SynthShardE2E, PartsReadAsOneEqualASingleRun) {
     const int64_t frames = 60 + 30 * i;
     const auto t = at::arange(frames, at::kDouble) / 60.0;
     m.poses = at::zeros({frames, 156}, at::kDouble);
-    m.poses.select(1, 0).fill_(-M_PI / 2);
+    m.poses.select(1, 0).fill_(-core::kPi / 2);
     m.poses.select(1, 16 * 3 + 2).copy_(0.5 * at::sin((3 + i) * t));
     m.trans = at::zeros({frames, 3}, at::kDouble);
     m.trans.select(1, 0).copy_(t);

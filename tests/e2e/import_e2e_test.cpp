@@ -15,6 +15,7 @@
 #include "body/body_model.h"
 #include "body/forward_kinematics.h"
 #include "body/lbs.h"
+#include "core/constants.h"
 #include "core/rotations.h"
 #include "data/import_imuposer.h"
 #include "data/sensor_set.h"
@@ -79,7 +80,7 @@ at::Tensor smooth_pose(int64_t n, double fps, double amplitude, uint64_t seed) {
   const auto phase = at::rand({1, 24, 3}, at::kDouble) * 6.28;
   const auto rate = 0.5 + at::rand({1, 24, 3}, at::kDouble) * 1.5;  // Hz
   const auto t = (at::arange(n, at::kDouble) / fps).view({n, 1, 1});
-  return amplitude * at::sin(2 * M_PI * rate * t + phase);
+  return amplitude * at::sin(2 * core::kPi * rate * t + phase);
 }
 
 at::Tensor rotations(const at::Tensor& aa) { return core::axis_angle_to_matrix(aa); }

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "core/constants.h"
 #include "data/amass.h"
 #include "e2e/cli_runner.h"
 #include "io/dataset_file.h"
@@ -35,7 +36,7 @@ class SynthE2E : public ::testing::Test {
     data::AmassMotion m;
     const auto t = at::arange(frames, at::kDouble) / fps;
     m.poses = at::zeros({frames, 156}, at::kDouble);
-    m.poses.select(1, 0).fill_(-M_PI / 2);  // z-up root alignment: stand upright
+    m.poses.select(1, 0).fill_(-core::kPi / 2);  // z-up root alignment: stand upright
     m.poses.select(1, 16 * 3 + 2).copy_(0.5 * at::sin(3 * t));  // left shoulder waves
     m.trans = at::zeros({frames, 3}, at::kDouble);
     m.trans.select(1, 0).copy_(t);  // walks 1 m/s along x

@@ -10,13 +10,14 @@
 
 #include "body/forward_kinematics.h"
 #include "body/test_body.h"
+#include "core/constants.h"
 #include "core/error.h"
 #include "core/rotations.h"
 
 namespace mp::eval {
 namespace {
 
-constexpr double kDeg = M_PI / 180;
+constexpr double kDeg = core::kPi / 180;
 
 at::Tensor identity_pose(int64_t frames) {
   return at::eye(3, at::kDouble).expand({frames, 24, 3, 3}).clone();
@@ -386,7 +387,8 @@ TEST_F(EvaluateItem, PlausibilityMeasuresThePredictedFeetInTheWorld) {
   // turned 180° about z puts the feet above the root, far off the floor: no contact, no skating.
   auto flipped = pose.clone();
   flipped.select(1, 0).copy_(
-      core::axis_angle_to_matrix(at::tensor({0.0, 0.0, M_PI}, at::kDouble)).expand({frames, 3, 3}));
+      core::axis_angle_to_matrix(at::tensor({0.0, 0.0, core::kPi}, at::kDouble))
+          .expand({frames, 3, 3}));
   const auto f = evaluate_item(*body_, flipped, tran_p, pose, tran_t, options);
   EXPECT_TRUE(std::isnan(f.plausibility.skating_cm_s.mean));
   EXPECT_NEAR(f.plausibility.penetration_cm.mean, 0.0, 1e-9);

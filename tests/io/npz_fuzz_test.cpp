@@ -7,11 +7,11 @@
 #include <fstream>
 #include <iterator>
 #include <map>
-#include <random>
 #include <string>
 #include <vector>
 
 #include "core/error.h"
+#include "core/random.h"
 #include "io/npy.h"
 #include "io/npz.h"
 
@@ -95,20 +95,19 @@ TEST(NpzFuzz, TruncatedArchivesAreRejected) {
 }
 
 TEST(NpzFuzz, FlippedBytesReadCorrectlyOrThrow) {
-  std::mt19937 random(20240613);
+  core::Random random(20240613);
   for (bool compress : {false, true}) {
     const std::string path = testing::TempDir() + "/fuzz_flip_source.npz";
     const std::vector<uint8_t> valid = build_npz(path, compress);
     const auto original = read_all(path);
     Outcome outcome;
     const std::string case_path = testing::TempDir() + "/fuzz_flipped.npz";
-    std::uniform_int_distribution<size_t> position(0, valid.size() - 1);
-    std::uniform_int_distribution<int> mask(1, 255);
     for (int i = 0; i < 200; ++i) {
       std::vector<uint8_t> bytes = valid;
-      const size_t at = position(random);
+      const size_t at = random.uniform_index(valid.size());
       const int flips = 1 + i % 3;  // 1-3 corrupted bytes near each other
-      for (int k = 0; k < flips && at + k < bytes.size(); ++k) bytes[at + k] ^= mask(random);
+      for (int k = 0; k < flips && at + k < bytes.size(); ++k)
+        bytes[at + k] ^= static_cast<uint8_t>(1 + random.uniform_index(255));
       check_case(bytes, original, case_path, outcome, "flip at " + std::to_string(at));
     }
     EXPECT_GT(outcome.rejected, 50) << "compress " << compress;
@@ -118,13 +117,13 @@ TEST(NpzFuzz, FlippedBytesReadCorrectlyOrThrow) {
 
 TEST(NpyFuzz, FlippedHeaderAndDataBytesParseOrThrow) {
   const std::vector<uint8_t> valid = encode_npy(at::arange(24, at::kFloat).reshape({2, 3, 4}));
-  std::mt19937 random(7);
-  std::uniform_int_distribution<size_t> position(0, 127);  // magic, length and header text
-  std::uniform_int_distribution<int> value(0, 255);
+  core::Random random(7);
   int parsed = 0;
   for (int i = 0; i < 300; ++i) {
     std::vector<uint8_t> bytes = valid;
-    bytes[position(random)] = static_cast<uint8_t>(value(random));
+    // Positions 0-127: the magic, the header length and the header text.
+    const size_t at = random.uniform_index(128);
+    bytes[at] = static_cast<uint8_t>(random.uniform_index(256));
     try {
       const NpyArray array = parse_npy(bytes.data(), bytes.size(), "fuzz.npy");
       EXPECT_EQ(static_cast<int64_t>(array.data.size()), array.numel() * array.item_size);

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "core/constants.h"
 #include "core/error.h"
 
 namespace mp::live {
@@ -31,7 +32,7 @@ TEST(MeanQuaternion, AveragesAcrossTheSignAmbiguity) {
 TEST(Calibration, RecoversThePhoneFrameMountingsAndOffsets) {
   // G: IMU world <- SMPL (z up, a heading), B: bone <- device mounting, b: device-world bias.
   const Eigen::Matrix3d G =
-      rot(0.9, Eigen::Vector3d::UnitZ()) * rot(M_PI / 2, Eigen::Vector3d::UnitX());
+      rot(0.9, Eigen::Vector3d::UnitZ()) * rot(core::kPi / 2, Eigen::Vector3d::UnitX());
   const Eigen::Matrix3d B = rot(1.1, Eigen::Vector3d(0.3, -1, 0.2));
   const Eigen::Vector3d bias(0.3, -0.1, 0.05);
   // Step 1: the phone held in the SMPL frame, with a little hand tremor averaging out.

@@ -5,6 +5,8 @@
 
 #include <cmath>
 
+#include "core/constants.h"
+
 namespace mp::live {
 namespace {
 
@@ -31,7 +33,7 @@ TEST(DeviceClock, MapsSensorTimeFromTheFirstPacketsReferences) {
 TEST(ToSample, RotatesAccelerationIntoTheDeviceWorldAndScalesG) {
   DevicePacket p;
   p.acc_g = {1, 0, 0};
-  const Eigen::Quaterniond q(Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ()));
+  const Eigen::Quaterniond q(Eigen::AngleAxisd(core::kPi / 2, Eigen::Vector3d::UnitZ()));
   p.quat_xyzw = {q.x(), q.y(), q.z(), q.w()};
   const auto s = to_sample(p, 0, 0);
   // x of the device is y of its world after +90° about z; × −9.8 (§11.3).

@@ -8,6 +8,7 @@
 
 #include "body/body_model.h"
 #include "body/joint_sets.h"
+#include "core/constants.h"
 #include "core/error.h"
 #include "core/rotations.h"
 #include "models/network_sizes.h"
@@ -28,7 +29,7 @@ TEST(PostProcessPose, IdentityPredictionGivesIdentityPose) {
 TEST(PostProcessPose, QuarterTurnOfRootAndLeftHipLeavesHipLocalIdentity) {
   // Global root and left hip both Ry(90°): local root = Ry(90°), local hip = Ry(90°)ᵀ·Ry(90°) = I.
   const auto ry =
-      core::axis_angle_to_matrix(torch::tensor({0.0f, static_cast<float>(M_PI / 2), 0.0f}));
+      core::axis_angle_to_matrix(torch::tensor({0.0f, static_cast<float>(core::kPi / 2), 0.0f}));
   auto global = torch::eye(3).repeat({16, 1, 1});
   global[0] = ry;
   global[1] = ry;  // reduced index 1 = joint 1

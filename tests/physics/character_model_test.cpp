@@ -6,6 +6,7 @@
 #include <string>
 
 #include "core/error.h"
+#include "core/random.h"
 #include "physics/dynamics.h"
 #include "physics/euler.h"
 #include "physics/test_character.h"
@@ -91,7 +92,7 @@ TEST(CharacterModel, TripleOrientationIsIntrinsicXyz) {
   // R_parentᵀ·R_j = Rx(a)·Ry(b)·Rz(c) of the triple's angles (physics.md §9 item 8).
   const auto& model = test_character();
   CharacterData data(model);
-  std::mt19937 rng(3);
+  core::Random rng(3);
   const Eigen::VectorXd q = testing::random_q(rng);
   forward_kinematics(model, data, q);
   EXPECT_LT((data.rotation[static_cast<size_t>(model.joint_body(0))] -

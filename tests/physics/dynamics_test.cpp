@@ -6,8 +6,9 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <cmath>
-#include <random>
 
+#include "core/constants.h"
+#include "core/random.h"
 #include "physics/test_character.h"
 
 namespace mp::physics {
@@ -21,10 +22,10 @@ constexpr double kG = 9.81;
 
 // Random states, every third one with the middle Euler angle of every joint triple at ±π/2 (gimbal
 // lock, physics.md §6.1); the root triple is left alone (see RootGimbalLockLeavesOneZeroMode).
-Eigen::VectorXd test_q(std::mt19937& rng, int i) {
+Eigen::VectorXd test_q(core::Random& rng, int i) {
   Eigen::VectorXd q = random_q(rng);
   if (i % 3 == 2) {
-    for (int k = 7; k < kNumCharacterDofs; k += 3) q[k] = (k % 2 ? 1 : -1) * 1.5707963267948966;
+    for (int k = 7; k < kNumCharacterDofs; k += 3) q[k] = (k % 2 ? 1 : -1) * (core::kPi / 2);
   }
   return q;
 }
@@ -32,7 +33,7 @@ Eigen::VectorXd test_q(std::mt19937& rng, int i) {
 TEST(Crba, MassMatrixIsSymmetricPositiveDefiniteIncludingJointGimbalLock) {
   const auto& model = test_character();
   CharacterData data(model);
-  std::mt19937 rng(1);
+  core::Random rng(1);
   for (int i = 0; i < 9; ++i) {
     const Eigen::MatrixXd m = crba(model, data, test_q(rng, i));
     EXPECT_LT((m - m.transpose()).cwiseAbs().maxCoeff(), 1e-12);
@@ -51,9 +52,9 @@ TEST(Crba, RootGimbalLockLeavesOneZeroMode) {
   // only semi-definite. The optimizer's angle rows keep its QP strictly convex regardless (§8.4).
   const auto& model = test_character();
   CharacterData data(model);
-  std::mt19937 rng(12);
+  core::Random rng(12);
   Eigen::VectorXd q = random_q(rng);
-  q[4] = 1.5707963267948966;
+  q[4] = core::kPi / 2;
   const Eigen::MatrixXd m = crba(model, data, q);
   Eigen::VectorXd mode = Eigen::VectorXd::Zero(model.nv());
   mode[3] = 1;
@@ -65,7 +66,7 @@ TEST(Crba, RootGimbalLockLeavesOneZeroMode) {
 TEST(Crba, TranslationBlockIsTotalMassTimesIdentity) {
   const auto& model = test_character();
   CharacterData data(model);
-  std::mt19937 rng(2);
+  core::Random rng(2);
   for (int i = 0; i < 5; ++i) {
     const Eigen::MatrixXd m = crba(model, data, test_q(rng, i));
     EXPECT_LT((m.topLeftCorner(3, 3) - model.total_mass() * Eigen::Matrix3d::Identity())
@@ -78,7 +79,7 @@ TEST(Crba, TranslationBlockIsTotalMassTimesIdentity) {
 TEST(Crba, TranslationRowsAreTotalMassTimesComJacobian) {
   const auto& model = test_character();
   CharacterData data(model);
-  std::mt19937 rng(3);
+  core::Random rng(3);
   Eigen::MatrixXd j_com(3, model.nv());
   for (int i = 0; i < 5; ++i) {
     const Eigen::MatrixXd m = crba(model, data, test_q(rng, i));
@@ -90,7 +91,7 @@ TEST(Crba, TranslationRowsAreTotalMassTimesComJacobian) {
 TEST(ComJacobian, MatchesFiniteDifferencesOfCenterOfMass) {
   const auto& model = test_character();
   CharacterData data(model);
-  std::mt19937 rng(4);
+  core::Random rng(4);
   const Eigen::VectorXd q = random_q(rng);
   Eigen::MatrixXd j_com(3, model.nv());
   forward_kinematics(model, data, q);
@@ -112,7 +113,7 @@ TEST(NonlinearEffects, TranslationRowsAreWeightAtRest) {
   // h[0:3] = (0, 9.81·m, 0) with q̇ = 0 for every q (physics.md §9 item 4).
   const auto& model = test_character();
   CharacterData data(model);
-  std::mt19937 rng(5);
+  core::Random rng(5);
   for (int i = 0; i < 5; ++i) {
     const Eigen::VectorXd h =
         nonlinear_effects(model, data, test_q(rng, i), Eigen::VectorXd::Zero(model.nv()));
@@ -124,7 +125,7 @@ TEST(NonlinearEffects, GravityPartIsComJacobianTransposeTimesWeight) {
   // h(q, 0) = −m·J_comᵀ·g: the gradient of the potential energy.
   const auto& model = test_character();
   CharacterData data(model);
-  std::mt19937 rng(6);
+  core::Random rng(6);
   Eigen::MatrixXd j_com(3, model.nv());
   for (int i = 0; i < 5; ++i) {
     const Eigen::VectorXd q = test_q(rng, i);
@@ -139,7 +140,7 @@ TEST(NonlinearEffects, TranslationRowsAreMassTimesComBiasAccelerationPlusWeight)
   // h[0:3] = m·J̇_com·q̇ + (0, 9.81·m, 0); J̇_com·q̇ = d/dε [J_com(q + ε·q̇)·q̇], central differences.
   const auto& model = test_character();
   CharacterData data(model);
-  std::mt19937 rng(7);
+  core::Random rng(7);
   const Eigen::VectorXd q = random_q(rng);
   const Eigen::VectorXd qd = random_vector(rng, model.nv(), 1.0);
   const Eigen::VectorXd h = nonlinear_effects(model, data, q, qd);
@@ -160,7 +161,7 @@ TEST(Rnea, DifferenceToBiasForcesIsMassMatrixTimesAcceleration) {
   // RNEA(q, q̇, q̈) − RNEA(q, q̇, 0) = M(q)·q̈ (physics.md §9 item 5).
   const auto& model = test_character();
   CharacterData data(model);
-  std::mt19937 rng(8);
+  core::Random rng(8);
   for (int i = 0; i < 6; ++i) {
     const Eigen::VectorXd q = test_q(rng, i);
     const Eigen::VectorXd qd = random_vector(rng, model.nv(), 2.0);
@@ -177,7 +178,7 @@ TEST(Rnea, SatisfiesSkewSymmetryOfMassMatrixDerivative) {
   // q̇ᵀ·Ṁ·q̇ = 2·q̇ᵀ·(h(q, q̇) − h(q, 0)), Ṁ by central differences along q̇ (physics.md §9 item 7).
   const auto& model = test_character();
   CharacterData data(model);
-  std::mt19937 rng(9);
+  core::Random rng(9);
   for (int i = 0; i < 4; ++i) {
     const Eigen::VectorXd q = test_q(rng, i);
     const Eigen::VectorXd qd = random_vector(rng, model.nv(), 1.0);
@@ -196,7 +197,7 @@ TEST(Rnea, SatisfiesSkewSymmetryOfMassMatrixDerivative) {
 TEST(PointJacobian, MatchesFiniteDifferencesOfForwardKinematics) {
   const auto& model = test_character();
   CharacterData data(model);
-  std::mt19937 rng(10);
+  core::Random rng(10);
   const Eigen::VectorXd q = random_q(rng);
   forward_kinematics(model, data, q);
   Eigen::MatrixXd jac(3, model.nv());
@@ -230,7 +231,7 @@ TEST(PointJacobian, VelocityAndBiasAccelerationMatchFiniteDifferences) {
   // ṗ = J·q̇, and J̇·q̇ = d/dε [J(q + ε·q̇)·q̇] at the moved body-fixed point (physics.md §9 item 6).
   const auto& model = test_character();
   CharacterData data(model);
-  std::mt19937 rng(11);
+  core::Random rng(11);
   const Eigen::VectorXd q = random_q(rng);
   const Eigen::VectorXd qd = random_vector(rng, model.nv(), 1.0);
   Eigen::MatrixXd jac(3, model.nv());

@@ -4,12 +4,12 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
-#include <random>
+
+#include "core/constants.h"
+#include "core/random.h"
 
 namespace mp::physics {
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
 
 Eigen::Matrix3d axis_rotation(int axis, double angle) {
   return Eigen::AngleAxisd(angle, Eigen::Vector3d::Unit(axis)).toRotationMatrix();
@@ -27,13 +27,13 @@ TEST(EulerXyz, IsProductOfIntrinsicAxisRotations) {
 }
 
 TEST(EulerXyz, RoundTripsRandomRotations) {
-  std::mt19937 rng(1);
-  std::normal_distribution<double> normal;
+  core::Random rng(1);
   for (int i = 0; i < 1000; ++i) {
-    const Eigen::Quaterniond quat(normal(rng), normal(rng), normal(rng), normal(rng));
+    const double w = rng.normal(), x = rng.normal(), y = rng.normal(), z = rng.normal();
+    const Eigen::Quaterniond quat(w, x, y, z);
     const Eigen::Matrix3d r = quat.normalized().toRotationMatrix();
     const Eigen::Vector3d angles = matrix_to_euler_xyz(r);
-    EXPECT_LE(std::abs(angles[1]), kPi / 2);
+    EXPECT_LE(std::abs(angles[1]), core::kPi / 2);
     EXPECT_LT((euler_xyz_to_matrix(angles) - r).norm(), 1e-12);
   }
 }
@@ -44,7 +44,7 @@ TEST(EulerXyz, RecoversAnglesInsidePrincipalRange) {
 }
 
 TEST(EulerXyz, RoundTripsAtGimbalLock) {
-  for (const double b : {kPi / 2, -kPi / 2}) {
+  for (const double b : {core::kPi / 2, -core::kPi / 2}) {
     for (const double a : {-2.0, 0.0, 0.5}) {
       const Eigen::Matrix3d r = euler_xyz_to_matrix(Eigen::Vector3d(a, b, 0.8));
       const Eigen::Vector3d angles = matrix_to_euler_xyz(r);
@@ -55,16 +55,16 @@ TEST(EulerXyz, RoundTripsAtGimbalLock) {
 }
 
 TEST(WrapAngle, MapsIntoHalfOpenPiInterval) {
-  EXPECT_DOUBLE_EQ(wrap_angle(kPi), -kPi);
-  EXPECT_DOUBLE_EQ(wrap_angle(-kPi), -kPi);
-  EXPECT_NEAR(wrap_angle(1.5 * kPi), -0.5 * kPi, 1e-15);
-  EXPECT_NEAR(wrap_angle(-7.0), -7.0 + 2 * kPi, 1e-15);
+  EXPECT_DOUBLE_EQ(wrap_angle(core::kPi), -core::kPi);
+  EXPECT_DOUBLE_EQ(wrap_angle(-core::kPi), -core::kPi);
+  EXPECT_NEAR(wrap_angle(1.5 * core::kPi), -0.5 * core::kPi, 1e-15);
+  EXPECT_NEAR(wrap_angle(-7.0), -7.0 + 2 * core::kPi, 1e-15);
   EXPECT_DOUBLE_EQ(wrap_angle(0.25), 0.25);
   for (double x = -20; x < 20; x += 0.37) {
     const double w = wrap_angle(x);
-    EXPECT_GE(w, -kPi);
-    EXPECT_LT(w, kPi);
-    EXPECT_NEAR(std::remainder(w - x, 2 * kPi), 0, 1e-12);
+    EXPECT_GE(w, -core::kPi);
+    EXPECT_LT(w, core::kPi);
+    EXPECT_NEAR(std::remainder(w - x, 2 * core::kPi), 0, 1e-12);
   }
 }
 

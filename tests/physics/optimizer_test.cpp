@@ -13,6 +13,7 @@
 #include <utility>
 
 #include "core/config.h"
+#include "core/constants.h"
 #include "core/error.h"
 #include "physics/synthetic_motion.h"
 #include "physics/test_character.h"
@@ -447,7 +448,7 @@ TEST(PhysicsOptimizer, StaysStrictlyConvexAtRootGimbalLock) {
   const PhysicsOptimizer optimizer(test_character(), OptimizerOptions());
   PhysicsState state(optimizer);
   PhysicsInput in = rest_input(-8);
-  in.pose[0] = Eigen::AngleAxisd(1.5707963267948966, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  in.pose[0] = Eigen::AngleAxisd(core::kPi / 2, Eigen::Vector3d::UnitY()).toRotationMatrix();
   for (int f = 0; f < 5; ++f) {
     const PhysicsOutput out = optimizer.step(state, in);
     EXPECT_FALSE(out.info.passed_through);

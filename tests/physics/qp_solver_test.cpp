@@ -7,9 +7,9 @@
 
 #include <Eigen/Dense>
 #include <limits>
-#include <random>
 
 #include "core/error.h"
+#include "core/random.h"
 
 namespace mp::physics {
 namespace {
@@ -23,11 +23,10 @@ struct Qp {
   Eigen::VectorXd b_in;
 };
 
-Eigen::MatrixXd random_matrix(std::mt19937& rng, int rows, int cols) {
-  std::normal_distribution<double> normal;
+Eigen::MatrixXd random_matrix(core::Random& rng, int rows, int cols) {
   Eigen::MatrixXd m(rows, cols);
   for (int i = 0; i < rows; ++i) {
-    for (int j = 0; j < cols; ++j) m(i, j) = normal(rng);
+    for (int j = 0; j < cols; ++j) m(i, j) = rng.normal();
   }
   return m;
 }
@@ -35,7 +34,7 @@ Eigen::MatrixXd random_matrix(std::mt19937& rng, int rows, int cols) {
 // Strictly convex, feasible by construction: a point x_f satisfies every equality and, with a
 // random slack in [0, 1), every inequality (zero slack on a third of them, so that many are
 // active).
-Qp random_qp(std::mt19937& rng, int n, int me, int mi) {
+Qp random_qp(core::Random& rng, int n, int me, int mi) {
   Qp qp;
   const Eigen::MatrixXd f = random_matrix(rng, n, n);
   qp.h = f.transpose() * f + 0.1 * Eigen::MatrixXd::Identity(n, n);
@@ -44,9 +43,8 @@ Qp random_qp(std::mt19937& rng, int n, int me, int mi) {
   qp.a_eq = random_matrix(rng, me, n);
   qp.b_eq = qp.a_eq * x_f;
   qp.a_in = random_matrix(rng, mi, n);
-  std::uniform_real_distribution<double> uniform(0, 1);
   qp.b_in = qp.a_in * x_f;
-  for (int i = 0; i < mi; ++i) qp.b_in[i] += i % 3 == 0 ? 0.0 : uniform(rng);
+  for (int i = 0; i < mi; ++i) qp.b_in[i] += i % 3 == 0 ? 0.0 : rng.uniform();
   return qp;
 }
 
@@ -77,7 +75,7 @@ void expect_kkt(const QpSolver& solver, const Qp& qp, double tol) {
 }
 
 TEST(QpSolver, RandomStrictlyConvexProblemsSatisfyKkt) {
-  std::mt19937 rng(42);
+  core::Random rng(42);
   QpSolver solver;  // reused across sizes: the workspace must not leak state between solves
   for (int trial = 0; trial < 60; ++trial) {
     const int n = 2 + trial % 30;
@@ -122,7 +120,7 @@ Eigen::VectorXd brute_force(const Qp& qp) {
 }
 
 TEST(QpSolver, MatchesBruteForceActiveSetEnumeration) {
-  std::mt19937 rng(7);
+  core::Random rng(7);
   QpSolver solver;
   for (int trial = 0; trial < 40; ++trial) {
     const int n = 2 + trial % 2;
@@ -135,7 +133,7 @@ TEST(QpSolver, MatchesBruteForceActiveSetEnumeration) {
 }
 
 TEST(QpSolver, WithoutConstraintsReturnsNewtonStep) {
-  std::mt19937 rng(3);
+  core::Random rng(3);
   const Qp qp = random_qp(rng, 12, 0, 0);
   QpSolver solver;
   ASSERT_EQ(solve(solver, qp), QpStatus::kOptimal);
@@ -226,7 +224,7 @@ TEST(QpSolver, HandlesDegenerateConstraints) {
   EXPECT_LT(solver.x().norm(), 1e-14);
   expect_kkt(solver, qp, 1e-12);
   // More inequalities than unknowns, all active at a random feasible point.
-  std::mt19937 rng(5);
+  core::Random rng(5);
   Qp many = random_qp(rng, 4, 0, 12);
   many.b_in = many.a_in * Eigen::Vector4d(0.1, 0.2, 0.3, 0.4);  // zero slack everywhere
   many.c = -many.h * Eigen::Vector4d(10, -10, 10, -10);
@@ -235,7 +233,7 @@ TEST(QpSolver, HandlesDegenerateConstraints) {
 }
 
 TEST(QpSolver, StopsAtIterationLimit) {
-  std::mt19937 rng(11);
+  core::Random rng(11);
   Qp qp = random_qp(rng, 10, 0, 30);
   QpSolver solver;
   ASSERT_EQ(solve(solver, qp), QpStatus::kOptimal);

@@ -2,8 +2,9 @@
 #pragma once
 
 #include <Eigen/Core>
-#include <random>
 
+#include "core/constants.h"
+#include "core/random.h"
 #include "physics/character_model.h"
 #include "physics/synthetic_motion.h"
 
@@ -15,17 +16,16 @@ inline const CharacterModel& test_character() {
 }
 
 // Angles uniform in [−π, π], translations in [−1, 1] m.
-inline Eigen::VectorXd random_q(std::mt19937& rng) {
-  std::uniform_real_distribution<double> angle(-3.14159, 3.14159), offset(-1, 1);
+inline Eigen::VectorXd random_q(core::Random& rng) {
   Eigen::VectorXd q(kNumCharacterDofs);
-  for (int i = 0; i < kNumCharacterDofs; ++i) q[i] = i < 3 ? offset(rng) : angle(rng);
+  for (int i = 0; i < kNumCharacterDofs; ++i)
+    q[i] = i < 3 ? rng.uniform(-1, 1) : rng.uniform(-core::kPi, core::kPi);
   return q;
 }
 
-inline Eigen::VectorXd random_vector(std::mt19937& rng, int n, double scale) {
-  std::normal_distribution<double> normal(0, scale);
+inline Eigen::VectorXd random_vector(core::Random& rng, int n, double scale) {
   Eigen::VectorXd v(n);
-  for (int i = 0; i < n; ++i) v[i] = normal(rng);
+  for (int i = 0; i < n; ++i) v[i] = rng.normal(0, scale);
   return v;
 }
 
