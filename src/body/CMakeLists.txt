@@ -1,1 +1,2 @@
-mp_library(body SOURCES body_model.cpp builtin_body.cpp forward_kinematics.cpp lbs.cpp DEPS mp::io)
+mp_library(body SOURCES body_model.cpp builtin_body.cpp forward_kinematics.cpp lbs.cpp
+  DEPS mp::io PRIVATE_DEPS Eigen3::Eigen)

@@ -3,6 +3,7 @@
 #include "body/builtin_body.h"
 
 #include <ATen/ops/empty.h>
+#include <Eigen/Geometry>
 
 #include <algorithm>
 #include <array>
@@ -10,24 +11,12 @@
 #include <string>
 #include <vector>
 
+#include "core/constants.h"
 #include "core/error.h"
 #include "core/sha256.h"
 
 namespace mp::body {
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
-
-struct Vec3 {
-  double x = 0, y = 0, z = 0;
-};
-Vec3 operator+(const Vec3& a, const Vec3& b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
-Vec3 operator-(const Vec3& a, const Vec3& b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
-Vec3 operator*(double s, const Vec3& a) { return {s * a.x, s * a.y, s * a.z}; }
-double dot(const Vec3& a, const Vec3& b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
-Vec3 cross(const Vec3& a, const Vec3& b) {
-  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
-}
 
 double smoothstep(double edge0, double edge1, double x) {
   const double u = std::clamp((x - edge0) / (edge1 - edge0), 0.0, 1.0);
@@ -91,9 +80,9 @@ enum class Part { kTrunk, kLeftArm, kRightArm, kLeftLeg, kRightLeg, kLeftFoot, k
 // are listed in increasing `at` along dir; the first and last are poles.
 struct TubeSpec {
   Part part;
-  Vec3 origin;
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero();
   double origin_at;
-  Vec3 dir, u;
+  Eigen::Vector3d dir = Eigen::Vector3d::Zero(), u = Eigen::Vector3d::Zero();
   int ring_vertices;
   std::vector<Ring> rings;
   std::vector<Transition> transitions;  // sorted; before the first, weights go to `first_joint`
@@ -103,7 +92,7 @@ struct TubeSpec {
 
 // Where along the tube (signed distance along dir from the origin) a coordinate lies.
 double axis_s(const TubeSpec& t, double at) {
-  const double sign = (t.dir.x + t.dir.y + t.dir.z) < 0 ? -1.0 : 1.0;  // dir is ±unit axis
+  const double sign = (t.dir.x() + t.dir.y() + t.dir.z()) < 0 ? -1.0 : 1.0;  // dir is ±unit axis
   return sign * (at - t.origin_at);
 }
 
@@ -248,12 +237,12 @@ std::vector<TubeSpec> tube_specs() {
 
 struct VertexInfo {
   Part part;
-  double s;     // position along the tube axis (signed, from the tube origin)
-  Vec3 centre;  // centre of the vertex's ring
+  double s;                // position along the tube axis (signed, from the tube origin)
+  Eigen::Vector3d centre;  // centre of the vertex's ring
 };
 
 struct Mesh {
-  std::vector<Vec3> vertices;
+  std::vector<Eigen::Vector3d> vertices;
   std::vector<VertexInfo> info;
   std::vector<std::array<double, kNumJoints>> weights;
   std::vector<std::array<int64_t, 3>> faces;
@@ -281,18 +270,19 @@ std::array<double, kNumJoints> tube_weights(const TubeSpec& t, double s) {
 }
 
 void add_tube(const TubeSpec& t, Mesh& mesh) {
-  const Vec3 w_axis = cross(t.dir, t.u);  // (u, w, dir) right-handed, so ∂φ × ∂s points outward
+  const Eigen::Vector3d w_axis =
+      t.dir.cross(t.u);  // (u, w, dir) right-handed, so ∂φ × ∂s points outward
   const int n = t.ring_vertices;
   std::vector<std::pair<int64_t, int64_t>> ranges;
   for (const Ring& r : t.rings) {
     const double s = axis_s(t, r.at);
-    const Vec3 centre = t.origin + s * t.dir + r.c * w_axis;
+    const Eigen::Vector3d centre = t.origin + s * t.dir + r.c * w_axis;
     const bool pole = r.a == 0 && r.b == 0;
     const int64_t first = static_cast<int64_t>(mesh.vertices.size());
     const int count = pole ? 1 : n;
     for (int j = 0; j < count; ++j) {
-      const double phi = 2 * kPi * j / n;
-      const Vec3 p =
+      const double phi = 2 * core::kPi * j / n;
+      const Eigen::Vector3d p =
           pole ? centre : centre + (r.a * std::cos(phi)) * t.u + (r.b * std::sin(phi)) * w_axis;
       mesh.vertices.push_back(p);
       mesh.info.push_back({t.part, s, centre});
@@ -337,13 +327,13 @@ void add_tube(const TubeSpec& t, Mesh& mesh) {
 void add_collar_weights(Mesh& mesh) {
   for (size_t v = 0; v < mesh.vertices.size(); ++v) {
     if (mesh.info[v].part != Part::kTrunk) continue;
-    const Vec3& p = mesh.vertices[v];
-    const double c = smoothstep(0.08, 0.15, std::abs(p.x)) * smoothstep(1.28, 1.36, p.y) *
-                     (1 - smoothstep(1.44, 1.48, p.y));
+    const Eigen::Vector3d& p = mesh.vertices[v];
+    const double c = smoothstep(0.08, 0.15, std::abs(p.x())) * smoothstep(1.28, 1.36, p.y()) *
+                     (1 - smoothstep(1.44, 1.48, p.y()));
     if (c <= 0) continue;
     auto& w = mesh.weights[v];
     for (double& x : w) x *= 1 - c;
-    w[p.x > 0 ? 13 : 14] += c;
+    w[p.x() > 0 ? 13 : 14] += c;
   }
 }
 
@@ -353,8 +343,10 @@ constexpr int kShapeHeight = 0, kShapeTorsoGirth = 1, kShapeLegLength = 2, kShap
               kShapeTorsoLength = 4, kShapeArmLength = 5, kShapeTorsoDepth = 6, kShapeHipWidth = 7,
               kShapeHeadSize = 8, kShapeLimbGirth = 9;
 
-std::array<Vec3, kNumBetas> shape_directions(const Vec3& p, const VertexInfo& info) {
-  std::array<Vec3, kNumBetas> d{};
+std::array<Eigen::Vector3d, kNumBetas> shape_directions(const Eigen::Vector3d& p,
+                                                        const VertexInfo& info) {
+  std::array<Eigen::Vector3d, kNumBetas> d;
+  d.fill(Eigen::Vector3d::Zero());
   const bool trunk = info.part == Part::kTrunk;
   const bool arm = info.part == Part::kLeftArm || info.part == Part::kRightArm;
   const bool leg = info.part == Part::kLeftLeg || info.part == Part::kRightLeg;
@@ -363,37 +355,38 @@ std::array<Vec3, kNumBetas> shape_directions(const Vec3& p, const VertexInfo& in
       (info.part == Part::kLeftArm || info.part == Part::kLeftLeg || info.part == Part::kLeftFoot)
           ? 1.0
           : -1.0;
-  const Vec3 radial = p - info.centre;
+  const Eigen::Vector3d radial = p - info.centre;
 
   // Uniform scale about the point between the soles: +5.25 cm of stature per unit.
   d[kShapeHeight] = 0.03 * p;
   if (trunk) {
-    d[kShapeTorsoGirth] = (0.10 * (1 - smoothstep(1.40, 1.46, p.y))) * radial;
+    d[kShapeTorsoGirth] = (0.10 * (1 - smoothstep(1.40, 1.46, p.y()))) * radial;
   }
   // Longer legs: everything below the hips stretches about the floor, the rest moves up.
   {
     const double a = kHipY - 0.05, b = kHipY + 0.05;
-    const double stretched = p.y - smooth_ramp(a, b, p.y);  // slope 1 below a, 0 above b
+    const double stretched = p.y() - smooth_ramp(a, b, p.y());  // slope 1 below a, 0 above b
     d[kShapeLegLength] = {0, 0.05 * stretched, 0};
   }
   if (arm) {
     d[kShapeShoulderWidth] = {0.02 * side_of_part, 0, 0};
     const double reach =
-        smooth_ramp(0.12, 0.26, std::abs(p.x)) / smooth_ramp(0.12, 0.26, kFingertipX);
+        smooth_ramp(0.12, 0.26, std::abs(p.x())) / smooth_ramp(0.12, 0.26, kFingertipX);
     d[kShapeArmLength] = {0.04 * side_of_part * reach, 0, 0};
     d[kShapeLimbGirth] = 0.12 * radial;
   }
   if (trunk) {
-    const double shoulder_band = smoothstep(1.20, 1.38, p.y) * (1 - smoothstep(1.42, 1.47, p.y));
-    d[kShapeShoulderWidth] = {0.02 * (p.x / 0.17) * shoulder_band, 0, 0};
-    const double belly_band = smoothstep(0.90, 1.05, p.y) * (1 - smoothstep(1.25, 1.40, p.y));
-    d[kShapeTorsoDepth] = {0, 0, 0.12 * radial.z * belly_band};
-    d[kShapeHipWidth] = {0.015 * (p.x / 0.17) * (1 - smoothstep(1.0, 1.15, p.y)), 0, 0};
-    const double head_band = smoothstep(1.45, 1.53, p.y);
-    d[kShapeHeadSize] = (0.12 * head_band) * (p - Vec3{0, 1.62, 0});
+    const double shoulder_band =
+        smoothstep(1.20, 1.38, p.y()) * (1 - smoothstep(1.42, 1.47, p.y()));
+    d[kShapeShoulderWidth] = {0.02 * (p.x() / 0.17) * shoulder_band, 0, 0};
+    const double belly_band = smoothstep(0.90, 1.05, p.y()) * (1 - smoothstep(1.25, 1.40, p.y()));
+    d[kShapeTorsoDepth] = {0, 0, 0.12 * radial.z() * belly_band};
+    d[kShapeHipWidth] = {0.015 * (p.x() / 0.17) * (1 - smoothstep(1.0, 1.15, p.y())), 0, 0};
+    const double head_band = smoothstep(1.45, 1.53, p.y());
+    d[kShapeHeadSize] = (0.12 * head_band) * (p - Eigen::Vector3d{0, 1.62, 0});
   }
   // A longer torso lifts everything above the waist (arms and head included).
-  if (trunk || arm) d[kShapeTorsoLength] = {0, 0.03 * smoothstep(0.98, 1.25, p.y), 0};
+  if (trunk || arm) d[kShapeTorsoLength] = {0, 0.03 * smoothstep(0.98, 1.25, p.y()), 0};
   if (leg || foot) d[kShapeHipWidth] = {0.015 * side_of_part, 0, 0};
   if (leg) d[kShapeLimbGirth] = 0.12 * radial;
   return d;
@@ -403,7 +396,7 @@ struct SiteSpec {
   const char* name;
   Part part;
   double at;  // absolute axis coordinate of the ring nearest to the site
-  Vec3 direction;
+  Eigen::Vector3d direction;
 };
 
 at::Tensor float_tensor(const std::vector<double>& values, at::IntArrayRef shape) {
@@ -433,15 +426,15 @@ BodyModelArrays make_builtin_body_arrays() {
   std::vector<double> v(num_vertices * 3), dirs(num_vertices * 3 * kNumBetas),
       w(num_vertices * kNumJoints);
   for (int64_t i = 0; i < num_vertices; ++i) {
-    const Vec3& p = mesh.vertices[i];
-    v[3 * i] = p.x;
-    v[3 * i + 1] = p.y;
-    v[3 * i + 2] = p.z;
+    const Eigen::Vector3d& p = mesh.vertices[i];
+    v[3 * i] = p.x();
+    v[3 * i + 1] = p.y();
+    v[3 * i + 2] = p.z();
     const auto d = shape_directions(p, mesh.info[i]);
     for (int k = 0; k < kNumBetas; ++k) {
-      dirs[(i * 3 + 0) * kNumBetas + k] = d[k].x;
-      dirs[(i * 3 + 1) * kNumBetas + k] = d[k].y;
-      dirs[(i * 3 + 2) * kNumBetas + k] = d[k].z;
+      dirs[(i * 3 + 0) * kNumBetas + k] = d[k].x();
+      dirs[(i * 3 + 1) * kNumBetas + k] = d[k].y();
+      dirs[(i * 3 + 2) * kNumBetas + k] = d[k].z();
     }
     double sum = 0;
     for (double x : mesh.weights[i]) sum += x;
@@ -498,8 +491,8 @@ BodyModelArrays make_builtin_body_arrays() {
     const auto [first, last] = mesh.ring_ranges[tube][best_ring];
     int64_t best = first;
     for (int64_t id = first; id < last; ++id) {
-      if (dot(mesh.vertices[id] - mesh.info[id].centre, site.direction) >
-          dot(mesh.vertices[best] - mesh.info[best].centre, site.direction)) {
+      if ((mesh.vertices[id] - mesh.info[id].centre).dot(site.direction) >
+          (mesh.vertices[best] - mesh.info[best].centre).dot(site.direction)) {
         best = id;
       }
     }

@@ -1,5 +1,6 @@
 mp_test(data
         SOURCES amass_test.cpp
+                detail/gait_test.cpp
                 import_common_test.cpp
                 import_dip_test.cpp
                 import_imuposer_test.cpp
@@ -7,4 +8,4 @@ mp_test(data
                 motions_test.cpp
                 synthesis_test.cpp
                 training_data_test.cpp
-        DEPS mp::data)
+        DEPS mp::data Eigen3::Eigen)

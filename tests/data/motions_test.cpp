@@ -5,9 +5,12 @@
 #include <ATen/ATen.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <filesystem>
 #include <set>
+#include <vector>
 
 #include "body/body_model.h"
 #include "body/forward_kinematics.h"
@@ -265,6 +268,53 @@ TEST(GenerateMotion, IsDeterministicForASeed) {
   EXPECT_TRUE(at::equal(a.poses, b.poses));
   EXPECT_TRUE(at::equal(a.trans, b.trans));
   EXPECT_FALSE(at::equal(a.poses, c.poses));
+}
+
+// Frames of the default library under seed 42 as `mobileposer motions` wrote them before the
+// generator was split into detail/ files; the generator is deterministic, so any change to a gait,
+// keyframe, IK or translation step moves these. Tolerance 1e-9 (m, rad) allows rounding only.
+TEST(GenerateMotion, ReproducesPinnedFramesOfTheDefaultLibrary) {
+  struct Pinned {
+    const char* name;
+    int64_t frame;
+    std::array<double, 3> trans, root, left_hip;
+  };
+  const std::vector<Pinned> pinned = {
+      {"walking",
+       1000,
+       {-13.629324727301514, -11.399117303286745, 0.9389266107073126},
+       {1.5322578623930974, -0.6367364881488123, -0.6563909274388094},
+       {-0.6793236831418371, 0.06586276054010799, 0.09889782279192325}},
+      {"jumping",
+       1500,
+       {-1.5687594038633013, 0.09634654511639891, 1.089141141195999},
+       {1.2045018420057378, -1.280746722752188, -1.2368027335327358},
+       {-0.1951733728254358, 0.0, 0.0}},
+      {"jumping_jacks",
+       500,
+       {0.1871623886729679, 0.024662094124587045, 1.0227448229064657},
+       {1.255296155622263, -1.2026622189602352, -1.1613974047344666},
+       {-0.06387664952663578, 0.006110877942708277, 0.19068784392391402}},
+      {"sitting_down",
+       900,
+       {0.34977848239317627, -0.14680827182078543, 0.5817637315906289},
+       {1.030142908628325, -1.546308981922639, -1.4575459544653127},
+       {-1.5707905345390778, 4.3508681275836476e-05, 4.35081091942904e-05}},
+  };
+  const auto library = default_motion_library();
+  for (const auto& p : pinned) {
+    const auto spec = std::find_if(library.begin(), library.end(),
+                                   [&](const MotionClipSpec& s) { return s.name == p.name; });
+    ASSERT_NE(spec, library.end()) << p.name;
+    const AmassMotion motion = generate_motion(*spec, 42);
+    const auto trans = motion.trans[p.frame];
+    const auto poses = motion.poses[p.frame];
+    for (int i = 0; i < 3; ++i) {
+      EXPECT_NEAR(trans[i].item<double>(), p.trans[i], 1e-9) << p.name << " trans " << i;
+      EXPECT_NEAR(poses[i].item<double>(), p.root[i], 1e-9) << p.name << " root " << i;
+      EXPECT_NEAR(poses[3 + i].item<double>(), p.left_hip[i], 1e-9) << p.name << " hip " << i;
+    }
+  }
 }
 
 TEST(GenerateMotion, RejectsNonPositiveDurationAndRate) {
