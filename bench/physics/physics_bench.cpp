@@ -15,7 +15,7 @@ namespace mp::physics {
 namespace {
 
 struct Fixture {
-  CharacterModel model = build_character_model(synthetic_rest_joints(), kSmplParents);
+  CharacterModel model = build_character_model(builtin_rest_joints(), kSmplParents);
   SyntheticMotion motion;
   Fixture() {
     SyntheticMotionOptions options;

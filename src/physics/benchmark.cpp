@@ -18,7 +18,7 @@ void PhysicsBenchmarkOptions::validate() const {
 core::BenchmarkReport benchmark_physics(const PhysicsBenchmarkOptions& options) {
   options.validate();
   const PhysicsOptimizer optimizer(
-      build_character_model(synthetic_rest_joints(), kSmplParents, CharacterOptions{}),
+      build_character_model(builtin_rest_joints(), kSmplParents, CharacterOptions{}),
       OptimizerOptions{});
   SyntheticMotionOptions motion_options;
   motion_options.kind = SyntheticMotionKind::kStepping;

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <sstream>
 
+#include "body/builtin_skeleton.h"
 #include "core/constants.h"
 #include "core/error.h"
 #include "core/random.h"
@@ -52,35 +53,13 @@ Pose clean_pose_at(double t, SyntheticMotionKind kind) {
 
 }  // namespace
 
-RestJoints synthetic_rest_joints() {
-  RestJoints j;
-  // clang-format off
-  j << 0, 0, 0,              // 0 pelvis
-      0.06, -0.09, 0,        // 1 left hip
-      -0.06, -0.09, 0,       // 2 right hip
-      0, 0.11, -0.02,        // 3 spine1
-      0.10, -0.47, 0.01,     // 4 left knee
-      -0.10, -0.47, 0.01,    // 5 right knee
-      0, 0.25, 0,            // 6 spine2
-      0.09, -0.87, -0.03,    // 7 left ankle
-      -0.09, -0.87, -0.03,   // 8 right ankle
-      0, 0.31, 0.01,         // 9 spine3
-      0.11, -0.93, 0.09,     // 10 left foot
-      -0.11, -0.93, 0.09,    // 11 right foot
-      0, 0.52, -0.02,        // 12 neck
-      0.08, 0.42, -0.01,     // 13 left collar
-      -0.08, 0.42, -0.01,    // 14 right collar
-      0, 0.60, 0.04,         // 15 head
-      0.18, 0.45, -0.02,     // 16 left shoulder
-      -0.18, 0.45, -0.02,    // 17 right shoulder
-      0.44, 0.43, -0.04,     // 18 left elbow
-      -0.44, 0.43, -0.04,    // 19 right elbow
-      0.69, 0.44, -0.04,     // 20 left wrist
-      -0.69, 0.44, -0.04,    // 21 right wrist
-      0.77, 0.43, -0.05,     // 22 left hand
-      -0.77, 0.43, -0.05;    // 23 right hand
-  // clang-format on
-  return j;
+RestJoints builtin_rest_joints() {
+  const auto& joints = body::builtin_rest_joints();
+  RestJoints rest;
+  for (int j = 0; j < kNumSmplJoints; ++j) {
+    for (int a = 0; a < 3; ++a) rest(j, a) = joints[static_cast<size_t>(j)][static_cast<size_t>(a)];
+  }
+  return rest;
 }
 
 void SyntheticMotionOptions::validate() const {

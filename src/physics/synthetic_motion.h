@@ -1,6 +1,7 @@
-// A made-up SMPL-like skeleton and generated in-place motions with noisy "network outputs", for
-// tests, benchmarks and effect checks without a body model. The skeleton is invented (rounded human
-// proportions, y up, facing +z, left = +x), not SMPL's numbers.
+// Generated in-place motions with noisy "network outputs", for tests, benchmarks and effect checks,
+// on the built-in body's skeleton (body/builtin_skeleton.h), y up, facing +z, left = +x. The
+// clips of data/motions.h are out of reach here (physics sits below data) and walk away from the
+// origin; these stay in place, as the optimizer checks need.
 #pragma once
 
 #include <Eigen/Core>
@@ -12,8 +13,8 @@
 
 namespace mp::physics {
 
-// 24 rest joints, m, root at the origin, T-pose (arms along ±x); lowest foot joint at y = −0.93.
-RestJoints synthetic_rest_joints();
+// The built-in body's 24 rest joints, m, root at the origin, T-pose (arms along ±x).
+RestJoints builtin_rest_joints();
 
 enum class SyntheticMotionKind {
   kStanding,  // feet planted; torso twist, arm swing, head nod

@@ -56,7 +56,7 @@ TEST(CharacterModel, MergesLinksByParallelAxisTheorem) {
   // Pelvis body: 15 kg at the centre + 2 kg at the middle of pelvis → spine1; COM = (2/17)·d,
   // d = 0.5·(j3 − j0); inertia = 2·0.1·I₃ + Σ m_k·(|r_k|²·I − r_k·r_kᵀ) about that COM.
   const auto& model = test_character();
-  const RestJoints rest = synthetic_rest_joints();
+  const RestJoints rest = builtin_rest_joints();
   const Eigen::Vector3d d = 0.5 * (rest.row(3) - rest.row(0)).transpose();
   const BodySpec& pelvis = model.body(model.joint_body(0));
   const Eigen::Vector3d com = 2.0 / 17 * d;
@@ -76,7 +76,7 @@ TEST(CharacterModel, MergesLinksByParallelAxisTheorem) {
 TEST(CharacterModel, RestPoseForwardKinematicsPlacesBodiesAtRestJoints) {
   // FK at q = 0 puts joint_body(j)'s origin at rest joint j (physics.md §3.1), also when the
   // input's root is not at the origin (it is shifted there).
-  RestJoints rest = synthetic_rest_joints();
+  RestJoints rest = builtin_rest_joints();
   rest.rowwise() += Eigen::RowVector3d(0.3, 1.1, -0.2);
   const CharacterModel model = build_character_model(rest, kSmplParents);
   CharacterData data(model);
@@ -113,7 +113,7 @@ TEST(CharacterModel, RejectsNonSmplTree) {
   std::array<int, kNumSmplJoints> parents = kSmplParents;
   parents[15] = 9;
   try {
-    build_character_model(synthetic_rest_joints(), parents);
+    build_character_model(builtin_rest_joints(), parents);
     FAIL() << "no error";
   } catch (const Error& e) {
     EXPECT_EQ(e.kind(), Error::Kind::kBadInput);
@@ -123,7 +123,7 @@ TEST(CharacterModel, RejectsNonSmplTree) {
 }
 
 TEST(CharacterModel, RejectsNonFiniteRestJoints) {
-  RestJoints rest = synthetic_rest_joints();
+  RestJoints rest = builtin_rest_joints();
   rest(4, 1) = std::numeric_limits<double>::quiet_NaN();
   EXPECT_THROW(build_character_model(rest, kSmplParents), Error);
 }
@@ -153,8 +153,7 @@ TEST(CharacterModel, FromBodiesRejectsChildBeforeParentAndNonUnitAxis) {
 TEST(CharacterModel, ScalesWithConfigurableMasses) {
   CharacterOptions options;
   options.joint_mass_kg[0] = 25;  // a heavier pelvis: +10 kg
-  const CharacterModel model =
-      build_character_model(synthetic_rest_joints(), kSmplParents, options);
+  const CharacterModel model = build_character_model(builtin_rest_joints(), kSmplParents, options);
   EXPECT_NEAR(model.total_mass(), 50.00073, 1e-12);
 }
 

@@ -66,18 +66,21 @@ TEST(MotionQuality, JitterOfCubicTranslationIsSixTimesItsCoefficient) {
     const double t = static_cast<double>(f) / fps;
     translations[f] = Eigen::Vector3d(0, 0, a * t * t * t);
   }
-  const MotionQuality q = measure_motion_quality(test_character(), poses, translations, fps, -0.93);
+  const MotionQuality q =
+      measure_motion_quality(test_character(), poses, translations, fps, testing::test_foot_y());
   EXPECT_NEAR(q.jitter_mps3, 6 * a, 1e-9);
   EXPECT_EQ(q.penetration_mean_m, 0);
 }
 
 TEST(MotionQuality, PenetrationIsFootDepthBelowFloor) {
-  // Rest pose lowered by 4 cm, then 2 cm: feet (rest height −0.93) are 4 and 2 cm below y = −0.93.
+  // Rest pose lowered by 4 cm, then 2 cm: with the floor at the rest foot height, the feet are 4
+  // and 2 cm below it.
   std::vector<Pose> poses(2);
   for (auto& p : poses) p.fill(Eigen::Matrix3d::Identity());
   const std::vector<Eigen::Vector3d> translations{Eigen::Vector3d(0, -0.04, 0),
                                                   Eigen::Vector3d(0, -0.02, 0)};
-  const MotionQuality q = measure_motion_quality(test_character(), poses, translations, 30, -0.93);
+  const MotionQuality q =
+      measure_motion_quality(test_character(), poses, translations, 30, testing::test_foot_y());
   EXPECT_NEAR(q.penetration_mean_m, 0.03, 1e-12);
   EXPECT_NEAR(q.penetration_max_m, 0.04, 1e-12);
   EXPECT_EQ(q.jitter_mps3, 0);  // fewer than 4 frames

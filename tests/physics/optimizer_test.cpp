@@ -87,8 +87,9 @@ TEST(OptimizerOptions, DefaultGainsAt30FpsKeepUnitLinearServoGain) {
   EXPECT_NEAR(at60.effective_kp_angular(), 1200, 1e-9);
   EXPECT_NEAR(at60.effective_kd_angular(), 60, 1e-12);
   EXPECT_NEAR(at60.effective_kp_linear(), 3600, 1e-9);
-  // floor_y defaults to the lowest rest foot joint: −0.93 on the test skeleton.
-  EXPECT_DOUBLE_EQ(o.effective_floor_y(test_character()), -0.93);
+  // floor_y defaults to the lowest rest foot joint: about −0.94 m on the built-in body.
+  EXPECT_DOUBLE_EQ(o.effective_floor_y(test_character()), testing::test_foot_y());
+  EXPECT_NEAR(o.effective_floor_y(test_character()), -0.94, 0.02);
 }
 
 TEST(OptimizerOptions, CompatReproducesPipParameters) {

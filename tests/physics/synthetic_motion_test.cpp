@@ -3,6 +3,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
+#include "body/builtin_skeleton.h"
 #include "core/error.h"
 #include "physics/test_character.h"
 
@@ -34,10 +37,23 @@ TEST(SyntheticMotion, StandingKeepsBothFeetDownAndTranslationZero) {
   }
 }
 
-TEST(SyntheticRestJoints, StandsOnTheFloorAtMinus093) {
-  const RestJoints rest = synthetic_rest_joints();
+TEST(BuiltinRestJoints, AreTheBuiltInBodysJointsWithTheFeetLowest) {
+  const RestJoints rest = builtin_rest_joints();
+  const auto& body_joints = body::builtin_rest_joints();
+  for (int j = 0; j < kNumSmplJoints; ++j) {
+    for (int a = 0; a < 3; ++a) {
+      EXPECT_EQ(rest(j, a), body_joints[static_cast<size_t>(j)][static_cast<size_t>(a)]);
+    }
+  }
   EXPECT_EQ(rest.row(0), Eigen::RowVector3d::Zero());
-  EXPECT_DOUBLE_EQ(rest.col(1).minCoeff(), -0.93);  // the feet (10, 11)
+  // The foot joints (10, 11) are the lowest, mirror images, about 0.94 m below the root.
+  EXPECT_EQ(rest.col(1).minCoeff(), std::min(rest(10, 1), rest(11, 1)));
+  EXPECT_NEAR(rest(10, 1), rest(11, 1), 1e-6);
+  EXPECT_NEAR(rest(10, 0), -rest(11, 0), 1e-6);
+  EXPECT_NEAR(rest(10, 1), -0.94, 0.02);
+  // Left at +x, arms along ±x (T-pose).
+  EXPECT_GT(rest(16, 0), 0.1);
+  EXPECT_LT(rest(17, 0), -0.1);
 }
 
 }  // namespace

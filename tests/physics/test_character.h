@@ -1,7 +1,8 @@
-// Shared fixtures of the physics tests: the made-up skeleton's character and random states.
+// Shared fixtures of the physics tests: the built-in body's character and random states.
 #pragma once
 
 #include <Eigen/Core>
+#include <algorithm>
 
 #include "core/constants.h"
 #include "core/random.h"
@@ -11,8 +12,14 @@
 namespace mp::physics::testing {
 
 inline const CharacterModel& test_character() {
-  static const CharacterModel model = build_character_model(synthetic_rest_joints(), kSmplParents);
+  static const CharacterModel model = build_character_model(builtin_rest_joints(), kSmplParents);
   return model;
+}
+
+// m, y of the lowest rest foot joint (10, 11) of test_character(): where its soles' joints stand.
+inline double test_foot_y() {
+  const RestJoints& rest = test_character().rest_joints();
+  return std::min(rest(10, 1), rest(11, 1));
 }
 
 // Angles uniform in [−π, π], translations in [−1, 1] m.
