@@ -4,6 +4,12 @@
 #include <algorithm>
 #include <cstring>
 
+#if defined(__x86_64__) || defined(__i386__)
+#include <cpuid.h>
+#include <immintrin.h>
+#define MP_SHA256_X86 1
+#endif
+
 #include "core/error.h"
 
 namespace mp::core {
@@ -27,11 +33,7 @@ constexpr std::array<uint32_t, 8> kInitialState = {0x6a09e667, 0xbb67ae85, 0x3c6
 
 inline uint32_t rotr(uint32_t x, int n) { return (x >> n) | (x << (32 - n)); }
 
-}  // namespace
-
-Sha256::Sha256() : state_(kInitialState) {}
-
-void Sha256::compress(const uint8_t* block) {
+void compress_portable(std::array<uint32_t, 8>& state, const uint8_t* block) {
   std::array<uint32_t, 64> w{};
   for (int t = 0; t < 16; ++t) {
     w[t] = (uint32_t{block[4 * t]} << 24) | (uint32_t{block[4 * t + 1]} << 16) |
@@ -42,8 +44,8 @@ void Sha256::compress(const uint8_t* block) {
     const uint32_t s1 = rotr(w[t - 2], 17) ^ rotr(w[t - 2], 19) ^ (w[t - 2] >> 10);
     w[t] = w[t - 16] + s0 + w[t - 7] + s1;
   }
-  uint32_t a = state_[0], b = state_[1], c = state_[2], d = state_[3];
-  uint32_t e = state_[4], f = state_[5], g = state_[6], h = state_[7];
+  uint32_t a = state[0], b = state[1], c = state[2], d = state[3];
+  uint32_t e = state[4], f = state[5], g = state[6], h = state[7];
   for (int t = 0; t < 64; ++t) {
     const uint32_t sum1 = rotr(e, 6) ^ rotr(e, 11) ^ rotr(e, 25);
     const uint32_t choose = (e & f) ^ (~e & g);
@@ -60,14 +62,93 @@ void Sha256::compress(const uint8_t* block) {
     b = a;
     a = t1 + t2;
   }
-  state_[0] += a;
-  state_[1] += b;
-  state_[2] += c;
-  state_[3] += d;
-  state_[4] += e;
-  state_[5] += f;
-  state_[6] += g;
-  state_[7] += h;
+  state[0] += a;
+  state[1] += b;
+  state[2] += c;
+  state[3] += d;
+  state[4] += e;
+  state[5] += f;
+  state[6] += g;
+  state[7] += h;
+}
+
+#if MP_SHA256_X86
+bool cpu_has_sha_extensions() {
+  unsigned eax = 0, ebx = 0, ecx = 0, edx = 0;
+  if (!__get_cpuid(1, &eax, &ebx, &ecx, &edx)) return false;
+  const bool sse41 = (ecx & bit_SSE4_1) != 0, ssse3 = (ecx & bit_SSSE3) != 0;
+  if (!__get_cpuid_count(7, 0, &eax, &ebx, &ecx, &edx)) return false;
+  return sse41 && ssse3 && (ebx & bit_SHA) != 0;
+}
+
+// The same rounds with the SHA extensions (Intel's SHA-NI: sha256rnds2 does two rounds on the
+// state split as ABEF/CDGH; sha256msg1/msg2 extend the message schedule four words at a time).
+__attribute__((target("sha,sse4.1,ssse3"))) void compress_sha_extensions(
+    std::array<uint32_t, 8>& state, const uint8_t* blocks, size_t count) {
+  const __m128i byte_swap = _mm_set_epi64x(0x0c0d0e0f08090a0bLL, 0x0405060700010203LL);
+  // state words A..H -> ABEF and CDGH lanes.
+  __m128i tmp = _mm_shuffle_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(&state[0])),
+                                  0xB1);  // CDAB
+  __m128i state1 = _mm_shuffle_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(&state[4])),
+                                     0x1B);          // EFGH
+  __m128i state0 = _mm_alignr_epi8(tmp, state1, 8);  // ABEF
+  state1 = _mm_blend_epi16(state1, tmp, 0xF0);       // CDGH
+  for (size_t b = 0; b < count; ++b, blocks += 64) {
+    const __m128i abef = state0, cdgh = state1;
+    __m128i w[4];  // w[g % 4]: message words 4g..4g+3
+    for (int g = 0; g < 16; ++g) {
+      __m128i x;
+      if (g < 4) {
+        x = _mm_shuffle_epi8(_mm_loadu_si128(reinterpret_cast<const __m128i*>(blocks + 16 * g)),
+                             byte_swap);
+      } else {
+        // W[t] = σ1(W[t-2]) + W[t-7] + σ0(W[t-15]) + W[t-16], four words at a time.
+        x = _mm_sha256msg2_epu32(_mm_add_epi32(_mm_sha256msg1_epu32(w[g % 4], w[(g + 1) % 4]),
+                                               _mm_alignr_epi8(w[(g + 3) % 4], w[(g + 2) % 4], 4)),
+                                 w[(g + 3) % 4]);
+      }
+      w[g % 4] = x;
+      const __m128i k = _mm_loadu_si128(reinterpret_cast<const __m128i*>(&kRoundConstants[4 * g]));
+      const __m128i message = _mm_add_epi32(x, k);
+      state1 = _mm_sha256rnds2_epu32(state1, state0, message);
+      state0 = _mm_sha256rnds2_epu32(state0, state1, _mm_shuffle_epi32(message, 0x0E));
+    }
+    state0 = _mm_add_epi32(state0, abef);
+    state1 = _mm_add_epi32(state1, cdgh);
+  }
+  // ABEF/CDGH lanes -> state words A..H.
+  tmp = _mm_shuffle_epi32(state0, 0x1B);        // FEBA
+  state1 = _mm_shuffle_epi32(state1, 0xB1);     // DCHG
+  state0 = _mm_blend_epi16(tmp, state1, 0xF0);  // DCBA
+  state1 = _mm_alignr_epi8(state1, tmp, 8);     // HGFE
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(&state[0]), state0);
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(&state[4]), state1);
+}
+#endif
+
+}  // namespace
+
+bool Sha256::cpu_extensions_available() {
+#if MP_SHA256_X86
+  static const bool available = cpu_has_sha_extensions();
+  return available;
+#else
+  return false;
+#endif
+}
+
+Sha256::Sha256(Implementation implementation)
+    : state_(kInitialState),
+      accelerated_(implementation == Implementation::kAuto && cpu_extensions_available()) {}
+
+void Sha256::compress(const uint8_t* blocks, size_t count) {
+#if MP_SHA256_X86
+  if (accelerated_) {
+    compress_sha_extensions(state_, blocks, count);
+    return;
+  }
+#endif
+  for (size_t b = 0; b < count; ++b) compress_portable(state_, blocks + 64 * b);
 }
 
 void Sha256::update(const void* data, size_t size) {
@@ -76,9 +157,10 @@ void Sha256::update(const void* data, size_t size) {
   total_bytes_ += size;
   while (size > 0) {
     if (buffer_size_ == 0 && size >= 64) {
-      compress(bytes);
-      bytes += 64;
-      size -= 64;
+      const size_t blocks = size / 64;
+      compress(bytes, blocks);
+      bytes += 64 * blocks;
+      size -= 64 * blocks;
       continue;
     }
     const size_t take = std::min(size, 64 - buffer_size_);
@@ -87,7 +169,7 @@ void Sha256::update(const void* data, size_t size) {
     bytes += take;
     size -= take;
     if (buffer_size_ == 64) {
-      compress(buffer_.data());
+      compress(buffer_.data(), 1);
       buffer_size_ = 0;
     }
   }

@@ -9,6 +9,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -22,6 +23,7 @@
 #include "data/motions.h"
 #include "data/synthesis.h"
 #include "data/synthesize_dataset.h"
+#include "io/dataset_file.h"
 #include "io/npz.h"
 
 namespace mp::data {
@@ -139,6 +141,7 @@ core::BenchmarkReport benchmark_synth(const SynthBenchmarkOptions& options) {
 
   core::BenchmarkReport report;
   report.title = "bench synth";
+  std::string stage_split;
   const auto saved_mode_threads = at::get_num_threads();
 
   // Compute only: conversion + synthesis of in-memory clips, one thread.
@@ -166,6 +169,88 @@ core::BenchmarkReport benchmark_synth(const SynthBenchmarkOptions& options) {
     }
     at::set_num_threads(saved_mode_threads);
     report.figures.push_back(figure);
+  }
+
+  // Where one job's time goes: each stage of `synth` alone over the corpus files, one thread,
+  // in the order a worker runs them (the writer runs them on its own thread).
+  {
+    const auto model = body::BodyModel::builtin();
+    const auto& sensors = sensor_set("mobileposer");
+    const auto files = find_motion_files(dir + "/amass", SynthOptions().patterns);
+    at::set_num_threads(1);
+    struct Stage {
+      const char* name;
+      const char* key;
+      std::vector<double> seconds;
+    };
+    Stage stages[] = {
+        {"stage: read npz (poses, trans, betas, gender, rate)", "stage_read_frames_per_s", {}},
+        {"stage: conversion (SMPL+H -> SMPL, axis-angle -> matrices, z-up -> y-up, resampling)",
+         "stage_convert_frames_per_s",
+         {}},
+        {"stage: synthesis (FK, sensor-vertex skinning, acceleration, contacts, joints)",
+         "stage_synthesize_frames_per_s",
+         {}},
+        {"stage: HDF5 write (no compression)", "stage_write_frames_per_s", {}}};
+    int64_t frames = 0;
+    const auto now = [] { return std::chrono::steady_clock::now(); };
+    const auto since = [](auto start) {
+      return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    };
+    for (int rep = 0; rep <= options.repetitions; ++rep) {
+      double t[4] = {0, 0, 0, 0};
+      std::vector<io::SequenceRecord> records;
+      frames = 0;
+      for (const auto& file : files) {
+        auto start = now();
+        const auto motion = read_amass_npz(dir + "/amass/" + file);
+        t[0] += since(start);
+        start = now();
+        const auto sequence = convert_amass(motion, AmassConversionOptions{});
+        t[1] += since(start);
+        start = now();
+        records.push_back(synthesize_sequence(*model, sensors, sequence, file));
+        t[2] += since(start);
+        frames += records.back().frames();
+      }
+      const auto start = now();
+      {
+        io::DatasetAttributes attributes;
+        attributes.fps = 30;
+        attributes.source = "amass";
+        attributes.has_translation = true;
+        attributes.sensor_set = sensors.name;
+        attributes.body_model_sha256 = model->sha256();
+        io::DatasetWriterOptions writer_options;
+        writer_options.compression_level = 0;
+        io::DatasetWriter writer(dir + "/stages.h5", attributes, writer_options);
+        for (const auto& record : records) writer.append(record);
+        writer.close();
+      }
+      t[3] = since(start);
+      if (rep > 0) {  // rep 0 warms up (page cache, allocator)
+        for (int i = 0; i < 4; ++i) stages[i].seconds.push_back(t[i]);
+      }
+    }
+    at::set_num_threads(saved_mode_threads);
+    double total = 0;
+    for (const auto& stage : stages) {
+      core::BenchmarkFigure figure{stage.name, stage.key, "frames/s", {}, ""};
+      for (double sec : stage.seconds) figure.samples.push_back(static_cast<double>(frames) / sec);
+      total += frames / figure.mean();
+      report.figures.push_back(figure);
+    }
+    std::string split = "one job's stages (share of their sum): ";
+    for (size_t i = 0; i < report.figures.size(); ++i) {
+      const auto& f = report.figures[i];
+      if (f.key.rfind("stage_", 0) != 0) continue;
+      char share[64];
+      std::snprintf(share, sizeof share, "%s%s %.0f %%", split.back() == ' ' ? "" : ", ",
+                    f.key.substr(6, f.key.find("_frames") - 6).c_str(),
+                    100.0 * (frames / f.mean()) / total);
+      split += share;
+    }
+    stage_split = split;
   }
 
   // End to end through files, as `mobileposer synth` runs: each job count with the default
@@ -257,7 +342,7 @@ core::BenchmarkReport benchmark_synth(const SynthBenchmarkOptions& options) {
                  std::to_string(body::BodyModel::builtin()->num_vertices()) +
                  " vertices; synthesis skins only the 5 sensor vertices, so the SMPL mesh size "
                  "does not matter); " +
-                 sizes + "; " + reference_note;
+                 sizes + "; " + stage_split + "; " + reference_note;
   std::error_code ec;
   if (options.work_dir.empty()) fs::remove_all(dir, ec);
   return report;

@@ -234,10 +234,12 @@ SynthSummary synthesize_dataset(const SynthOptions& options) {
   }
 
   const int jobs = std::max(1, options.jobs > 0 ? options.jobs : core::hardware_threads());
-  // Parallelism across files, not inside ops: one intra-op thread per worker avoids
-  // oversubscription.
+  // Parallelism across files, not inside ops, also for one job: a worker's ops are small, and an
+  // intra-op team of 2 spent 55 % of `synth --jobs 1`'s CPU time spinning in libgomp between them
+  // (perf, 500 files). Set before the workers start: each thread takes its OpenMP thread count from
+  // this setting on its first parallel op.
   const int saved_threads = at::get_num_threads();
-  if (jobs > 1) at::set_num_threads(1);
+  at::set_num_threads(1);
 
   core::Progress progress("synth", static_cast<int64_t>(todo.size()), "files");
   std::mutex mutex;

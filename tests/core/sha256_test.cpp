@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <string>
+#include <utility>
 
 #include "core/error.h"
 
@@ -42,6 +43,34 @@ TEST(Sha256, GivesTheSameDigestForAnySplitOfTheInput) {
     hash.update(text.data(), split);
     hash.update(text.data() + split, text.size() - split);
     EXPECT_EQ(hash.hex_digest(), whole) << "split at " << split;
+  }
+}
+
+TEST(Sha256, PortableRoundsMatchTheFipsVectorsToo) {
+  for (const auto& [text, digest] :
+       {std::pair<std::string, std::string>{
+            "abc", "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad"},
+        {std::string(1000000, 'a'),
+         "cdc76e5c9914fb9281a1c7e284d73e67f1809a48a497200e046d39ccc7112cd0"}}) {
+    Sha256 hash(Sha256::Implementation::kPortable);
+    hash.update(text.data(), text.size());
+    EXPECT_EQ(hash.hex_digest(), digest) << text.size() << " bytes";
+  }
+}
+
+TEST(Sha256, CpuExtensionsAgreeWithThePortableRoundsOnEveryLength) {
+  if (!Sha256::cpu_extensions_available()) GTEST_SKIP() << "no SHA extensions on this CPU";
+  std::string data(70000, '\0');
+  uint32_t x = 12345;
+  for (auto& c : data) {
+    x = x * 1664525u + 1013904223u;  // any bytes, all 256 values
+    c = static_cast<char>(x >> 24);
+  }
+  for (size_t size : {0, 1, 55, 56, 63, 64, 65, 127, 128, 129, 1000, 4096, 65599, 70000}) {
+    Sha256 fast, portable(Sha256::Implementation::kPortable);
+    fast.update(data.data(), size);
+    portable.update(data.data(), size);
+    EXPECT_EQ(fast.hex_digest(), portable.hex_digest()) << size << " bytes";
   }
 }
 
