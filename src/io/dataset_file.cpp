@@ -593,15 +593,19 @@ void DatasetWriter::Impl::write_chunk_group(hsize_t index, std::vector<ChunkPart
 void DatasetWriter::Impl::emit_chunk() {
   const hsize_t index = buffer_start / chunk_rows;
   std::vector<ChunkPart> parts(fields.size());
-  for (size_t f = 0; f < fields.size(); ++f) {
-    parts[f].raw.swap(fields[f].data);
-    fields[f].data.resize(chunk_rows * fields[f].frame_bytes);
-  }
+  for (size_t f = 0; f < fields.size(); ++f) parts[f].raw.swap(fields[f].data);
   buffer_start += chunk_rows;
   buffered = 0;
   if (pipeline.level == 0) {
     write_chunk_group(index, parts, false);
+    // Written as they are: the same buffers take the next chunk. A fresh zero-filled 3 MB per
+    // chunk was a third of the writing thread's time in `synth --jobs 2` (perf: memset, page
+    // faults, free).
+    for (size_t f = 0; f < fields.size(); ++f) fields[f].data.swap(parts[f].raw);
     return;
+  }
+  for (size_t f = 0; f < fields.size(); ++f) {
+    fields[f].data.resize(chunk_rows * fields[f].frame_bytes);
   }
   auto group = std::make_unique<ChunkGroup>();
   group->index = index;
