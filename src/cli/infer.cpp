@@ -34,7 +34,9 @@ int run_infer(int argc, char** argv) {
       "use the streaming pipeline (46-frame window, 5 frames latency) instead of offline")(
       "low-latency", "with --online: stateful mode without window (latency 0, lower accuracy)")(
       "physics", "refine each frame with the physics optimizer (config section [physics])")(
-      "physics-translation", "with --physics: keep the fused or the physics translation",
+      "physics-translation",
+      "with --physics: fused (the network's translation), physics (the optimizer's) or refined "
+      "(the fusion rerun on the refined pose)",
       cxxopts::value<std::string>()->default_value("fused"));
   cxxopts::ParseResult result;
   if (!parse(options, argc, argv,
@@ -58,13 +60,15 @@ int run_infer(int argc, char** argv) {
   opts.compat = common.compat;
   opts.physics_options = physics::OptimizerOptions::from_config(common.config, common.compat);
   const auto translation = result["physics-translation"].as<std::string>();
-  if (translation != "fused" && translation != "physics") {
-    throw Error::bad_input("--physics-translation " + translation + ": expected fused or physics");
+  if (translation != "fused" && translation != "physics" && translation != "refined") {
+    throw Error::bad_input("--physics-translation " + translation +
+                           ": expected fused, physics or refined");
   }
   if (result.count("physics-translation")) {
-    opts.physics_options.physics_translation = translation == "physics"
-                                                   ? physics::TranslationSource::kPhysics
-                                                   : physics::TranslationSource::kFused;
+    opts.physics_options.physics_translation =
+        translation == "physics"   ? physics::TranslationSource::kPhysics
+        : translation == "refined" ? physics::TranslationSource::kRefined
+                                   : physics::TranslationSource::kFused;
   }
   const auto summary = infer::run_infer(opts);
   char details[256];

@@ -66,6 +66,10 @@ Prediction predict_offline(const models::MobilePoserNet& net, const at::Tensor& 
       state = &*fresh;
     }
     refine_with_physics(optimizer, *state, p);
+    if (optimizer.options().physics_translation == physics::TranslationSource::kRefined) {
+      p.tran = fuse_translation(p.joints.to(at::kFloat), p.contact_logits, p.velocity, floor_y,
+                                options.translation);
+    }
   }
   return p;
 }

@@ -60,6 +60,7 @@ struct FrameOutput {
   at::Tensor tran;            // [3] m, root position: online fusion (§8), or the physics
                               // translation with physics_translation = physics (D18(d))
   at::Tensor contact_logits;  // [2]
+  at::Tensor root_velocity;   // [3] the Velocity output of the root, as the fusion reads it (§8)
 };
 
 class StreamingPipeline {

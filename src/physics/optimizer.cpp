@@ -214,11 +214,13 @@ OptimizerOptions OptimizerOptions::from_config(const core::Config& config, bool 
       o.physics_translation = TranslationSource::kFused;
     } else if (source == "physics") {
       o.physics_translation = TranslationSource::kPhysics;
+    } else if (source == "refined") {
+      o.physics_translation = TranslationSource::kRefined;
     } else {
-      throw Error::bad_input(
-          config.entries().at(prefix + "physics_translation").where +
-          ": physics.physics_translation: unknown source; expected 'fused' or 'physics', found '" +
-          source + "'");
+      throw Error::bad_input(config.entries().at(prefix + "physics_translation").where +
+                             ": physics.physics_translation: unknown source; expected 'fused', "
+                             "'physics' or 'refined', found '" +
+                             source + "'");
     }
   }
   try {

@@ -25,8 +25,10 @@ namespace mp::physics {
 using Pose = std::array<Eigen::Matrix3d, kNumSmplJoints>;
 using JointVelocities = Eigen::Matrix<double, kNumSmplJoints, 3>;
 
-// Which translation the caller keeps (D18(d)); the optimizer always outputs its own.
-enum class TranslationSource { kFused, kPhysics };
+// Which translation the caller keeps (D18(d)); the optimizer always outputs its own. kRefined runs
+// the method's contact-weighted fusion (method.md §7, §8) again on the refined pose, so the feet
+// the optimizer holds in contact also hold the root; kFused keeps the network's fusion.
+enum class TranslationSource { kFused, kPhysics, kRefined };
 
 // PIP's tuning rate: its gains are per-frame-equivalent at this Δt (physics.md §4.3).
 constexpr double kPipDeltaT = 1.0 / 60;

@@ -113,6 +113,25 @@ TEST(PredictOffline, PhysicsRefinesThePoseAndKeepsJointsConsistentWithIt) {
   EXPECT_TRUE(at::equal(refined.tran, plain.tran));
 }
 
+TEST(PredictOffline, RefinedTranslationIsTheFusionOfTheRefinedPose) {
+  c10::NoGradGuard no_grad;
+  const auto model = seeded_model();
+  const auto imu = masked_imu(24);
+  const auto body = body::BodyModel::builtin();
+  physics::OptimizerOptions physics_options;
+  physics_options.physics_translation = physics::TranslationSource::kRefined;
+  const auto optimizer = make_physics_optimizer(*body, physics_options);
+  OfflineOptions options;
+  options.physics.optimizer = optimizer.get();
+  const auto plain = predict_offline(model.net, imu, -0.9, {});
+  const auto refined = predict_offline(model.net, imu, -0.9, options);
+  // §7 on the joints of the emitted pose, with the network's contacts and velocity.
+  const auto expected = fuse_translation(refined.joints.to(at::kFloat), refined.contact_logits,
+                                         refined.velocity, -0.9, TranslationOptions{});
+  EXPECT_TRUE(at::equal(refined.tran, expected));
+  EXPECT_GT(max_diff(refined.tran, plain.tran), 1e-4);  // not the network's fusion
+}
+
 TEST(MakePhysicsOptimizer, RejectsABodyWithoutTheFeetTheContactModelNeeds) {
   auto expect_bad = [](const body::BodyModelArrays& arrays, const std::string& expected) {
     const body::BodyModel body(arrays);

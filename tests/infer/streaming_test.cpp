@@ -9,9 +9,12 @@
 
 #include <vector>
 
+#include "body/body_model.h"
 #include "core/error.h"
+#include "infer/physics_hook.h"
 #include "infer/test_inputs.h"
 #include "models/post_process.h"
+#include "physics/optimizer.h"
 
 namespace mp::infer {
 namespace {
@@ -170,6 +173,32 @@ TEST(Streaming, ResetMakesTheSameInputGiveTheSameOutput) {
   // The first emitted frame uses v_c = g, not feet from before the reset (D4).
   StreamState fresh(pipeline);
   EXPECT_TRUE(at::equal(run_stream(pipeline, fresh, imu)[0].tran, second[0].tran));
+}
+
+TEST(Streaming, RefinedTranslationIsTheOnlineFusionOfTheRefinedJoints) {
+  const auto model = seeded_model();
+  const auto body = body::BodyModel::builtin();
+  physics::OptimizerOptions physics_options;
+  physics_options.physics_translation = physics::TranslationSource::kRefined;
+  const auto optimizer = make_physics_optimizer(*body, physics_options);
+  auto options = small_window(6, 2);
+  options.physics.optimizer = optimizer.get();
+  const StreamingPipeline pipeline(model, -0.9, options);
+  StreamState state(pipeline);
+  const auto out = run_stream(pipeline, state, masked_imu(15));
+  // §8: the same online fusion, fed the refined joints the pipeline emits.
+  OnlineTranslationState fusion;
+  for (size_t i = 0; i < out.size(); ++i) {
+    const auto joints = out[i].joints.contiguous();
+    const auto logits = out[i].contact_logits.contiguous();
+    const auto velocity = out[i].root_velocity.contiguous();
+    const auto root =
+        online_translation_step(options.translation, -0.9, fusion, joints.data_ptr<float>(),
+                                logits.data_ptr<float>(), velocity.data_ptr<float>());
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_FLOAT_EQ(out[i].tran[k].item<float>(), static_cast<float>(root[k])) << "frame " << i;
+    }
+  }
 }
 
 TEST(Streaming, CompatEmitsEveryCallAndMatchesItsFullForward) {

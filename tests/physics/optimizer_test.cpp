@@ -168,6 +168,26 @@ TEST(OptimizerOptions, ReadsPhysicsSectionOfConfig) {
       3600);
 }
 
+TEST(OptimizerOptions, ReadsEachTranslationSourceAndNamesTheChoicesOfAWrongOne) {
+  const auto source = [](const std::string& value) {
+    return OptimizerOptions::from_config(
+               core::Config::parse("[physics]\nphysics_translation = \"" + value + "\"\n",
+                                   "t.toml"))
+        .physics_translation;
+  };
+  EXPECT_EQ(source("fused"), TranslationSource::kFused);
+  EXPECT_EQ(source("physics"), TranslationSource::kPhysics);
+  EXPECT_EQ(source("refined"), TranslationSource::kRefined);
+  try {
+    source("root");
+    FAIL() << "accepted an unknown source";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("expected 'fused', 'physics' or 'refined', found 'root'"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
 TEST(OptimizerOptions, ShippedConfigListsEveryKeyWithItsDefault) {
   const auto config = core::Config::load_file(std::string(MP_SOURCE_DIR) + "/configs/physics.toml");
   for (const auto& key : OptimizerOptions::config_keys()) {
