@@ -116,6 +116,14 @@ TEST(PredictOffline, PhysicsRefinesThePoseAndKeepsJointsConsistentWithIt) {
 TEST(PredictOffline, RefinedTranslationIsTheFusionOfTheRefinedPose) {
   c10::NoGradGuard no_grad;
   const auto model = seeded_model();
+  // Feet in contact (logits ~ +6, weight 1), so the fusion reads the joints: a random network's
+  // contact weights are 0 and its translation would be the Velocity output alone.
+  for (auto& item : model.net->named_parameters()) {
+    if (item.key().rfind("foot_contact.", 0) == 0 && item.value().dim() == 1 &&
+        item.value().numel() == 2) {
+      item.value().fill_(6.0);
+    }
+  }
   const auto imu = masked_imu(24);
   const auto body = body::BodyModel::builtin();
   physics::OptimizerOptions physics_options;
