@@ -58,14 +58,12 @@ int run_infer(int argc, char** argv) {
   opts.compat = common.compat;
   opts.physics_options = physics::OptimizerOptions::from_config(common.config, common.compat);
   const auto translation = result["physics-translation"].as<std::string>();
-  if (translation != "fused" && translation != "physics") {
-    throw Error::bad_input("--physics-translation " + translation + ": expected fused or physics");
+  const auto source = physics::translation_source_from_name(translation);
+  if (!source) {
+    throw Error::bad_input("--physics-translation " + translation + ": expected " +
+                           physics::translation_source_names(""));
   }
-  if (result.count("physics-translation")) {
-    opts.physics_options.physics_translation = translation == "physics"
-                                                   ? physics::TranslationSource::kPhysics
-                                                   : physics::TranslationSource::kFused;
-  }
+  if (result.count("physics-translation")) opts.physics_options.physics_translation = *source;
   const auto summary = infer::run_infer(opts);
   char details[256];
   std::snprintf(details, sizeof details,

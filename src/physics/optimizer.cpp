@@ -13,8 +13,11 @@
 #include "physics/optimizer.h"
 
 #include <cmath>
+#include <iterator>
 #include <limits>
 #include <sstream>
+#include <utility>
+#include <variant>
 #include <vector>
 
 #include "core/config.h"
@@ -98,139 +101,191 @@ double OptimizerOptions::effective_floor_y(const CharacterModel& model) const {
   return std::min(model.rest_joints()(kFootJoints[0], 1), model.rest_joints()(kFootJoints[1], 1));
 }
 
+namespace {
+
+// A value's rule: the check and the words of its message ("physics.<key> = <value>: <words>").
+struct Rule {
+  const char* words;
+  bool (*holds)(double value, const OptimizerOptions& options);
+};
+
+const Rule kPositive{"must be finite and > 0",
+                     [](double v, const OptimizerOptions&) { return v > 0 && std::isfinite(v); }};
+// Strict convexity of the unreduced QP needs positive weights on λ and τ (physics.md §4.8).
+const Rule kPositiveWeight = kPositive;
+const Rule kNonNegative{"must be finite and >= 0", [](double v, const OptimizerOptions&) {
+                          return v >= 0 && std::isfinite(v);
+                        }};
+const Rule kFinite{"must be finite",
+                   [](double v, const OptimizerOptions&) { return std::isfinite(v); }};
+const Rule kDeltaT{"must be in (0, 0.1] s",
+                   [](double v, const OptimizerOptions&) { return v > 0 && v <= 0.1; }};
+const Rule kProbability{"must be in [0, 1]",
+                        [](double v, const OptimizerOptions&) { return v >= 0 && v <= 1; }};
+const Rule kPin{"must be in (0, 1]",
+                [](double v, const OptimizerOptions&) { return v > 0 && v <= 1; }};
+const Rule kBelowPin{"must be in (0, foot_prob_pin)", [](double v, const OptimizerOptions& o) {
+                       return v > 0 && v < o.foot_prob_pin;
+                     }};
+const Rule kAtLeastOne{"must be >= 1", [](double v, const OptimizerOptions&) { return v >= 1; }};
+const Rule kAny{nullptr, nullptr};
+
+using Options = OptimizerOptions;
+using Member = std::variant<double Options::*, std::optional<double> Options::*, int Options::*,
+                            bool Options::*, TranslationSource Options::*>;
+
+// One row per [physics] key (key = field name): parsing, validation and the key list all read
+// this table, in this order (validate() reports the first broken rule). Optional values, when
+// set, are checked by the rule; "auto" in a config clears them.
+struct Field {
+  const char* key;
+  Member member;
+  Rule rule;
+};
+const Field kFields[] = {
+    {"fps", &Options::fps, kPositive},
+    {"delta_t", &Options::delta_t, kDeltaT},
+    {"floor_y", &Options::floor_y, kFinite},
+    {"kp_angular", &Options::kp_angular, kNonNegative},
+    {"kd_angular", &Options::kd_angular, kNonNegative},
+    {"kp_linear", &Options::kp_linear, kNonNegative},
+    {"kd_linear", &Options::kd_linear, kNonNegative},
+    {"coeff_jvel", &Options::coeff_jvel, kNonNegative},
+    {"coeff_lambda", &Options::coeff_lambda, kPositiveWeight},
+    {"coeff_virtual", &Options::coeff_virtual, kPositiveWeight},
+    {"coeff_tau", &Options::coeff_tau, kPositiveWeight},
+    {"friction_mu", &Options::friction_mu, kPositive},
+    {"support_half_side_m", &Options::support_half_side_m, kNonNegative},
+    {"foot_contact_margin_m", &Options::foot_contact_margin_m, kNonNegative},
+    {"foot_contact_probability", &Options::foot_contact_probability, kProbability},
+    {"min_contact_height_m", &Options::min_contact_height_m, kPositive},
+    {"initial_velocity_from_input", &Options::initial_velocity_from_input, kAny},
+    {"nonfoot_max_slide_mps", &Options::nonfoot_max_slide_mps, kNonNegative},
+    {"nonfoot_max_rise_mps", &Options::nonfoot_max_rise_mps, kNonNegative},
+    {"foot_prob_pin", &Options::foot_prob_pin, kPin},
+    {"foot_prob_clamp", &Options::foot_prob_clamp, kBelowPin},
+    {"foot_bound_eps_mps", &Options::foot_bound_eps_mps, kNonNegative},
+    {"blowup_norm", &Options::blowup_norm, kPositive},
+    {"max_qp_iterations", &Options::max_qp_iterations, kAtLeastOne},
+    {"reset_per_sequence", &Options::reset_per_sequence, kAny},
+    {"physics_translation", &Options::physics_translation, kAny},
+    {"global_joint_velocity", &Options::global_joint_velocity, kAny},
+    {"vel_scale", &Options::vel_scale, kPositive},
+};
+
+// Config and flag names of TranslationSource values.
+const std::pair<const char*, TranslationSource> kTranslationSources[] = {
+    {"fused", TranslationSource::kFused},
+    {"physics", TranslationSource::kPhysics},
+};
+
+template <class... Ts>
+struct Overloaded : Ts... {
+  using Ts::operator()...;
+};
+template <class... Ts>
+Overloaded(Ts...) -> Overloaded<Ts...>;
+
+// The numeric value a rule checks, or none (unset optional, bool, enum).
+std::optional<double> checked_value(const OptimizerOptions& o, const Member& member) {
+  return std::visit(Overloaded{[&](double Options::*m) -> std::optional<double> { return o.*m; },
+                               [&](std::optional<double> Options::*m) { return o.*m; },
+                               [&](int Options::*m) -> std::optional<double> { return o.*m; },
+                               [](auto) -> std::optional<double> { return std::nullopt; }},
+                    member);
+}
+
+// The first field that breaks its rule, and the message naming it.
+const Field* first_violation(const OptimizerOptions& o, std::string& message) {
+  for (const Field& field : kFields) {
+    if (!field.rule.holds) continue;
+    const auto value = checked_value(o, field.member);
+    if (value && !field.rule.holds(*value, o)) {
+      message = std::string("physics.") + field.key + " = " + format_value(*value) + ": " +
+                field.rule.words;
+      return &field;
+    }
+  }
+  return nullptr;
+}
+
+void read_field(const core::Config& config, const Field& field, OptimizerOptions& o) {
+  const std::string key = std::string("physics.") + field.key;
+  std::visit(
+      Overloaded{[&](double Options::*m) { o.*m = config.get_double(key, o.*m); },
+                 [&](std::optional<double> Options::*m) {
+                   // A number, or "auto" for the derived default.
+                   const auto it = config.entries().find(key);
+                   if (it == config.entries().end()) return;
+                   if (it->second.type == core::Config::Value::Type::kString &&
+                       it->second.string == "auto") {
+                     (o.*m).reset();
+                   } else {
+                     o.*m = config.get_double(key, 0);
+                   }
+                 },
+                 [&](int Options::*m) { o.*m = static_cast<int>(config.get_int(key, o.*m)); },
+                 [&](bool Options::*m) { o.*m = config.get_bool(key, o.*m); },
+                 [&](TranslationSource Options::*m) {
+                   if (!config.has(key)) return;
+                   const std::string name = config.get_string(key, "");
+                   const auto source = translation_source_from_name(name);
+                   if (!source) {
+                     throw Error::bad_input(config.entries().at(key).where + ": " + key +
+                                            ": unknown source; expected " +
+                                            translation_source_names("'") + ", found '" + name +
+                                            "'");
+                   }
+                   o.*m = *source;
+                 }},
+      field.member);
+}
+
+}  // namespace
+
+std::optional<TranslationSource> translation_source_from_name(const std::string& name) {
+  for (const auto& [source_name, source] : kTranslationSources) {
+    if (name == source_name) return source;
+  }
+  return std::nullopt;
+}
+
+std::string translation_source_names(const std::string& quote) {
+  const size_t count = std::size(kTranslationSources);
+  std::string out;
+  for (size_t i = 0; i < count; ++i) {
+    if (i > 0) out += i + 1 == count ? " or " : ", ";
+    out += quote + kTranslationSources[i].first + quote;
+  }
+  return out;
+}
+
 void OptimizerOptions::validate() const {
-  auto fail = [](const std::string& field, double value, const std::string& rule) {
-    throw Error::bad_input("physics." + field + " = " + format_value(value) + ": " + rule);
-  };
-  auto positive = [&](const std::string& field, double value) {
-    if (!(value > 0) || !std::isfinite(value)) fail(field, value, "must be finite and > 0");
-  };
-  auto non_negative = [&](const std::string& field, double value) {
-    if (!(value >= 0) || !std::isfinite(value)) fail(field, value, "must be finite and >= 0");
-  };
-  positive("fps", fps);
-  if (delta_t && !(*delta_t > 0 && *delta_t <= 0.1)) {
-    fail("delta_t", *delta_t, "must be in (0, 0.1] s");
-  }
-  if (floor_y && !std::isfinite(*floor_y)) fail("floor_y", *floor_y, "must be finite");
-  for (const auto& [name, value] :
-       {std::pair<const char*, const std::optional<double>*>{"kp_angular", &kp_angular},
-        {"kd_angular", &kd_angular},
-        {"kp_linear", &kp_linear},
-        {"kd_linear", &kd_linear}}) {
-    if (*value) non_negative(name, **value);
-  }
-  non_negative("coeff_jvel", coeff_jvel);
-  // Strict convexity of the unreduced QP needs positive weights on λ and τ (physics.md §4.8).
-  positive("coeff_lambda", coeff_lambda);
-  positive("coeff_virtual", coeff_virtual);
-  positive("coeff_tau", coeff_tau);
-  positive("friction_mu", friction_mu);
-  non_negative("support_half_side_m", support_half_side_m);
-  non_negative("foot_contact_margin_m", foot_contact_margin_m);
-  if (!(foot_contact_probability >= 0 && foot_contact_probability <= 1)) {
-    fail("foot_contact_probability", foot_contact_probability, "must be in [0, 1]");
-  }
-  positive("min_contact_height_m", min_contact_height_m);
-  non_negative("nonfoot_max_slide_mps", nonfoot_max_slide_mps);
-  non_negative("nonfoot_max_rise_mps", nonfoot_max_rise_mps);
-  if (!(foot_prob_pin > 0 && foot_prob_pin <= 1)) {
-    fail("foot_prob_pin", foot_prob_pin, "must be in (0, 1]");
-  }
-  if (!(foot_prob_clamp > 0 && foot_prob_clamp < foot_prob_pin)) {
-    fail("foot_prob_clamp", foot_prob_clamp, "must be in (0, foot_prob_pin)");
-  }
-  non_negative("foot_bound_eps_mps", foot_bound_eps_mps);
-  positive("blowup_norm", blowup_norm);
-  if (max_qp_iterations < 1) fail("max_qp_iterations", max_qp_iterations, "must be >= 1");
-  positive("vel_scale", vel_scale);
+  std::string message;
+  if (first_violation(*this, message)) throw Error::bad_input(message);
 }
 
 const std::vector<std::string>& OptimizerOptions::config_keys() {
-  // clang-format off
-  static const std::vector<std::string> keys{
-      "compat", "fps", "delta_t", "floor_y", "kp_angular", "kd_angular", "kp_linear", "kd_linear",
-      "coeff_jvel", "coeff_lambda", "coeff_virtual", "coeff_tau", "friction_mu",
-      "support_half_side_m", "foot_contact_margin_m", "foot_contact_probability",
-      "min_contact_height_m", "initial_velocity_from_input",
-      "nonfoot_max_slide_mps", "nonfoot_max_rise_mps", "foot_prob_pin", "foot_prob_clamp",
-      "foot_bound_eps_mps", "blowup_norm", "max_qp_iterations", "reset_per_sequence",
-      "physics_translation", "global_joint_velocity", "vel_scale"};
-  // clang-format on
+  static const std::vector<std::string> keys = [] {
+    std::vector<std::string> out{"compat"};
+    for (const Field& field : kFields) out.emplace_back(field.key);
+    return out;
+  }();
   return keys;
 }
 
 OptimizerOptions OptimizerOptions::from_config(const core::Config& config, bool compat) {
   config.check_known_keys("physics", config_keys());
-  const std::string prefix = "physics.";
-  compat = config.get_bool(prefix + "compat", compat);
+  compat = config.get_bool("physics.compat", compat);
   OptimizerOptions o = compat ? OptimizerOptions::pip_compat() : OptimizerOptions();
-  auto read = [&](const char* key, double& field) {
-    field = config.get_double(prefix + key, field);
-  };
-  // Optional values: a number, or "auto" for the derived default.
-  auto read_optional = [&](const char* key, std::optional<double>& field) {
-    const auto it = config.entries().find(prefix + key);
-    if (it == config.entries().end()) return;
-    if (it->second.type == core::Config::Value::Type::kString && it->second.string == "auto") {
-      field.reset();
-    } else {
-      field = config.get_double(prefix + key, 0);
-    }
-  };
-  read("fps", o.fps);
-  read_optional("delta_t", o.delta_t);
-  read_optional("floor_y", o.floor_y);
-  read_optional("kp_angular", o.kp_angular);
-  read_optional("kd_angular", o.kd_angular);
-  read_optional("kp_linear", o.kp_linear);
-  read_optional("kd_linear", o.kd_linear);
-  read("coeff_jvel", o.coeff_jvel);
-  read("coeff_lambda", o.coeff_lambda);
-  read("coeff_virtual", o.coeff_virtual);
-  read("coeff_tau", o.coeff_tau);
-  read("friction_mu", o.friction_mu);
-  read("support_half_side_m", o.support_half_side_m);
-  read("foot_contact_margin_m", o.foot_contact_margin_m);
-  read("foot_contact_probability", o.foot_contact_probability);
-  read("min_contact_height_m", o.min_contact_height_m);
-  read("nonfoot_max_slide_mps", o.nonfoot_max_slide_mps);
-  read("nonfoot_max_rise_mps", o.nonfoot_max_rise_mps);
-  read("foot_prob_pin", o.foot_prob_pin);
-  read("foot_prob_clamp", o.foot_prob_clamp);
-  read("foot_bound_eps_mps", o.foot_bound_eps_mps);
-  read("blowup_norm", o.blowup_norm);
-  read("vel_scale", o.vel_scale);
-  o.max_qp_iterations =
-      static_cast<int>(config.get_int(prefix + "max_qp_iterations", o.max_qp_iterations));
-  o.reset_per_sequence = config.get_bool(prefix + "reset_per_sequence", o.reset_per_sequence);
-  o.initial_velocity_from_input =
-      config.get_bool(prefix + "initial_velocity_from_input", o.initial_velocity_from_input);
-  o.global_joint_velocity =
-      config.get_bool(prefix + "global_joint_velocity", o.global_joint_velocity);
-  if (config.has(prefix + "physics_translation")) {
-    const std::string source = config.get_string(prefix + "physics_translation", "");
-    if (source == "fused") {
-      o.physics_translation = TranslationSource::kFused;
-    } else if (source == "physics") {
-      o.physics_translation = TranslationSource::kPhysics;
-    } else {
-      throw Error::bad_input(
-          config.entries().at(prefix + "physics_translation").where +
-          ": physics.physics_translation: unknown source; expected 'fused' or 'physics', found '" +
-          source + "'");
-    }
-  }
-  try {
-    o.validate();
-  } catch (const Error& e) {
-    // Name the config line of the offending key: the message starts with "physics.<field> =".
-    const std::string message = e.what();
-    const auto end = message.find(" =");
-    const auto it = end == std::string::npos ? config.entries().end()
-                                             : config.entries().find(message.substr(0, end));
-    if (it == config.entries().end()) throw;
-    throw Error::bad_input(it->second.where + ": " + message);
+  for (const Field& field : kFields) read_field(config, field, o);
+  std::string message;
+  if (const Field* field = first_violation(o, message)) {
+    // Name the config line of the offending key; a default broken by another key's value (the
+    // clamp by the pin) has none.
+    const auto it = config.entries().find(std::string("physics.") + field->key);
+    throw Error::bad_input(it == config.entries().end() ? message
+                                                        : it->second.where + ": " + message);
   }
   return o;
 }

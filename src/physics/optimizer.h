@@ -27,6 +27,10 @@ using JointVelocities = Eigen::Matrix<double, kNumSmplJoints, 3>;
 
 // Which translation the caller keeps (D18(d)); the optimizer always outputs its own.
 enum class TranslationSource { kFused, kPhysics };
+// The value of a config or flag name ("fused", "physics"); none for any other name.
+std::optional<TranslationSource> translation_source_from_name(const std::string& name);
+// Every name, for messages: "'fused' or 'physics'" with quote "'".
+std::string translation_source_names(const std::string& quote);
 
 // PIP's tuning rate: its gains are per-frame-equivalent at this Δt (physics.md §4.3).
 constexpr double kPipDeltaT = 1.0 / 60;

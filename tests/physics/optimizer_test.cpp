@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <set>
 #include <string>
 #include <utility>
 
@@ -227,6 +228,48 @@ TEST(OptimizerOptions, ConfigErrorsNameFileAndLine) {
         << e.what();
     EXPECT_NE(std::string(e.what()).find("found 'gps'"), std::string::npos) << e.what();
   }
+}
+
+TEST(OptimizerOptions, EveryCheckedKeyNamesItsConfigLine) {
+  // -1 breaks every numeric rule but floor_y's (finite); the booleans and the source have none.
+  const std::set<std::string> unchecked{"compat",
+                                        "floor_y",
+                                        "initial_velocity_from_input",
+                                        "reset_per_sequence",
+                                        "physics_translation",
+                                        "global_joint_velocity"};
+  int checked = 0;
+  for (const auto& key : OptimizerOptions::config_keys()) {
+    if (unchecked.count(key)) continue;
+    ++checked;
+    const auto config =
+        core::Config::parse("[physics]\ncompat = false\n" + key + " = -1\n", "p.toml");
+    try {
+      OptimizerOptions::from_config(config);
+      ADD_FAILURE() << key << " = -1 accepted";
+    } catch (const Error& e) {
+      EXPECT_EQ(e.kind(), Error::Kind::kBadInput);
+      EXPECT_EQ(std::string(e.what()).rfind("p.toml:3: physics." + key + " = -1: must ", 0), 0u)
+          << e.what();
+    }
+  }
+  EXPECT_EQ(checked, 23);
+  // A default broken by another key has no line of its own: the clamp by a lower pin.
+  try {
+    OptimizerOptions::from_config(
+        core::Config::parse("[physics]\nfoot_prob_pin = 1e-7\n", "p.toml"));
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "physics.foot_prob_clamp = 1e-06: must be in (0, foot_prob_pin)");
+  }
+}
+
+TEST(TranslationSource, NamesRoundTrip) {
+  EXPECT_EQ(translation_source_names("'"), "'fused' or 'physics'");
+  EXPECT_EQ(translation_source_from_name("fused"), TranslationSource::kFused);
+  EXPECT_EQ(translation_source_from_name("physics"), TranslationSource::kPhysics);
+  EXPECT_FALSE(translation_source_from_name("gps").has_value());
 }
 
 TEST(PhysicsJointVelocity, AddsRootVelocityUnlessCompat) {
