@@ -237,8 +237,28 @@ class PhysicsOptimizer {
   double floor_y() const { return floor_y_; }
 
  private:
+  struct FrameContacts;  // the frame's velocity boxes (optimizer.cpp)
+
   // false when the frame's dynamics or solution are not finite (the caller passes it through).
+  // Runs the steps below in order; each leaves its results in the state's problem and buffers.
   bool solve_frame(PhysicsState& state, const PhysicsInput& input, PhysicsFrameInfo& info) const;
+  // Angle PD targets s and linear PD rows J, b (physics.md §4.8).
+  void set_tracking_targets(PhysicsState& state, const PhysicsInput& input) const;
+  // Contact points, λ weights and velocity boxes (§4.6, §4.10); sets the problem's n.
+  void find_contacts(PhysicsState& state, const PhysicsInput& input, PhysicsFrameInfo& info,
+                     FrameContacts& contacts) const;
+  // The τ-free cost ½zᵀHz + cᵀz (§8.4), lower triangle of H.
+  void assemble_cost(PhysicsState& state) const;
+  // Friction pyramids and velocity boxes G·z ≤ g (§4.10); sets the problem's m.
+  void assemble_inequalities(PhysicsState& state, const FrameContacts& contacts) const;
+  static bool problem_is_finite(const PhysicsState::Problem& problem);
+  // Eliminates the unconstrained q̈ DoFs (Schur complement); false if H_FF is not factorisable.
+  bool condense(PhysicsState& state) const;
+  // The condensed QP, expanded to z, with the inequality-free fallback (§4.12, §8.5); false on a
+  // non-convex problem.
+  bool solve_condensed(PhysicsState& state, PhysicsFrameInfo& info) const;
+  // τ, the contact force and the semi-implicit Euler step (§4.13).
+  void integrate(PhysicsState& state, PhysicsFrameInfo& info) const;
 
   CharacterModel model_;
   OptimizerOptions options_;
