@@ -37,7 +37,7 @@ endfunction()
 function(mp_test name)
   cmake_parse_arguments(A "" "" "SOURCES;DEPS" ${ARGN})
   add_executable(${name}_tests ${A_SOURCES})
-  target_link_libraries(${name}_tests PRIVATE ${A_DEPS} GTest::gtest GTest::gtest_main)
+  target_link_libraries(${name}_tests PRIVATE ${A_DEPS} mp_test_support GTest::gtest GTest::gtest_main)
   target_include_directories(${name}_tests PRIVATE ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}/tests)
   mp_warnings(${name}_tests)
   target_compile_definitions(${name}_tests PRIVATE MP_DEFAULT_BINARY="${PROJECT_BINARY_DIR}/mobileposer"

@@ -7,18 +7,13 @@
 #include "body/test_body.h"
 #include "core/error.h"
 #include "io/npz.h"
+#include "support/errors.h"
 
 namespace mp::body {
 namespace {
 
 std::string error_of(BodyModelArrays arrays) {
-  try {
-    BodyModel model(std::move(arrays));
-  } catch (const Error& e) {
-    EXPECT_EQ(e.kind(), Error::Kind::kBadInput);
-    return e.what();
-  }
-  return "";
+  return testing_support::bad_input_message([&] { BodyModel model(std::move(arrays)); });
 }
 
 TEST(BodyModel, RejectsWrongShapesNamingTheArray) {

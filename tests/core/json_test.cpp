@@ -4,25 +4,17 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <functional>
 #include <limits>
 #include <string>
 
 #include "core/benchmark.h"
 #include "core/error.h"
+#include "support/errors.h"
 
 namespace mp::core {
 namespace {
 
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    EXPECT_EQ(e.kind(), Error::Kind::kBadInput);
-    return e.what();
-  }
-  return "";
-}
+using testing_support::bad_input_message;
 
 TEST(JsonText, WritesNonFiniteNumbersAsNullAndKeepsOrder) {
   Json j;
@@ -36,10 +28,10 @@ TEST(JsonText, WritesNonFiniteNumbersAsNullAndKeepsOrder) {
 }
 
 TEST(ParseJson, NamesWhereAndWhyOnBadText) {
-  const auto message = error_of([] { parse_json("{\"a\": }", "report.json"); });
+  const auto message = bad_input_message([] { parse_json("{\"a\": }", "report.json"); });
   EXPECT_EQ(message.rfind("report.json: invalid JSON: parse error at line 1, column 7", 0), 0u)
       << message;
-  EXPECT_NE(error_of([] {
+  EXPECT_NE(bad_input_message([] {
               read_json_file("/nonexistent/x.json");
             }).find("/nonexistent/x.json: cannot open"),
             std::string::npos);
@@ -49,9 +41,10 @@ TEST(JsonMembers, CheckPresenceAndType) {
   const auto j = parse_json(R"({"fps": 30, "name": "lw_rp"})", "model.json");
   EXPECT_DOUBLE_EQ(json_number(j, "fps", "model.json"), 30.0);
   EXPECT_EQ(json_string(j, "name", "model.json"), "lw_rp");
-  EXPECT_EQ(error_of([&] { json_number(j, "name", "model.json"); }),
+  EXPECT_EQ(bad_input_message([&] { json_number(j, "name", "model.json"); }),
             "model.json: name: expected a number, found string");
-  EXPECT_EQ(error_of([&] { json_string(j, "seed", "model.json"); }), "model.json: seed: missing");
+  EXPECT_EQ(bad_input_message([&] { json_string(j, "seed", "model.json"); }),
+            "model.json: seed: missing");
 }
 
 TEST(BenchmarkReport, JsonParsesWithUnitKeysAndNullForAFigureWithoutSamples) {

@@ -27,19 +27,13 @@
 #include "e2e/cli_runner.h"
 #include "io/dataset_file.h"
 #include "io/state_dict.h"
+#include "support/files.h"
 
 namespace mp::e2e {
 namespace {
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
-
-std::string test_dir(const std::string& suite) {
-  const std::string dir = testing::TempDir() + "/" + suite + "_" +
-                          ::testing::UnitTest::GetInstance()->current_test_info()->name();
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
+using testing_support::fresh_test_dir;
 
 // Sequences whose lengths are multiples of the 10-frame window, so every window is full and
 // each loss is a mean over windows (losses.h): then the gradient of a batch is the
@@ -136,7 +130,7 @@ struct Background {
 
 class DistributedE2E : public ::testing::Test {
  protected:
-  void SetUp() override { dir_ = test_dir("distributed_e2e"); }
+  void SetUp() override { dir_ = fresh_test_dir("distributed_e2e"); }
 
   // FootContact (the smallest network) without dropout and input noise: those draws come from
   // each rank's own stream, so with them on the runs agree in distribution only.
@@ -276,7 +270,7 @@ TEST_F(DistributedE2E, MissingRankTimesOutNamingIt) {
 }
 
 TEST(SynthShardE2E, PartsReadAsOneEqualASingleRun) {
-  const std::string dir = test_dir("synth_shard_e2e");
+  const std::string dir = fresh_test_dir("synth_shard_e2e");
   for (int i = 0; i < 5; ++i) {
     data::AmassMotion m;
     const int64_t frames = 60 + 30 * i;

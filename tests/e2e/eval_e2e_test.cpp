@@ -12,6 +12,7 @@
 #include "eval/json_check.h"
 #include "models/mobileposer_net.h"
 #include "models/weights.h"
+#include "support/files.h"
 
 namespace mp::e2e {
 namespace {
@@ -20,10 +21,7 @@ namespace fs = std::filesystem;
 class EvalE2E : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = testing::TempDir() + "/eval_e2e_" +
-           ::testing::UnitTest::GetInstance()->current_test_info()->name();
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
+    dir_ = testing_support::fresh_test_dir("eval_e2e");
     at::manual_seed(3);
     models::MobilePoserNet net;
     models::save_weights(*net, dir_ + "/model.pth");

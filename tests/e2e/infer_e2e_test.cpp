@@ -11,32 +11,19 @@
 #include <fstream>
 #include <sstream>
 
-#include "core/rotations.h"
 #include "e2e/cli_runner.h"
 #include "io/dataset_file.h"
 #include "io/npz.h"
 #include "io/state_dict.h"
 #include "models/mobileposer_net.h"
 #include "models/weights.h"
+#include "support/datasets.h"
 
 namespace mp::e2e {
 namespace {
 namespace fs = std::filesystem;
 
-io::SequenceRecord make_record(const std::string& name, int64_t frames, uint64_t seed) {
-  at::manual_seed(seed);
-  io::SequenceRecord r;
-  r.name = name;
-  r.acc = at::randn({frames, 5, 3}) * 2;
-  r.ori = core::axis_angle_to_matrix(at::randn({frames, 5, 3}) * 0.3).to(at::kFloat);
-  r.pose = at::eye(3).expand({frames, 24, 3, 3}).contiguous();
-  r.tran = at::zeros({frames, 3});
-  r.joints = at::zeros({frames, 24, 3});
-  r.contact = at::zeros({frames, 2}, at::kByte);
-  r.present = at::ones({frames, 5}, at::kByte);
-  r.shape = at::zeros({10});
-  return r;
-}
+using testing_support::random_imu_record;
 
 class InferE2E : public ::testing::Test {
  protected:
@@ -56,8 +43,8 @@ class InferE2E : public ::testing::Test {
     io::DatasetAttributes attributes;
     attributes.source = "synthetic";
     io::DatasetWriter writer(dir_ + "/test.h5", attributes);
-    writer.append(make_record("a.npz", 24, 2));
-    writer.append(make_record("b.npz", 30, 3));
+    writer.append(random_imu_record("a.npz", 24, 2));
+    writer.append(random_imu_record("b.npz", 30, 3));
     writer.close();
   }
 
@@ -195,8 +182,8 @@ TEST_F(InferE2E, DamagedDatasetsGiveOneErrorLineExitTwoAndNoOutput) {
   const std::string nan_path = dir_ + "/nan_pose.h5";
   {
     io::DatasetWriter writer(nan_path, attributes, options);
-    writer.append(make_record("a.npz", 24, 2));
-    auto bad = make_record("b.npz", 30, 3);
+    writer.append(random_imu_record("a.npz", 24, 2));
+    auto bad = random_imu_record("b.npz", 30, 3);
     bad.pose[17][3][1][1] = std::nan("");
     writer.append(bad);
     writer.close();

@@ -9,6 +9,7 @@
 #include "data/amass.h"
 #include "e2e/cli_runner.h"
 #include "io/dataset_file.h"
+#include "support/files.h"
 
 namespace mp::e2e {
 namespace {
@@ -17,9 +18,7 @@ namespace fs = std::filesystem;
 class SynthE2E : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = testing::TempDir() + "/synth_e2e_" +
-           ::testing::UnitTest::GetInstance()->current_test_info()->name();
-    fs::remove_all(dir_);
+    dir_ = testing_support::fresh_test_dir("synth_e2e");
     fs::create_directories(dir_ + "/amass/SetA/subject1");
     fs::create_directories(dir_ + "/amass/TotalCapture/s1");
     write_clip(dir_ + "/amass/SetA/subject1/walk_poses.npz", 120, 240);

@@ -16,6 +16,7 @@
 #include "e2e/cli_runner.h"
 #include "io/dataset_file.h"
 #include "io/state_dict.h"
+#include "support/files.h"
 
 namespace mp::e2e {
 namespace {
@@ -29,10 +30,7 @@ std::string source_dir() {
 class TrainE2E : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = testing::TempDir() + "/train_e2e_" +
-           ::testing::UnitTest::GetInstance()->current_test_info()->name();
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
+    dir_ = testing_support::fresh_test_dir("train_e2e");
     write_dataset(dir_ + "/tiny.h5", 3, 40);
   }
 

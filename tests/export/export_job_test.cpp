@@ -9,13 +9,13 @@
 #include <fstream>
 
 #include "core/error.h"
-#include "core/rotations.h"
 #include "export/test_support.h"
 #include "infer/infer_job.h"
 #include "infer/inputs.h"
 #include "io/dataset_file.h"
 #include "io/npz.h"
 #include "models/weights.h"
+#include "support/datasets.h"
 
 namespace mp::exporting {
 namespace {
@@ -83,25 +83,8 @@ TEST_F(ExportJob, WritesTheModelAndReportsTheCheck) {
 TEST_F(ExportJob, GivesTheNumbersInferWritesForADataset) {
   const OnnxRuntime runtime(testing_support::run_onnx_script());
   MP_REQUIRE_ONNX_RUNTIME(runtime);
-  at::manual_seed(2);
-  io::SequenceRecord r;
-  const int64_t frames = 25;
-  r.name = "a.npz";
-  r.acc = at::randn({frames, 5, 3}) * 2;
-  r.ori = core::axis_angle_to_matrix(at::randn({frames, 5, 3}) * 0.3).to(at::kFloat);
-  r.pose = at::eye(3).expand({frames, 24, 3, 3}).contiguous();
-  r.tran = at::zeros({frames, 3});
-  r.joints = at::zeros({frames, 24, 3});
-  r.contact = at::zeros({frames, 2}, at::kByte);
-  r.present = at::ones({frames, 5}, at::kByte);
-  r.shape = at::zeros({10});
-  io::DatasetAttributes attributes;
-  attributes.source = "synthetic";
-  {
-    io::DatasetWriter writer(dir_ + "/test.h5", attributes);
-    writer.append(r);
-    writer.close();
-  }
+  mp::testing_support::write_dataset(dir_ + "/test.h5",
+                                     mp::testing_support::random_imu_record("a.npz", 25, 2));
   infer::InferOptions infer_options;
   infer_options.weights = dir_ + "/model.pth";
   infer_options.input.data = dir_ + "/test.h5";

@@ -1,5 +1,5 @@
-// Shared pieces of the export tests: a seeded random network, masked IMU input, the ONNX Runtime
-// script of this source tree, and the max-difference measure.
+// Shared pieces of the export tests: the ONNX Runtime script of this source tree and named outputs;
+// the network, inputs and max-difference measure come from tests/support.
 #pragma once
 
 #include <ATen/ATen.h>
@@ -9,19 +9,14 @@
 #include <string>
 
 #include "export/onnx_runtime.h"
-#include "infer/model.h"
+#include "support/models.h"
+#include "support/tensors.h"
 
 namespace mp::exporting::testing_support {
 
-inline infer::LoadedModel seeded_model(uint64_t seed = 7) {
-  at::manual_seed(seed);
-  return infer::random_model();
-}
-
-inline double max_diff(const at::Tensor& a, const at::Tensor& b) {
-  EXPECT_EQ(a.sizes(), b.sizes());
-  return (a.to(at::kDouble) - b.to(at::kDouble)).abs().max().item<double>();
-}
+using mp::testing_support::masked_imu;
+using mp::testing_support::max_diff;
+using mp::testing_support::seeded_model;
 
 inline const at::Tensor& named(const NamedTensors& tensors, const std::string& name) {
   for (const auto& [key, value] : tensors) {
@@ -30,18 +25,6 @@ inline const at::Tensor& named(const NamedTensors& tensors, const std::string& n
   ADD_FAILURE() << "no tensor " << name;
   static const at::Tensor none;
   return none;
-}
-
-// imu [T,60] of unit scale with the slots outside lw_rp (0, 3) zeroed, as a masked combo is.
-inline at::Tensor masked_imu(int64_t frames, uint64_t seed = 11) {
-  at::manual_seed(seed);
-  auto acc = at::randn({frames, 5, 3}) * 0.3;
-  auto ori = at::randn({frames, 5, 9}) * 0.5;
-  for (int64_t slot : {1, 2, 4}) {
-    acc.select(1, slot).zero_();
-    ori.select(1, slot).zero_();
-  }
-  return at::cat({acc.reshape({frames, 15}), ori.reshape({frames, 45})}, 1).contiguous();
 }
 
 inline std::string run_onnx_script() {

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "core/error.h"
+#include "support/errors.h"
 
 namespace mp::infer {
 namespace {
@@ -28,12 +29,7 @@ std::string row(double t) {
 }
 
 std::string error_of(const std::string& path) {
-  try {
-    read_imu_csv(path);
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
+  return testing_support::bad_input_message([&] { read_imu_csv(path); });
 }
 
 TEST(ReadImuCsv, ReadsPresentSlotsAndZeroesAbsentOnes) {

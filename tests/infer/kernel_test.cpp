@@ -11,13 +11,13 @@
 #include "infer/detail/frame_math.h"
 #include "infer/detail/lstm_kernel.h"
 #include "infer/detail/task_pool.h"
-#include "infer/test_inputs.h"
 #include "models/post_process.h"
+#include "support/tensors.h"
 
 namespace mp::infer::detail {
 namespace {
 
-using testing_inputs::max_diff;
+using testing_support::max_diff;
 
 // Each vector path (portable, AVX2, AVX-512) runs the same checks; paths the CPU lacks are
 // skipped, so a CPU with AVX-512 checks all three.

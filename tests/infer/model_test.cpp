@@ -8,7 +8,6 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <functional>
 
 #include "core/error.h"
 #include "infer/offline.h"
@@ -16,21 +15,14 @@
 #include "io/state_dict.h"
 #include "models/post_process.h"
 #include "models/weights.h"
+#include "support/errors.h"
 
 namespace mp::infer {
 namespace {
 
 std::string temp(const std::string& name) { return testing::TempDir() + "/infer_model_" + name; }
 
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    EXPECT_EQ(e.kind(), Error::Kind::kBadInput);
-    return e.what();
-  }
-  return "";
-}
+using testing_support::bad_input_message;
 
 TEST(LoadModel, ReadsSaveWeightsFilesAndTheSidecar) {
   at::manual_seed(3);
@@ -57,33 +49,33 @@ TEST(LoadModel, RejectsASidecarThatIsNotJsonOrHasWrongTypes) {
   const auto path = temp("sidecar_net.pth");
   models::save_weights(*saved, path);
   std::ofstream(path + ".json") << "{\"fps\": \"thirty\"}";
-  EXPECT_NE(error_of([&] {
+  EXPECT_NE(bad_input_message([&] {
               load_model(path);
             }).find(path + ".json: fps: expected a number, found string"),
             std::string::npos);
   std::ofstream(path + ".json") << "{\"fps\": 30, \"sensor_set\": 5}";
-  EXPECT_NE(error_of([&] {
+  EXPECT_NE(bad_input_message([&] {
               load_model(path);
             }).find(path + ".json: sensor_set: expected a string, found number"),
             std::string::npos);
   std::ofstream(path + ".json") << "{\"fps\": 30,";
-  EXPECT_NE(error_of([&] { load_model(path); }).find(path + ".json: invalid JSON"),
+  EXPECT_NE(bad_input_message([&] { load_model(path); }).find(path + ".json: invalid JSON"),
             std::string::npos);
   std::ofstream(path + ".json") << "{\"fps\": -2}";
-  EXPECT_NE(error_of([&] { load_model(path); }).find(path + ".json: fps: expected > 0"),
+  EXPECT_NE(bad_input_message([&] { load_model(path); }).find(path + ".json: fps: expected > 0"),
             std::string::npos);
   std::filesystem::remove(path + ".json");
 }
 
 TEST(LoadModel, NamesFileAndKeyOnBadInput) {
-  EXPECT_NE(error_of([] { load_model(temp("missing.pth")); }).find(temp("missing.pth")),
+  EXPECT_NE(bad_input_message([] { load_model(temp("missing.pth")); }).find(temp("missing.pth")),
             std::string::npos);
   at::manual_seed(3);
   models::MobilePoserNet net;
   auto tensors = models::state_dict(*net);
   tensors.erase(tensors.begin());  // drop pose.pose.linear1.weight
   io::save_state_dict(temp("partial.pth"), tensors);
-  const auto message = error_of([] { load_model(temp("partial.pth")); });
+  const auto message = bad_input_message([] { load_model(temp("partial.pth")); });
   EXPECT_NE(message.find(temp("partial.pth") + ": pose.pose.linear1.weight: missing"),
             std::string::npos)
       << message;

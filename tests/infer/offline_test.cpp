@@ -12,15 +12,16 @@
 #include "body/test_body.h"
 #include "core/error.h"
 #include "infer/physics_hook.h"
-#include "infer/test_inputs.h"
 #include "models/post_process.h"
+#include "support/models.h"
+#include "support/tensors.h"
 
 namespace mp::infer {
 namespace {
 
-using testing_inputs::masked_imu;
-using testing_inputs::max_diff;
-using testing_inputs::seeded_model;
+using testing_support::masked_imu;
+using testing_support::max_diff;
+using testing_support::seeded_model;
 
 void expect_kernel_matches_module_forward(const LoadedModel& model) {
   c10::NoGradGuard no_grad;
@@ -43,7 +44,7 @@ TEST(PredictOffline, MatchesTheModuleForwardToFloatRounding) {
 
 TEST(PredictOffline, KernelHandlesModulesOfDifferentHiddenSizes) {
   // Each module's buffers must use its own hidden size (the published net has three 256s).
-  expect_kernel_matches_module_forward(seeded_model(7, testing_inputs::distinct_hidden_sizes()));
+  expect_kernel_matches_module_forward(seeded_model(7, testing_support::distinct_hidden_sizes()));
 }
 
 TEST(PredictOffline, ReturnsDocumentedShapesAndPostProcessedPose) {

@@ -10,15 +10,16 @@
 #include <vector>
 
 #include "core/error.h"
-#include "infer/test_inputs.h"
 #include "models/post_process.h"
+#include "support/models.h"
+#include "support/tensors.h"
 
 namespace mp::infer {
 namespace {
 
-using testing_inputs::masked_imu;
-using testing_inputs::max_diff;
-using testing_inputs::seeded_model;
+using testing_support::masked_imu;
+using testing_support::max_diff;
+using testing_support::seeded_model;
 
 void expect_close(const FrameOutput& a, const FrameOutput& b, double tol) {
   EXPECT_EQ(a.frame_index, b.frame_index);
@@ -78,7 +79,7 @@ TEST(Streaming, OptimizedWindowEqualsTheFullForwardOfEveryWindow) {
 TEST(Streaming, OptimizedWindowHandlesModulesOfDifferentHiddenSizes) {
   // Each module's buffers must use its own hidden size (the published net has three 256s).
   expect_optimized_window_matches_full_forward(
-      seeded_model(7, testing_inputs::distinct_hidden_sizes()));
+      seeded_model(7, testing_support::distinct_hidden_sizes()));
 }
 
 TEST(Streaming, OptimizedDefaultWindowEqualsTheFullForward) {
@@ -292,7 +293,7 @@ TEST(Streaming, LowLatencyCarriesForwardStatesAndRestartsReverseDirections) {
 
 TEST(Streaming, LowLatencyHandlesModulesOfDifferentHiddenSizes) {
   expect_low_latency_matches_reference_steps(
-      seeded_model(7, testing_inputs::distinct_hidden_sizes()));
+      seeded_model(7, testing_support::distinct_hidden_sizes()));
 }
 
 TEST(Streaming, RejectsAFrameOfTheWrongSize) {

@@ -14,6 +14,7 @@
 #include <thread>
 
 #include "core/error.h"
+#include "support/errors.h"
 
 namespace mp::io {
 namespace {
@@ -417,14 +418,10 @@ TEST(DatasetFile, ReadsFixedAndVariableLengthStringsAndConvertsNumericTypes) {
 }
 
 std::string reader_error(const std::string& path) {
-  try {
+  return testing_support::bad_input_message([&] {
     DatasetReader reader(path);
     for (int64_t s = 0; s < reader.num_sequences(); ++s) reader.read_sequence(s);
-  } catch (const Error& e) {
-    EXPECT_EQ(e.kind(), Error::Kind::kBadInput) << e.what();
-    return e.what();
-  }
-  return "";
+  });
 }
 
 TEST(DatasetFile, NamesFileDatasetAndWhatIsWrongForBadInput) {

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "core/error.h"
+#include "support/errors.h"
 
 namespace mp::io {
 namespace {
@@ -45,13 +46,7 @@ NpyArray parse(const std::vector<uint8_t>& bytes) {
 
 // The kBadInput message of parsing `bytes`, or "" if it parses.
 std::string parse_error(const std::vector<uint8_t>& bytes) {
-  try {
-    parse(bytes);
-  } catch (const Error& e) {
-    EXPECT_EQ(e.kind(), Error::Kind::kBadInput) << e.what();
-    return e.what();
-  }
-  return "";
+  return testing_support::bad_input_message([&] { parse(bytes); });
 }
 
 const char kF8Pair[] = "{'descr': '<f8', 'fortran_order': False, 'shape': (2,), }\n";
@@ -356,14 +351,8 @@ TEST(ParseNpy, ReadsEveryFloatDtypeInEveryByteOrder) {
 }
 
 TEST(ParseNpy, ConvertsToTheCallersDtypeWithRangeChecks) {
-  const auto error_of = [](const NpyArray& a, at::ScalarType type) -> std::string {
-    try {
-      a.to_tensor(type);
-    } catch (const Error& e) {
-      EXPECT_EQ(e.kind(), Error::Kind::kBadInput);
-      return e.what();
-    }
-    return "";
+  const auto error_of = [](const NpyArray& a, at::ScalarType type) {
+    return testing_support::bad_input_message([&] { a.to_tensor(type); });
   };
   // SMPL faces as uint32: fit int64, not int32 once a value passes 2^31-1.
   const NpyArray faces =

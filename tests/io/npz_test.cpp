@@ -10,13 +10,13 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <functional>
 #include <iterator>
 #include <string>
 #include <vector>
 
 #include "core/error.h"
 #include "io/detail/zip.h"
+#include "support/errors.h"
 
 namespace mp::io {
 namespace {
@@ -35,15 +35,7 @@ void write_bytes(const std::string& path, const std::vector<uint8_t>& bytes) {
              static_cast<std::streamsize>(bytes.size()));
 }
 
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    EXPECT_EQ(e.kind(), Error::Kind::kBadInput) << e.what();
-    return e.what();
-  }
-  return "";
-}
+using testing_support::bad_input_message;
 
 uint32_t crc32(const std::vector<uint8_t>& data) {  // zip's CRC-32, polynomial 0xEDB88320
   uint32_t crc = 0xFFFFFFFF;
@@ -116,9 +108,10 @@ TEST(NpzWriter, LeavesNothingWithoutCloseAndRejectsDuplicates) {
   {
     NpzWriter writer(path);
     writer.add("a", at::arange(3, at::kFloat));
-    EXPECT_NE(
-        error_of([&] { writer.add("a", at::arange(2, at::kFloat)); }).find("a.npy: added twice"),
-        std::string::npos);
+    EXPECT_NE(bad_input_message([&] {
+                writer.add("a", at::arange(2, at::kFloat));
+              }).find("a.npy: added twice"),
+              std::string::npos);
     EXPECT_THROW(writer.add("", at::arange(2, at::kFloat)), Error);
   }
   EXPECT_FALSE(fs::exists(path));
@@ -146,19 +139,20 @@ TEST(NpzReader, ReportsMissingKeysObjectArraysAndNonZipFiles) {
   }
   const NpzReader reader(path);
   EXPECT_EQ(reader.path(), path);
-  EXPECT_EQ(error_of([&] { reader.read("trans"); }),
+  EXPECT_EQ(bad_input_message([&] { reader.read("trans"); }),
             path + ": trans: missing; found keys [names, poses]");
-  EXPECT_EQ(error_of([&] {
+  EXPECT_EQ(bad_input_message([&] {
               reader.read("names");
             }).rfind(path + ": names: object arrays (|O) are not supported", 0),
             0u);
-  EXPECT_EQ(error_of([&] { reader.tensor("names"); }).rfind(path + ": names: ", 0), 0u);
+  EXPECT_EQ(bad_input_message([&] { reader.tensor("names"); }).rfind(path + ": names: ", 0), 0u);
 
   const std::string garbage = temp_path("npz_garbage.npz");
   write_bytes(garbage, {'n', 'o', 't', ' ', 'a', ' ', 'z', 'i', 'p'});
-  EXPECT_EQ(error_of([&] { NpzReader r(garbage); }).rfind(garbage + ": not a zip/npz file (", 0),
-            0u);
-  EXPECT_EQ(error_of([&] { NpzReader r(temp_path("npz_missing.npz")); }),
+  EXPECT_EQ(
+      bad_input_message([&] { NpzReader r(garbage); }).rfind(garbage + ": not a zip/npz file (", 0),
+      0u);
+  EXPECT_EQ(bad_input_message([&] { NpzReader r(temp_path("npz_missing.npz")); }),
             temp_path("npz_missing.npz") + ": cannot read: no such file");
 }
 

@@ -16,6 +16,7 @@
 #include "io/detail/pickle.h"
 #include "io/detail/zip.h"
 #include "io/npz.h"
+#include "support/errors.h"
 
 namespace mp::io {
 namespace {
@@ -38,13 +39,7 @@ void write_bytes(const std::string& path, const std::vector<uint8_t>& bytes) {
 }
 
 std::string error_of(const std::string& path) {
-  try {
-    load_state_dict(path);
-  } catch (const Error& e) {
-    EXPECT_EQ(e.kind(), Error::Kind::kBadInput) << e.what();
-    return e.what();
-  }
-  return "no error";
+  return testing_support::bad_input_message([&] { load_state_dict(path); });
 }
 
 TEST(StateDict, RoundTripsKeysOrderDtypesAndValues) {

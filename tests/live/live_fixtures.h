@@ -1,5 +1,5 @@
-// Shared fixtures of the live tests: a seeded random network, a smooth synthetic sequence (acc,
-// ori of the 5 slots) and its masked network input, app packets of one device.
+// Shared fixtures of the live tests: the seeded random network of tests/support, a smooth synthetic
+// sequence (acc, ori of the 5 slots) and its masked network input, app packets of one device.
 #pragma once
 
 #include <ATen/ATen.h>
@@ -11,15 +11,12 @@
 #include <vector>
 
 #include "data/device_combo.h"
-#include "infer/model.h"
 #include "live/packet.h"
+#include "support/models.h"
 
 namespace mp::live::testing_fixtures {
 
-inline infer::LoadedModel seeded_model(uint64_t seed = 7) {
-  at::manual_seed(seed);
-  return infer::random_model();
-}
+using mp::testing_support::seeded_model;
 
 // acc [T,5,3] m/s² and ori [T,5,3,3] (rotations about tilted axes), smooth at 30 fps so that
 // resampling from other rates changes little.

@@ -27,6 +27,8 @@
 #include "live/sockets.h"
 #include "models/mobileposer_net.h"
 #include "models/weights.h"
+#include "support/datasets.h"
+#include "support/tensors.h"
 
 namespace mp::live {
 namespace {
@@ -34,9 +36,7 @@ namespace fs = std::filesystem;
 
 constexpr int64_t kFrames = 40;
 
-double max_diff(const at::Tensor& a, const at::Tensor& b) {
-  return (a.to(at::kDouble) - b.to(at::kDouble)).abs().max().item<double>();
-}
+using testing_support::max_diff;
 
 class LiveLoopback : public ::testing::Test {
  protected:
@@ -48,21 +48,11 @@ class LiveLoopback : public ::testing::Test {
     models::MobilePoserNet net;
     models::save_weights(*net, dir_ + "/model.pth");
     const auto seq = testing_fixtures::smooth_sequence(kFrames);
-    io::SequenceRecord r;
-    r.name = "smooth.npz";
-    r.acc = at::tensor(seq.acc, at::kFloat).reshape({kFrames, 5, 3});
-    r.ori = at::tensor(seq.ori, at::kFloat).reshape({kFrames, 5, 3, 3});
-    r.pose = at::eye(3).expand({kFrames, 24, 3, 3}).contiguous();
-    r.tran = at::zeros({kFrames, 3});
-    r.joints = at::zeros({kFrames, 24, 3});
-    r.contact = at::zeros({kFrames, 2}, at::kByte);
-    r.present = at::ones({kFrames, 5}, at::kByte);
-    r.shape = at::zeros({10});
-    io::DatasetAttributes attributes;
-    attributes.source = "synthetic";
-    io::DatasetWriter writer(dir_ + "/test.h5", attributes);
-    writer.append(r);
-    writer.close();
+    testing_support::write_dataset(
+        dir_ + "/test.h5",
+        testing_support::imu_record("smooth.npz",
+                                    at::tensor(seq.acc, at::kFloat).reshape({kFrames, 5, 3}),
+                                    at::tensor(seq.ori, at::kFloat).reshape({kFrames, 5, 3, 3})));
     // `stream`'s predictions for the same sequence and combo.
     infer::StreamReplayOptions stream;
     stream.weights = dir_ + "/model.pth";

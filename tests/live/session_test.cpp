@@ -10,9 +10,12 @@
 
 #include "live/live_fixtures.h"
 #include "live/replay.h"
+#include "support/tensors.h"
 
 namespace mp::live {
 namespace {
+
+using testing_support::max_diff;
 
 using testing_fixtures::masked_imu;
 using testing_fixtures::packet_text;
@@ -84,9 +87,6 @@ class LiveSessionTest : public ::testing::Test {
     std::vector<at::Tensor> p;
     for (const auto& f : frames) p.push_back(f.output.tran);
     return at::stack(p);
-  }
-  static double max_diff(const at::Tensor& a, const at::Tensor& b) {
-    return (a.to(at::kDouble) - b.to(at::kDouble)).abs().max().item<double>();
   }
 
   static infer::LoadedModel* model_;

@@ -1,0 +1,51 @@
+// Test support shared by the library tests: small dataset files built in code.
+#pragma once
+
+#include <ATen/ATen.h>
+
+#include <cstdint>
+#include <string>
+
+#include "core/rotations.h"
+#include "io/dataset_file.h"
+
+namespace mp::testing_support {
+
+// A sequence of given IMU data (acc [T,5,3], ori [T,5,3,3]) and nothing else: identity pose, zero
+// translation, joints and contacts, every slot present, mean shape.
+inline io::SequenceRecord imu_record(const std::string& name, const at::Tensor& acc,
+                                     const at::Tensor& ori) {
+  const int64_t frames = acc.size(0);
+  io::SequenceRecord r;
+  r.name = name;
+  r.acc = acc.to(at::kFloat);
+  r.ori = ori.to(at::kFloat);
+  r.pose = at::eye(3).expand({frames, 24, 3, 3}).contiguous();
+  r.tran = at::zeros({frames, 3});
+  r.joints = at::zeros({frames, 24, 3});
+  r.contact = at::zeros({frames, 2}, at::kByte);
+  r.present = at::ones({frames, 5}, at::kByte);
+  r.shape = at::zeros({10});
+  return r;
+}
+
+// imu_record with random IMU data after at::manual_seed(seed): acc ~ 2·N(0, 1) m/s², ori the
+// rotations of axis-angles ~ 0.3·N(0, 1) rad.
+inline io::SequenceRecord random_imu_record(const std::string& name, int64_t frames,
+                                            uint64_t seed) {
+  at::manual_seed(seed);
+  const auto acc = at::randn({frames, 5, 3}) * 2;
+  const auto ori = core::axis_angle_to_matrix(at::randn({frames, 5, 3}) * 0.3);
+  return imu_record(name, acc, ori);
+}
+
+// A one-sequence dataset file of source "synthetic".
+inline void write_dataset(const std::string& path, const io::SequenceRecord& record) {
+  io::DatasetAttributes attributes;
+  attributes.source = "synthetic";
+  io::DatasetWriter writer(path, attributes);
+  writer.append(record);
+  writer.close();
+}
+
+}  // namespace mp::testing_support
