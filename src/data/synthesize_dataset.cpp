@@ -21,12 +21,22 @@
 #include "core/progress.h"
 #include "core/runtime.h"
 #include "data/amass.h"
+#include "data/detail/synth_file_hook.h"
 #include "data/sensor_set.h"
 #include "data/synthesis.h"
 #include "io/dataset_file.h"
 
 namespace mp::data {
 namespace fs = std::filesystem;
+
+namespace detail {
+
+SynthFileHook& synth_file_hook() {
+  static SynthFileHook hook;
+  return hook;
+}
+
+}  // namespace detail
 
 void SynthOptions::validate() const {
   MP_CHECK_INPUT(!amass_dir.empty(), "synth: --amass is required");
@@ -99,7 +109,9 @@ std::vector<std::string> find_motion_files(const std::string& root,
 
 namespace {
 
-enum class Outcome { kRecord, kShort, kRate, kBad };
+// kBad: the file is bad input (kBadInput), skipped and counted. kFault: anything else (a failed
+// check, bad_alloc, a LibTorch error), which is not the file's fault and stops the run.
+enum class Outcome { kRecord, kShort, kRate, kBad, kFault };
 
 struct FileResult {
   Outcome outcome = Outcome::kBad;
@@ -118,6 +130,7 @@ FileResult process_file(const std::string& root, const std::string& relative,
   try {
     motion = read_amass_npz(path);
   } catch (const Error& e) {
+    if (e.kind() != Error::Kind::kBadInput) throw;
     result.outcome = Outcome::kBad;
     result.reason = e.what();
     return result;
@@ -129,6 +142,7 @@ FileResult process_file(const std::string& root, const std::string& relative,
   try {
     plan = plan_resampling(motion.mocap_framerate, conversion);
   } catch (const Error& e) {
+    if (e.kind() != Error::Kind::kBadInput) throw;
     result.outcome = Outcome::kRate;
     result.reason = Error(e).with_file(path).what();
     return result;
@@ -261,11 +275,19 @@ SynthSummary synthesize_dataset(const SynthOptions& options) {
         if (stop) return;
       }
       FileResult result;
+      const std::string path = (fs::path(options.amass_dir) / todo[index]).string();
       try {
+        if (detail::synth_file_hook()) detail::synth_file_hook()(todo[index]);
         result = process_file(options.amass_dir, todo[index], *model, sensors, options);
+      } catch (const Error& e) {
+        result.outcome = e.kind() == Error::Kind::kBadInput ? Outcome::kBad : Outcome::kFault;
+        result.reason = e.with_file(path).what();
       } catch (const std::exception& e) {
-        result.outcome = Outcome::kBad;
-        result.reason = (fs::path(options.amass_dir) / todo[index]).string() + ": " + e.what();
+        result.outcome = Outcome::kFault;
+        result.reason = path + ": " + e.what();
+      } catch (...) {
+        result.outcome = Outcome::kFault;
+        result.reason = path + ": unknown exception";
       }
       std::lock_guard<std::mutex> lock(mutex);
       ready.emplace(index, std::move(result));
@@ -308,6 +330,8 @@ SynthSummary synthesize_dataset(const SynthOptions& options) {
           core::log_warning("skipped " + result.reason);
           summary.skipped.emplace_back(todo[index], result.reason);
           break;
+        case Outcome::kFault:
+          throw Error::internal(result.reason);
       }
       progress.set_note(
           std::to_string(new_frames) + " frames, " +

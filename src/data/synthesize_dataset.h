@@ -54,7 +54,10 @@ struct SynthSummary {
 };
 
 // Runs the job; kBadInput if the folder has no matching files or nothing usable was found (then
-// no output is written). Bad files are skipped with a warning and counted.
+// no output is written). Bad files (kBadInput while reading or converting one: not a zip,
+// truncated, missing keys, bad shapes or rate) are skipped with a warning and counted; any other
+// fault while processing a file (a failed check, bad_alloc, a LibTorch error) stops the run with
+// kInternal "<file>: <what>" and no output.
 SynthSummary synthesize_dataset(const SynthOptions& options);
 
 // Files [⌊I·F/N⌋, ⌊(I+1)·F/N⌋) of `files`: part I of N contiguous, disjoint parts.

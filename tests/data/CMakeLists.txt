@@ -6,5 +6,6 @@ mp_test(data
                 import_totalcapture_test.cpp
                 motions_test.cpp
                 synthesis_test.cpp
+                synthesize_dataset_test.cpp
                 training_data_test.cpp
         DEPS mp::data)
