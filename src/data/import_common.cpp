@@ -23,6 +23,7 @@
 #include "body/forward_kinematics.h"
 #include "core/error.h"
 #include "core/log.h"
+#include "core/progress.h"
 #include "core/rotations.h"
 #include "core/tensor_check.h"
 #include "data/synthesis.h"
@@ -233,6 +234,28 @@ void convert_pickles(const std::string& what, const std::string& root,
                           std::to_string(next) + " of " + std::to_string(files.size()) +
                           " files (status " + std::to_string(code) + ")");
   }
+}
+
+void for_each_converted_pickle(const std::string& source, const std::string& root,
+                               const std::vector<std::string>& files,
+                               const std::function<void(const ConvertedSource&)>& on_file) {
+  const std::string what = "import " + source;
+  TempFolder work(source);
+  core::Progress progress(what, static_cast<int64_t>(files.size()), "files");
+  size_t index = 0;
+  convert_pickles(what, root, files, work.path(), [&](const ConvertedFile& converted) {
+    const std::string& relative = files[index];
+    if (!converted.error.empty()) throw Error::bad_input(converted.error);
+    {
+      const io::NpzReader npz(converted.npz);
+      on_file({index, relative, (fs::path(root) / relative).string(), npz});
+    }
+    std::error_code ec;
+    fs::remove(converted.npz, ec);
+    ++index;
+    progress.advance();
+  });
+  progress.finish();
 }
 
 std::vector<std::string> list_pickles(const std::string& root, const std::string& folder) {

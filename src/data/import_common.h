@@ -51,6 +51,22 @@ void convert_pickles(const std::string& what, const std::string& root,
                      const std::vector<std::string>& files, const std::string& work_dir,
                      const std::function<void(const ConvertedFile&)>& on_file);
 
+// One converted source file, as an importer's per-file step sees it.
+struct ConvertedSource {
+  size_t index;                 // position in the file list
+  const std::string& relative;  // path of the pickle relative to the source root
+  std::string path;             // root/relative, for messages (errors name the pickle)
+  const io::NpzReader& npz;     // its arrays
+};
+
+// The loop every import runs over its files: convert_pickles in a private temporary folder, a
+// progress bar "import <source>" over the files, and `on_file` for each file in order (the
+// progress advances when it returns; its converted npz is deleted then). A pickle the converter
+// could not read is kBadInput naming it; an exception from `on_file` stops the import.
+void for_each_converted_pickle(const std::string& source, const std::string& root,
+                               const std::vector<std::string>& files,
+                               const std::function<void(const ConvertedSource&)>& on_file);
+
 // The .pkl files directly in root/folder as "folder/<file>.pkl", sorted by name (the original
 // lists them in file-system order, method.md §12.1).
 std::vector<std::string> list_pickles(const std::string& root, const std::string& folder);

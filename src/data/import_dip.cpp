@@ -10,9 +10,7 @@
 
 #include "core/error.h"
 #include "core/log.h"
-#include "core/progress.h"
 #include "core/rotations.h"
-#include "io/npz.h"
 
 namespace mp::data {
 namespace fs = std::filesystem;
@@ -127,23 +125,14 @@ ImportSummary import_dip(const DipImportOptions& options) {
 
   std::vector<std::string> relative;
   for (const auto& f : files) relative.push_back(f.relative);
-  TempFolder work("dip");
-  core::Progress progress("import dip", summary.files, "files");
-  size_t index = 0;
-  convert_pickles(
-      "import dip", options.source_dir, relative, work.path(), [&](const ConvertedFile& converted) {
-        const auto& file = files[index++];
-        const std::string source = (fs::path(options.source_dir) / file.relative).string();
-        if (!converted.error.empty()) throw Error::bad_input(converted.error);
-        at::Tensor acc, ori, gt;
-        {
-          const io::NpzReader npz(converted.npz);
-          acc = read_source_array(npz, source, "imu_acc", {-1, 17, 3}, kDipKeys);
-          ori = read_source_array(npz, source, "imu_ori", {-1, 17, 3, 3}, kDipKeys);
-          gt = read_source_array(npz, source, "gt", {-1, 72}, kDipKeys);
-        }
-        std::error_code ec;
-        fs::remove(converted.npz, ec);
+  for_each_converted_pickle(
+      "dip", options.source_dir, relative, [&](const ConvertedSource& converted) {
+        const auto& file = files[converted.index];
+        const auto& npz = converted.npz;
+        const auto acc = read_source_array(npz, converted.path, "imu_acc", {-1, 17, 3}, kDipKeys);
+        const auto ori =
+            read_source_array(npz, converted.path, "imu_ori", {-1, 17, 3, 3}, kDipKeys);
+        const auto gt = read_source_array(npz, converted.path, "gt", {-1, 72}, kDipKeys);
         const std::string split = file.subject <= kDipLastTrainSubject ? "train" : "test";
         writers.count_file(split);
         const auto sequence = prepare_dip_sequence(acc, ori, gt);
@@ -157,9 +146,7 @@ ImportSummary import_dip(const DipImportOptions& options) {
                                                  sequence.ori.narrow(1, 0, io::kNumSlots),
                                                  sequence.pose, at::Tensor(), 30));
         }
-        progress.advance();
       });
-  progress.finish();
   writers.close(summary);
   summary.seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();

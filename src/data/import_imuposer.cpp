@@ -14,11 +14,9 @@
 #include "body/forward_kinematics.h"
 #include "core/error.h"
 #include "core/log.h"
-#include "core/progress.h"
 #include "core/rotations.h"
 #include "core/tensor_check.h"
 #include "data/amass.h"
-#include "io/npz.h"
 
 namespace mp::data {
 namespace fs = std::filesystem;
@@ -166,24 +164,13 @@ ImportSummary import_imuposer(const ImuPoserImportOptions& options) {
   int64_t chose_stored = 0, chose_rotated = 0, ambiguous = 0;
   std::vector<std::string> relative;
   for (const auto& f : files) relative.push_back(f.relative);
-  TempFolder work("imuposer");
-  core::Progress progress("import imuposer", summary.files, "files");
-  size_t index = 0;
-  convert_pickles(
-      "import imuposer", options.source_dir, relative, work.path(),
-      [&](const ConvertedFile& converted) {
-        const auto& file = files[index++];
-        const std::string source = (fs::path(options.source_dir) / file.relative).string();
-        if (!converted.error.empty()) throw Error::bad_input(converted.error);
-        at::Tensor imu, pose_aa, trans;
-        {
-          const io::NpzReader npz(converted.npz);
-          imu = read_source_array(npz, source, "imu", {-1, 60}, kImuPoserKeys);
-          pose_aa = read_source_array(npz, source, "pose", {}, kImuPoserKeys);
-          trans = read_source_array(npz, source, "trans", {-1, 3}, kImuPoserKeys);
-        }
-        std::error_code ec;
-        fs::remove(converted.npz, ec);
+  for_each_converted_pickle(
+      "imuposer", options.source_dir, relative, [&](const ConvertedSource& converted) {
+        const auto& file = files[converted.index];
+        const std::string& source = converted.path;
+        const auto imu = read_source_array(converted.npz, source, "imu", {-1, 60}, kImuPoserKeys);
+        const auto pose_aa = read_source_array(converted.npz, source, "pose", {}, kImuPoserKeys);
+        auto trans = read_source_array(converted.npz, source, "trans", {-1, 3}, kImuPoserKeys);
         // (N,72) and (N,24,3) reshape the same (formats.md §5).
         MP_CHECK_INPUT((pose_aa.dim() == 2 && pose_aa.size(1) == 72) ||
                            (pose_aa.dim() == 3 && pose_aa.size(1) == 24 && pose_aa.size(2) == 3),
@@ -191,7 +178,6 @@ ImportSummary import_imuposer(const ImuPoserImportOptions& options) {
                            core::shape_string(pose_aa));
         const std::string split = file.subject <= kImuPoserLastTrainSubject ? "train" : "test";
         writers.count_file(split);
-        progress.advance();
         const int64_t n = imu.size(0);
         if (pose_aa.size(0) != n || trans.size(0) != n) {
           summary.skip(file.relative, "length mismatch",
@@ -251,7 +237,6 @@ ImportSummary import_imuposer(const ImuPoserImportOptions& options) {
         }
         writers.append(split, make_real_record(*model, file.relative, acc, ori, pose, trans, 30));
       });
-  progress.finish();
   summary.notes.push_back(
       "IMU frame (" + std::string(imu_frame_name(forced)) + "): " + std::to_string(chose_stored) +
       " sequences as stored, " + std::to_string(chose_rotated) + " rotated by Rm" +

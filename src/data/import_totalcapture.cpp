@@ -19,12 +19,10 @@
 #include "body/lbs.h"
 #include "core/error.h"
 #include "core/log.h"
-#include "core/progress.h"
 #include "core/rotations.h"
 #include "core/tensor_check.h"
 #include "data/sensor_set.h"
 #include "data/synthesis.h"
-#include "io/npz.h"
 
 namespace mp::data {
 namespace fs = std::filesystem;
@@ -361,27 +359,16 @@ ImportSummary import_totalcapture(const TotalCaptureImportOptions& options) {
   const auto order_index = at::tensor(std::vector<int64_t>(order.begin(), order.end()), at::kLong);
   int64_t truncated = 0;
   bool placement_checked = false;
-  TempFolder work("totalcapture");
-  core::Progress progress("import totalcapture", summary.files, "files");
-  size_t index = 0;
-  convert_pickles(
-      "import totalcapture", options.source_dir, relative, work.path(),
-      [&](const ConvertedFile& converted) {
-        const size_t position = index++;
+  for_each_converted_pickle(
+      "totalcapture", options.source_dir, relative, [&](const ConvertedSource& converted) {
+        const size_t position = converted.index;
         const auto& file = files[position];
-        const std::string source = (fs::path(options.source_dir) / file.relative).string();
-        if (!converted.error.empty()) throw Error::bad_input(converted.error);
-        at::Tensor ori, acc, gt;
-        {
-          const io::NpzReader npz(converted.npz);
-          ori = read_source_array(npz, source, "ori", {-1, 6, 3, 3}, kTotalCaptureKeys);
-          acc = read_source_array(npz, source, "acc", {-1, 6, 3}, kTotalCaptureKeys);
-          gt = read_source_array(npz, source, "gt", {-1, 72}, kTotalCaptureKeys);
-        }
-        std::error_code ec;
-        fs::remove(converted.npz, ec);
+        const std::string& source = converted.path;
+        auto ori =
+            read_source_array(converted.npz, source, "ori", {-1, 6, 3, 3}, kTotalCaptureKeys);
+        auto acc = read_source_array(converted.npz, source, "acc", {-1, 6, 3}, kTotalCaptureKeys);
+        const auto gt = read_source_array(converted.npz, source, "gt", {-1, 72}, kTotalCaptureKeys);
         writers.count_file("all");
-        progress.advance();
 
         // IMU and GT pose are cut to the shorter length (the original does the same).
         int64_t n = std::min({ori.size(0), acc.size(0), gt.size(0)});
@@ -458,7 +445,6 @@ ImportSummary import_totalcapture(const TotalCaptureImportOptions& options) {
                                         ori.narrow(1, 0, io::kNumSlots), pose_out,
                                         has_vicon ? tran_out : at::Tensor(), out_fps));
       });
-  progress.finish();
   if (truncated > 0) {
     summary.notes.push_back(
         std::to_string(truncated) +
