@@ -29,6 +29,13 @@ void add_config_options(cxxopts::Options& options);
 bool parse(cxxopts::Options& options, int argc, char** argv, const std::string& example,
            cxxopts::ParseResult& result);
 
+// field = the value of --<key> when given, else field is left as it is (the struct's default).
+// T is the option's declared value type.
+template <typename T, typename Field>
+void set_if_given(const cxxopts::ParseResult& result, const std::string& key, Field& field) {
+  if (result.count(key)) field = result[key].as<T>();
+}
+
 // Applies --threads/--seed/--progress and loads --config (else `default_config` when not empty),
 // then the --set overrides.
 CommonFlags apply_common(const cxxopts::ParseResult& result,

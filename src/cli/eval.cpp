@@ -55,11 +55,11 @@ int run_eval(int argc, char** argv) {
   }
   const auto common = apply_common(result);
   auto opts = eval::EvalOptions::from_config(common.config);
-  if (result.count("combos")) opts.combos = result["combos"].as<std::vector<std::string>>();
+  set_if_given<std::vector<std::string>>(result, "combos", opts.combos);
   if (result.count("online")) opts.online = true;
   if (result.count("physics")) opts.physics = true;
-  if (result.count("body-model")) opts.body_model = result["body-model"].as<std::string>();
-  if (result.count("fps")) opts.fps = result["fps"].as<double>();
+  set_if_given<std::string>(result, "body-model", opts.body_model);
+  set_if_given<double>(result, "fps", opts.fps);
   if (result.count("no-mesh")) opts.vertices = false;
   if (common.compat) opts.compat = true;
   opts.config = &common.config;

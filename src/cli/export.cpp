@@ -50,12 +50,12 @@ int run_export(int argc, char** argv) {
   }
   apply_common(result);
   exporting::ExportOptions opts;
-  if (result.count("weights")) opts.weights = result["weights"].as<std::string>();
-  if (result.count("out")) opts.out = result["out"].as<std::string>();
+  set_if_given<std::string>(result, "weights", opts.weights);
+  set_if_given<std::string>(result, "out", opts.out);
   opts.mode = result["mode"].as<std::string>();
   opts.half = result.count("half") > 0;
-  if (result.count("opset")) opts.opset = result["opset"].as<int>();
-  if (result.count("body-model")) opts.body_model = result["body-model"].as<std::string>();
+  set_if_given<int>(result, "opset", opts.opset);
+  set_if_given<std::string>(result, "body-model", opts.body_model);
   opts.check_frames = result["check-frames"].as<int64_t>();
   if (!result.count("no-check")) opts.onnx_runtime_script = source_file("web/tools/run_onnx.mjs");
   const auto summary = exporting::export_model(opts);

@@ -154,7 +154,7 @@ int run_import(int argc, char** argv) {
     o.out_prefix = out;
     o.body_model = body_model;
     o.compat = common.compat;
-    if (result.count("vicon")) o.vicon_dir = result["vicon"].as<std::string>();
+    set_if_given<std::string>(result, "vicon", o.vicon_dir);
     if (result.count("sensor-order"))
       o.sensor_order = parse_sensor_order(result["sensor-order"].as<std::string>());
     summary = data::import_totalcapture(o);
@@ -164,7 +164,7 @@ int run_import(int argc, char** argv) {
     o.out_prefix = out;
     o.body_model = body_model;
     o.compat = common.compat;
-    if (result.count("source-fps")) o.source_fps = result["source-fps"].as<double>();
+    set_if_given<double>(result, "source-fps", o.source_fps);
     if (result.count("imu-frame"))
       o.imu_frame = data::parse_imu_frame(result["imu-frame"].as<std::string>());
     summary = data::import_imuposer(o);

@@ -44,14 +44,14 @@ int run_infer(int argc, char** argv) {
   }
   const auto common = apply_common(result);
   infer::InferOptions opts;
-  if (result.count("weights")) opts.weights = result["weights"].as<std::string>();
-  if (result.count("data")) opts.input.data = result["data"].as<std::string>();
-  if (result.count("imu")) opts.input.imu_csv = result["imu"].as<std::string>();
-  if (result.count("combo")) opts.input.combo = result["combo"].as<std::string>();
-  if (result.count("sequence")) opts.input.sequence = result["sequence"].as<int64_t>();
-  if (result.count("out")) opts.out = result["out"].as<std::string>();
+  set_if_given<std::string>(result, "weights", opts.weights);
+  set_if_given<std::string>(result, "data", opts.input.data);
+  set_if_given<std::string>(result, "imu", opts.input.imu_csv);
+  set_if_given<std::string>(result, "combo", opts.input.combo);
+  set_if_given<int64_t>(result, "sequence", opts.input.sequence);
+  set_if_given<std::string>(result, "out", opts.out);
   opts.format = result["format"].as<std::string>();
-  if (result.count("body-model")) opts.body_model = result["body-model"].as<std::string>();
+  set_if_given<std::string>(result, "body-model", opts.body_model);
   opts.online = result.count("online") > 0;
   opts.low_latency = result.count("low-latency") > 0;
   opts.physics = result.count("physics") > 0;

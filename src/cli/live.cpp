@@ -67,23 +67,22 @@ int run_live(int argc, char** argv) {
   }
   const auto common = apply_common(result);
   live::LiveOptions opts;
-  if (result.count("weights")) opts.weights = result["weights"].as<std::string>();
-  if (result.count("body-model")) opts.body_model = result["body-model"].as<std::string>();
+  set_if_given<std::string>(result, "weights", opts.weights);
+  set_if_given<std::string>(result, "body-model", opts.body_model);
   opts.listen = result["listen"].as<std::string>();
   opts.session.compat = common.compat;
   opts.session.calibrate_seconds = result["calibrate-seconds"].as<double>();
   opts.session.max_wait_s = result["max-wait"].as<double>();
-  if (result.count("calibration")) opts.calibration_file = result["calibration"].as<std::string>();
-  if (result.count("calibration-out"))
-    opts.calibration_out = result["calibration-out"].as<std::string>();
-  if (result.count("combo")) opts.session.combo = result["combo"].as<std::string>();
+  set_if_given<std::string>(result, "calibration", opts.calibration_file);
+  set_if_given<std::string>(result, "calibration-out", opts.calibration_out);
+  set_if_given<std::string>(result, "combo", opts.session.combo);
   opts.low_latency = result.count("low-latency") > 0;
   opts.physics = result.count("physics") > 0;
   opts.physics_options = physics::OptimizerOptions::from_config(common.config, common.compat);
-  if (result.count("send")) opts.send = result["send"].as<std::string>();
-  if (result.count("unity")) opts.unity = result["unity"].as<std::string>();
-  if (result.count("out")) opts.out = result["out"].as<std::string>();
-  if (result.count("record")) opts.record = result["record"].as<std::string>();
+  set_if_given<std::string>(result, "send", opts.send);
+  set_if_given<std::string>(result, "unity", opts.unity);
+  set_if_given<std::string>(result, "out", opts.out);
+  set_if_given<std::string>(result, "record", opts.record);
   opts.duration_s = result["duration"].as<double>();
   opts.idle_exit_s = result["idle-exit"].as<double>();
   const auto summary = live::run_live(opts);

@@ -34,8 +34,8 @@ int run_motions(int argc, char** argv) {
   data::MotionsOptions opts;
   opts.seed = common.seed;
   opts.duration_scale = result["duration-scale"].as<double>();
-  if (result.count("fps")) opts.fps = result["fps"].as<std::vector<double>>();
-  if (result.count("clips")) opts.clips = result["clips"].as<std::vector<std::string>>();
+  set_if_given<std::vector<double>>(result, "fps", opts.fps);
+  set_if_given<std::vector<std::string>>(result, "clips", opts.clips);
   opts.sub_dataset = result["sub-dataset"].as<std::string>();
   opts.validate();
   const std::string out = result["out"].as<std::string>();

@@ -42,8 +42,8 @@ int run_replay(int argc, char** argv) {
   }
   const auto common = apply_common(result);
   live::ReplayOptions opts;
-  if (result.count("recording")) opts.recording = result["recording"].as<std::string>();
-  if (result.count("data")) opts.data = result["data"].as<std::string>();
+  set_if_given<std::string>(result, "recording", opts.recording);
+  set_if_given<std::string>(result, "data", opts.data);
   opts.sequence = result["sequence"].as<int64_t>();
   opts.combo = result["combo"].as<std::string>();
   opts.to = result["to"].as<std::string>();

@@ -38,13 +38,13 @@ int run_stream(int argc, char** argv) {
   }
   const auto common = apply_common(result);
   infer::StreamReplayOptions opts;
-  if (result.count("weights")) opts.weights = result["weights"].as<std::string>();
-  if (result.count("data")) opts.input.data = result["data"].as<std::string>();
-  if (result.count("imu")) opts.input.imu_csv = result["imu"].as<std::string>();
-  if (result.count("combo")) opts.input.combo = result["combo"].as<std::string>();
+  set_if_given<std::string>(result, "weights", opts.weights);
+  set_if_given<std::string>(result, "data", opts.input.data);
+  set_if_given<std::string>(result, "imu", opts.input.imu_csv);
+  set_if_given<std::string>(result, "combo", opts.input.combo);
   opts.input.sequence = result["sequence"].as<int64_t>();
-  if (result.count("body-model")) opts.body_model = result["body-model"].as<std::string>();
-  if (result.count("out")) opts.out = result["out"].as<std::string>();
+  set_if_given<std::string>(result, "body-model", opts.body_model);
+  set_if_given<std::string>(result, "out", opts.out);
   opts.low_latency = result.count("low-latency") > 0;
   opts.physics = result.count("physics") > 0;
   opts.realtime = result.count("realtime") > 0;

@@ -44,13 +44,13 @@ int run_synth(int argc, char** argv) {
   }
   const auto common = apply_common(result);
   auto opts = data::SynthOptions::from_config(common.config);
-  if (result.count("amass")) opts.amass_dir = result["amass"].as<std::string>();
-  if (result.count("body-model")) opts.body_model = result["body-model"].as<std::string>();
-  if (result.count("out")) opts.out = result["out"].as<std::string>();
-  if (result.count("fps")) opts.fps = result["fps"].as<double>();
-  if (result.count("sensors")) opts.sensors = result["sensors"].as<std::string>();
-  if (result.count("jobs")) opts.jobs = result["jobs"].as<int>();
-  if (result.count("compression")) opts.compression = result["compression"].as<std::string>();
+  set_if_given<std::string>(result, "amass", opts.amass_dir);
+  set_if_given<std::string>(result, "body-model", opts.body_model);
+  set_if_given<std::string>(result, "out", opts.out);
+  set_if_given<double>(result, "fps", opts.fps);
+  set_if_given<std::string>(result, "sensors", opts.sensors);
+  set_if_given<int>(result, "jobs", opts.jobs);
+  set_if_given<std::string>(result, "compression", opts.compression);
   if (result.count("resume")) opts.resume = true;
   if (result.count("shard")) {
     const auto text = result["shard"].as<std::string>();

@@ -61,26 +61,26 @@ int run_train(int argc, char** argv) {
   }
   const auto common = apply_common(result);
   auto opts = train::TrainOptions::from_config(common.config);
-  if (result.count("data")) opts.data = result["data"].as<std::vector<std::string>>();
-  if (result.count("out")) opts.out = result["out"].as<std::string>();
+  set_if_given<std::vector<std::string>>(result, "data", opts.data);
+  set_if_given<std::string>(result, "out", opts.out);
   if (result.count("module"))
     opts.modules = train::parse_modules(result["module"].as<std::vector<std::string>>());
-  if (result.count("init")) opts.init = result["init"].as<std::string>();
+  set_if_given<std::string>(result, "init", opts.init);
   if (result.count("resume")) opts.resume = true;
   if (result.count("overwrite")) opts.overwrite = true;
-  if (result.count("device")) opts.device = result["device"].as<std::string>();
-  if (result.count("body-model")) opts.body_model = result["body-model"].as<std::string>();
+  set_if_given<std::string>(result, "device", opts.device);
+  set_if_given<std::string>(result, "body-model", opts.body_model);
   if (result.count("seed")) opts.seed = common.seed;
   if (common.compat) opts.compat = true;
   auto& dist = opts.distributed;
   dist.apply_environment();
-  if (result.count("nproc")) dist.nproc = result["nproc"].as<int>();
-  if (result.count("nnodes")) dist.nnodes = result["nnodes"].as<int>();
-  if (result.count("node-rank")) dist.node_rank = result["node-rank"].as<int>();
+  set_if_given<int>(result, "nproc", dist.nproc);
+  set_if_given<int>(result, "nnodes", dist.nnodes);
+  set_if_given<int>(result, "node-rank", dist.node_rank);
   if (result.count("master") && !dist.worker) dist.set_master(result["master"].as<std::string>());
-  if (result.count("backend")) dist.backend = result["backend"].as<std::string>();
-  if (result.count("timeout")) dist.timeout_s = result["timeout"].as<double>();
-  if (result.count("bucket-mb")) dist.bucket_mb = result["bucket-mb"].as<double>();
+  set_if_given<std::string>(result, "backend", dist.backend);
+  set_if_given<double>(result, "timeout", dist.timeout_s);
+  set_if_given<double>(result, "bucket-mb", dist.bucket_mb);
   opts.validate();
   if (!dist.worker && dist.launch_size() > 1) {
     // This process only starts the workers (each runs this same command line) and waits.

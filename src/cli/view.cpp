@@ -39,12 +39,12 @@ int run_view(int argc, char** argv) {
   }
   apply_common(result);
   view::ViewOptions opts;
-  if (result.count("data")) opts.data = result["data"].as<std::string>();
-  if (result.count("pred")) opts.pred = result["pred"].as<std::string>();
-  if (result.count("out")) opts.out = result["out"].as<std::string>();
-  if (result.count("sequence")) opts.sequence = result["sequence"].as<int64_t>();
-  if (result.count("body-model")) opts.body_model = result["body-model"].as<std::string>();
-  if (result.count("combo")) opts.combo = result["combo"].as<std::string>();
+  set_if_given<std::string>(result, "data", opts.data);
+  set_if_given<std::string>(result, "pred", opts.pred);
+  set_if_given<std::string>(result, "out", opts.out);
+  set_if_given<int64_t>(result, "sequence", opts.sequence);
+  set_if_given<std::string>(result, "body-model", opts.body_model);
+  set_if_given<std::string>(result, "combo", opts.combo);
   opts.validate();
   opts.web_dir = viewer_web_dir();
   const auto summary = view::run_view(opts);
