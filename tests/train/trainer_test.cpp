@@ -17,8 +17,6 @@
 #include "io/state_dict.h"
 #include "models/mobileposer_net.h"
 #include "models/weights.h"
-#include "support/errors.h"
-#include "support/files.h"
 #include "train/detail/checkpoint.h"
 #include "train/train_benchmark.h"
 
@@ -34,7 +32,10 @@ class TrainerTest : public ::testing::Test {
     // One thread: these steps are tiny, and a loaded test machine makes thread hand-offs cost
     // more than they save.
     core::configure_threads(1);
-    dir_ = testing_support::fresh_test_dir("trainer");
+    dir_ = testing::TempDir() + "/trainer_" +
+           ::testing::UnitTest::GetInstance()->current_test_info()->name();
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
     data_ = dir_ + "/tiny.h5";
     // 3 sequences × 30 frames, windows of 10, one combo: 9 windows; one sequence validates.
     write_synthetic_training_dataset(data_, 3, 30, 7);
@@ -218,7 +219,14 @@ TEST_F(TrainerTest, NonFiniteLossStopsAndKeepsLastGoodCheckpoint) {
 }
 
 std::string train_error(const TrainOptions& o) {
-  return testing_support::bad_input_message([&] { train(o); });
+  try {
+    train(o);
+  } catch (const Error& e) {
+    EXPECT_EQ(e.kind(), Error::Kind::kBadInput) << e.what();
+    return e.what();
+  }
+  ADD_FAILURE() << "no error";
+  return "";
 }
 
 TEST_F(TrainerTest, BadInputFailsBeforeWritingAnything) {
