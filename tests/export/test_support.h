@@ -15,8 +15,13 @@
 namespace mp::exporting::testing_support {
 
 using mp::testing_support::masked_imu;
-using mp::testing_support::max_diff;
 using mp::testing_support::seeded_model;
+
+// max_diff of tests/support, for outputs that must also have the reference's shape.
+inline double max_diff(const at::Tensor& a, const at::Tensor& b) {
+  EXPECT_EQ(a.sizes(), b.sizes());
+  return mp::testing_support::max_diff(a, b);
+}
 
 inline const at::Tensor& named(const NamedTensors& tensors, const std::string& name) {
   for (const auto& [key, value] : tensors) {

@@ -2,13 +2,11 @@
 #pragma once
 
 #include <ATen/ATen.h>
-#include <gtest/gtest.h>
 
 namespace mp::testing_support {
 
-// Largest absolute difference, in double; the shapes must be equal (no broadcasting).
+// Largest absolute difference, in double (shapes broadcast).
 inline double max_diff(const at::Tensor& a, const at::Tensor& b) {
-  EXPECT_EQ(a.sizes(), b.sizes());
   return (a.to(at::kDouble) - b.to(at::kDouble)).abs().max().item<double>();
 }
 
