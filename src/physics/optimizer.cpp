@@ -13,8 +13,11 @@
 #include "physics/optimizer.h"
 
 #include <cmath>
+#include <iterator>
 #include <limits>
 #include <sstream>
+#include <utility>
+#include <variant>
 #include <vector>
 
 #include "core/config.h"
@@ -98,141 +101,192 @@ double OptimizerOptions::effective_floor_y(const CharacterModel& model) const {
   return std::min(model.rest_joints()(kFootJoints[0], 1), model.rest_joints()(kFootJoints[1], 1));
 }
 
+namespace {
+
+// A value's rule: the check and the words of its message ("physics.<key> = <value>: <words>").
+struct Rule {
+  const char* words;
+  bool (*holds)(double value, const OptimizerOptions& options);
+};
+
+const Rule kPositive{"must be finite and > 0",
+                     [](double v, const OptimizerOptions&) { return v > 0 && std::isfinite(v); }};
+// Strict convexity of the unreduced QP needs positive weights on λ and τ (physics.md §4.8).
+const Rule kPositiveWeight = kPositive;
+const Rule kNonNegative{"must be finite and >= 0", [](double v, const OptimizerOptions&) {
+                          return v >= 0 && std::isfinite(v);
+                        }};
+const Rule kFinite{"must be finite",
+                   [](double v, const OptimizerOptions&) { return std::isfinite(v); }};
+const Rule kDeltaT{"must be in (0, 0.1] s",
+                   [](double v, const OptimizerOptions&) { return v > 0 && v <= 0.1; }};
+const Rule kProbability{"must be in [0, 1]",
+                        [](double v, const OptimizerOptions&) { return v >= 0 && v <= 1; }};
+const Rule kPin{"must be in (0, 1]",
+                [](double v, const OptimizerOptions&) { return v > 0 && v <= 1; }};
+const Rule kBelowPin{"must be in (0, foot_prob_pin)", [](double v, const OptimizerOptions& o) {
+                       return v > 0 && v < o.foot_prob_pin;
+                     }};
+const Rule kAtLeastOne{"must be >= 1", [](double v, const OptimizerOptions&) { return v >= 1; }};
+const Rule kAny{nullptr, nullptr};
+
+using Options = OptimizerOptions;
+using Member = std::variant<double Options::*, std::optional<double> Options::*, int Options::*,
+                            bool Options::*, TranslationSource Options::*>;
+
+// One row per [physics] key (key = field name): parsing, validation and the key list all read
+// this table, in this order (validate() reports the first broken rule). Optional values, when
+// set, are checked by the rule; "auto" in a config clears them.
+struct Field {
+  const char* key;
+  Member member;
+  Rule rule;
+};
+const Field kFields[] = {
+    {"fps", &Options::fps, kPositive},
+    {"delta_t", &Options::delta_t, kDeltaT},
+    {"floor_y", &Options::floor_y, kFinite},
+    {"kp_angular", &Options::kp_angular, kNonNegative},
+    {"kd_angular", &Options::kd_angular, kNonNegative},
+    {"kp_linear", &Options::kp_linear, kNonNegative},
+    {"kd_linear", &Options::kd_linear, kNonNegative},
+    {"coeff_jvel", &Options::coeff_jvel, kNonNegative},
+    {"coeff_lambda", &Options::coeff_lambda, kPositiveWeight},
+    {"coeff_virtual", &Options::coeff_virtual, kPositiveWeight},
+    {"coeff_tau", &Options::coeff_tau, kPositiveWeight},
+    {"friction_mu", &Options::friction_mu, kPositive},
+    {"support_half_side_m", &Options::support_half_side_m, kNonNegative},
+    {"foot_contact_margin_m", &Options::foot_contact_margin_m, kNonNegative},
+    {"foot_contact_probability", &Options::foot_contact_probability, kProbability},
+    {"min_contact_height_m", &Options::min_contact_height_m, kPositive},
+    {"initial_velocity_from_input", &Options::initial_velocity_from_input, kAny},
+    {"nonfoot_max_slide_mps", &Options::nonfoot_max_slide_mps, kNonNegative},
+    {"nonfoot_max_rise_mps", &Options::nonfoot_max_rise_mps, kNonNegative},
+    {"foot_prob_pin", &Options::foot_prob_pin, kPin},
+    {"foot_prob_clamp", &Options::foot_prob_clamp, kBelowPin},
+    {"foot_bound_eps_mps", &Options::foot_bound_eps_mps, kNonNegative},
+    {"blowup_norm", &Options::blowup_norm, kPositive},
+    {"max_qp_iterations", &Options::max_qp_iterations, kAtLeastOne},
+    {"reset_per_sequence", &Options::reset_per_sequence, kAny},
+    {"physics_translation", &Options::physics_translation, kAny},
+    {"global_joint_velocity", &Options::global_joint_velocity, kAny},
+    {"vel_scale", &Options::vel_scale, kPositive},
+};
+
+// Config and flag names of TranslationSource values.
+const std::pair<const char*, TranslationSource> kTranslationSources[] = {
+    {"fused", TranslationSource::kFused},
+    {"physics", TranslationSource::kPhysics},
+    {"refined", TranslationSource::kRefined},
+};
+
+template <class... Ts>
+struct Overloaded : Ts... {
+  using Ts::operator()...;
+};
+template <class... Ts>
+Overloaded(Ts...) -> Overloaded<Ts...>;
+
+// The numeric value a rule checks, or none (unset optional, bool, enum).
+std::optional<double> checked_value(const OptimizerOptions& o, const Member& member) {
+  return std::visit(Overloaded{[&](double Options::*m) -> std::optional<double> { return o.*m; },
+                               [&](std::optional<double> Options::*m) { return o.*m; },
+                               [&](int Options::*m) -> std::optional<double> { return o.*m; },
+                               [](auto) -> std::optional<double> { return std::nullopt; }},
+                    member);
+}
+
+// The first field that breaks its rule, and the message naming it.
+const Field* first_violation(const OptimizerOptions& o, std::string& message) {
+  for (const Field& field : kFields) {
+    if (!field.rule.holds) continue;
+    const auto value = checked_value(o, field.member);
+    if (value && !field.rule.holds(*value, o)) {
+      message = std::string("physics.") + field.key + " = " + format_value(*value) + ": " +
+                field.rule.words;
+      return &field;
+    }
+  }
+  return nullptr;
+}
+
+void read_field(const core::Config& config, const Field& field, OptimizerOptions& o) {
+  const std::string key = std::string("physics.") + field.key;
+  std::visit(
+      Overloaded{[&](double Options::*m) { o.*m = config.get_double(key, o.*m); },
+                 [&](std::optional<double> Options::*m) {
+                   // A number, or "auto" for the derived default.
+                   const auto it = config.entries().find(key);
+                   if (it == config.entries().end()) return;
+                   if (it->second.type == core::Config::Value::Type::kString &&
+                       it->second.string == "auto") {
+                     (o.*m).reset();
+                   } else {
+                     o.*m = config.get_double(key, 0);
+                   }
+                 },
+                 [&](int Options::*m) { o.*m = static_cast<int>(config.get_int(key, o.*m)); },
+                 [&](bool Options::*m) { o.*m = config.get_bool(key, o.*m); },
+                 [&](TranslationSource Options::*m) {
+                   if (!config.has(key)) return;
+                   const std::string name = config.get_string(key, "");
+                   const auto source = translation_source_from_name(name);
+                   if (!source) {
+                     throw Error::bad_input(config.entries().at(key).where + ": " + key +
+                                            ": unknown source; expected " +
+                                            translation_source_names("'") + ", found '" + name +
+                                            "'");
+                   }
+                   o.*m = *source;
+                 }},
+      field.member);
+}
+
+}  // namespace
+
+std::optional<TranslationSource> translation_source_from_name(const std::string& name) {
+  for (const auto& [source_name, source] : kTranslationSources) {
+    if (name == source_name) return source;
+  }
+  return std::nullopt;
+}
+
+std::string translation_source_names(const std::string& quote) {
+  const size_t count = std::size(kTranslationSources);
+  std::string out;
+  for (size_t i = 0; i < count; ++i) {
+    if (i > 0) out += i + 1 == count ? " or " : ", ";
+    out += quote + kTranslationSources[i].first + quote;
+  }
+  return out;
+}
+
 void OptimizerOptions::validate() const {
-  auto fail = [](const std::string& field, double value, const std::string& rule) {
-    throw Error::bad_input("physics." + field + " = " + format_value(value) + ": " + rule);
-  };
-  auto positive = [&](const std::string& field, double value) {
-    if (!(value > 0) || !std::isfinite(value)) fail(field, value, "must be finite and > 0");
-  };
-  auto non_negative = [&](const std::string& field, double value) {
-    if (!(value >= 0) || !std::isfinite(value)) fail(field, value, "must be finite and >= 0");
-  };
-  positive("fps", fps);
-  if (delta_t && !(*delta_t > 0 && *delta_t <= 0.1)) {
-    fail("delta_t", *delta_t, "must be in (0, 0.1] s");
-  }
-  if (floor_y && !std::isfinite(*floor_y)) fail("floor_y", *floor_y, "must be finite");
-  for (const auto& [name, value] :
-       {std::pair<const char*, const std::optional<double>*>{"kp_angular", &kp_angular},
-        {"kd_angular", &kd_angular},
-        {"kp_linear", &kp_linear},
-        {"kd_linear", &kd_linear}}) {
-    if (*value) non_negative(name, **value);
-  }
-  non_negative("coeff_jvel", coeff_jvel);
-  // Strict convexity of the unreduced QP needs positive weights on λ and τ (physics.md §4.8).
-  positive("coeff_lambda", coeff_lambda);
-  positive("coeff_virtual", coeff_virtual);
-  positive("coeff_tau", coeff_tau);
-  positive("friction_mu", friction_mu);
-  non_negative("support_half_side_m", support_half_side_m);
-  non_negative("foot_contact_margin_m", foot_contact_margin_m);
-  if (!(foot_contact_probability >= 0 && foot_contact_probability <= 1)) {
-    fail("foot_contact_probability", foot_contact_probability, "must be in [0, 1]");
-  }
-  positive("min_contact_height_m", min_contact_height_m);
-  non_negative("nonfoot_max_slide_mps", nonfoot_max_slide_mps);
-  non_negative("nonfoot_max_rise_mps", nonfoot_max_rise_mps);
-  if (!(foot_prob_pin > 0 && foot_prob_pin <= 1)) {
-    fail("foot_prob_pin", foot_prob_pin, "must be in (0, 1]");
-  }
-  if (!(foot_prob_clamp > 0 && foot_prob_clamp < foot_prob_pin)) {
-    fail("foot_prob_clamp", foot_prob_clamp, "must be in (0, foot_prob_pin)");
-  }
-  non_negative("foot_bound_eps_mps", foot_bound_eps_mps);
-  positive("blowup_norm", blowup_norm);
-  if (max_qp_iterations < 1) fail("max_qp_iterations", max_qp_iterations, "must be >= 1");
-  positive("vel_scale", vel_scale);
+  std::string message;
+  if (first_violation(*this, message)) throw Error::bad_input(message);
 }
 
 const std::vector<std::string>& OptimizerOptions::config_keys() {
-  // clang-format off
-  static const std::vector<std::string> keys{
-      "compat", "fps", "delta_t", "floor_y", "kp_angular", "kd_angular", "kp_linear", "kd_linear",
-      "coeff_jvel", "coeff_lambda", "coeff_virtual", "coeff_tau", "friction_mu",
-      "support_half_side_m", "foot_contact_margin_m", "foot_contact_probability",
-      "min_contact_height_m", "initial_velocity_from_input",
-      "nonfoot_max_slide_mps", "nonfoot_max_rise_mps", "foot_prob_pin", "foot_prob_clamp",
-      "foot_bound_eps_mps", "blowup_norm", "max_qp_iterations", "reset_per_sequence",
-      "physics_translation", "global_joint_velocity", "vel_scale"};
-  // clang-format on
+  static const std::vector<std::string> keys = [] {
+    std::vector<std::string> out{"compat"};
+    for (const Field& field : kFields) out.emplace_back(field.key);
+    return out;
+  }();
   return keys;
 }
 
 OptimizerOptions OptimizerOptions::from_config(const core::Config& config, bool compat) {
   config.check_known_keys("physics", config_keys());
-  const std::string prefix = "physics.";
-  compat = config.get_bool(prefix + "compat", compat);
+  compat = config.get_bool("physics.compat", compat);
   OptimizerOptions o = compat ? OptimizerOptions::pip_compat() : OptimizerOptions();
-  auto read = [&](const char* key, double& field) {
-    field = config.get_double(prefix + key, field);
-  };
-  // Optional values: a number, or "auto" for the derived default.
-  auto read_optional = [&](const char* key, std::optional<double>& field) {
-    const auto it = config.entries().find(prefix + key);
-    if (it == config.entries().end()) return;
-    if (it->second.type == core::Config::Value::Type::kString && it->second.string == "auto") {
-      field.reset();
-    } else {
-      field = config.get_double(prefix + key, 0);
-    }
-  };
-  read("fps", o.fps);
-  read_optional("delta_t", o.delta_t);
-  read_optional("floor_y", o.floor_y);
-  read_optional("kp_angular", o.kp_angular);
-  read_optional("kd_angular", o.kd_angular);
-  read_optional("kp_linear", o.kp_linear);
-  read_optional("kd_linear", o.kd_linear);
-  read("coeff_jvel", o.coeff_jvel);
-  read("coeff_lambda", o.coeff_lambda);
-  read("coeff_virtual", o.coeff_virtual);
-  read("coeff_tau", o.coeff_tau);
-  read("friction_mu", o.friction_mu);
-  read("support_half_side_m", o.support_half_side_m);
-  read("foot_contact_margin_m", o.foot_contact_margin_m);
-  read("foot_contact_probability", o.foot_contact_probability);
-  read("min_contact_height_m", o.min_contact_height_m);
-  read("nonfoot_max_slide_mps", o.nonfoot_max_slide_mps);
-  read("nonfoot_max_rise_mps", o.nonfoot_max_rise_mps);
-  read("foot_prob_pin", o.foot_prob_pin);
-  read("foot_prob_clamp", o.foot_prob_clamp);
-  read("foot_bound_eps_mps", o.foot_bound_eps_mps);
-  read("blowup_norm", o.blowup_norm);
-  read("vel_scale", o.vel_scale);
-  o.max_qp_iterations =
-      static_cast<int>(config.get_int(prefix + "max_qp_iterations", o.max_qp_iterations));
-  o.reset_per_sequence = config.get_bool(prefix + "reset_per_sequence", o.reset_per_sequence);
-  o.initial_velocity_from_input =
-      config.get_bool(prefix + "initial_velocity_from_input", o.initial_velocity_from_input);
-  o.global_joint_velocity =
-      config.get_bool(prefix + "global_joint_velocity", o.global_joint_velocity);
-  if (config.has(prefix + "physics_translation")) {
-    const std::string source = config.get_string(prefix + "physics_translation", "");
-    if (source == "fused") {
-      o.physics_translation = TranslationSource::kFused;
-    } else if (source == "physics") {
-      o.physics_translation = TranslationSource::kPhysics;
-    } else if (source == "refined") {
-      o.physics_translation = TranslationSource::kRefined;
-    } else {
-      throw Error::bad_input(config.entries().at(prefix + "physics_translation").where +
-                             ": physics.physics_translation: unknown source; expected 'fused', "
-                             "'physics' or 'refined', found '" +
-                             source + "'");
-    }
-  }
-  try {
-    o.validate();
-  } catch (const Error& e) {
-    // Name the config line of the offending key: the message starts with "physics.<field> =".
-    const std::string message = e.what();
-    const auto end = message.find(" =");
-    const auto it = end == std::string::npos ? config.entries().end()
-                                             : config.entries().find(message.substr(0, end));
-    if (it == config.entries().end()) throw;
-    throw Error::bad_input(it->second.where + ": " + message);
+  for (const Field& field : kFields) read_field(config, field, o);
+  std::string message;
+  if (const Field* field = first_violation(o, message)) {
+    // Name the config line of the offending key; a default broken by another key's value (the
+    // clamp by the pin) has none.
+    const auto it = config.entries().find(std::string("physics.") + field->key);
+    throw Error::bad_input(it == config.entries().end() ? message
+                                                        : it->second.where + ": " + message);
   }
   return o;
 }
@@ -317,20 +371,46 @@ PhysicsOptimizer::PhysicsOptimizer(CharacterModel model, OptimizerOptions option
   kd_linear_ = options_.effective_kd_linear();
 }
 
+struct PhysicsOptimizer::FrameContacts {
+  // A velocity box lo ≤ ṗ⁺ ≤ hi on a test body's origin (§4.10).
+  struct Box {
+    int body;
+    Eigen::Vector3d lo, hi;
+  };
+  std::array<Box, kContactTestJoints.size()> boxes;
+  int num_boxes = 0;
+};
+
 bool PhysicsOptimizer::solve_frame(PhysicsState& state, const PhysicsInput& input,
                                    PhysicsFrameInfo& info) const {
-  const OptimizerOptions& o = options_;
-  CharacterData& data = state.data_;
+  // Kinematics and dynamics at the current state (physics.md §4.5).
+  compute_all_terms(model_, state.data_, state.q_, state.qd_);
+  set_tracking_targets(state, input);
+  FrameContacts contacts;
+  find_contacts(state, input, info, contacts);
+  assemble_cost(state);
+  assemble_inequalities(state, contacts);
+  // A finite but diverged state (e.g. unstable user gains) can overflow M or h; such a frame is
+  // treated like bad input rather than handed to the solver.
+  if (!problem_is_finite(state.problem_)) return false;
+  if (!condense(state)) return false;
+  if (!solve_condensed(state, info)) return false;
+  integrate(state, info);
+  return true;
+}
+
+bool PhysicsOptimizer::problem_is_finite(const PhysicsState::Problem& pr) {
+  const auto g_vec = pr.constraint_bound.head(pr.m);
+  return pr.hessian.topLeftCorner(pr.n, pr.n).allFinite() && pr.gradient.head(pr.n).allFinite() &&
+         pr.constraint_matrix.topLeftCorner(pr.m, pr.n).allFinite() &&
+         !(g_vec.array() != g_vec.array()).any();
+}
+
+void PhysicsOptimizer::set_tracking_targets(PhysicsState& state, const PhysicsInput& input) const {
+  const CharacterData& data = state.data_;
   PhysicsState::Problem& pr = state.problem_;
   const Eigen::VectorXd& q = state.q_;
   const Eigen::VectorXd& qd = state.qd_;
-  const double dt = delta_t_;
-
-  // Kinematics and dynamics at the current state (physics.md §4.5).
-  compute_all_terms(model_, data, q, qd);
-  const Eigen::MatrixXd& mass = data.mass_matrix;
-  const Eigen::VectorXd& h = data.nonlinear_effects;
-
   // Angle PD targets (§4.8 item 1); only the difference is wrapped.
   pose_to_q_into(model_, input.pose, state.q_target_);
   pr.angle_target.head<3>().setZero();
@@ -346,20 +426,20 @@ bool PhysicsOptimizer::solve_frame(PhysicsState& state, const PhysicsInput& inpu
                    pr.track_jacobian.middleRows(3 * static_cast<Eigen::Index>(r), 3));
     const Eigen::Vector3d v_hat = input.joint_velocity.row(joint).transpose();
     pr.track_target.segment<3>(3 * static_cast<Eigen::Index>(r)) =
-        kp_linear_ * dt * v_hat - kd_linear_ * point_velocity(data, body, p) -
+        kp_linear_ * delta_t_ * v_hat - kd_linear_ * point_velocity(data, body, p) -
         point_bias_acceleration(data, body, p);
   }
+}
 
+void PhysicsOptimizer::find_contacts(PhysicsState& state, const PhysicsInput& input,
+                                     PhysicsFrameInfo& info, FrameContacts& contacts) const {
+  const OptimizerOptions& o = options_;
+  const CharacterData& data = state.data_;
+  PhysicsState::Problem& pr = state.problem_;
   // Contact detection (§4.6) and the velocity boxes (§4.10).
   const std::array<double, 2> prob{1 / (1 + std::exp(-input.contact_logits[0])),
                                    1 / (1 + std::exp(-input.contact_logits[1]))};
   int nc = 0;
-  struct Box {
-    int body;
-    Eigen::Vector3d lo, hi;
-  };
-  std::array<Box, kContactTestJoints.size()> boxes;
-  int num_boxes = 0;
   for (const int joint : kContactTestJoints) {
     const int body = model_.joint_body(joint);
     const Eigen::Vector3d& origin = data.position[static_cast<size_t>(body)];
@@ -386,21 +466,27 @@ bool PhysicsOptimizer::solve_frame(PhysicsState& state, const PhysicsInput& inpu
     if (foot) {
       // Both feet, every frame: th from the contact probability; th_y returns a foot to the floor.
       const double th = foot_velocity_bound(prob[static_cast<size_t>(side)], o);
-      const double th_y = (floor_y_ - y) / dt;
-      boxes[static_cast<size_t>(num_boxes++)] = {
+      const double th_y = (floor_y_ - y) / delta_t_;
+      contacts.boxes[static_cast<size_t>(contacts.num_boxes++)] = {
           body, Eigen::Vector3d(-th, th_y, -th),
           Eigen::Vector3d(th, std::max(th, th_y) + o.foot_bound_eps_mps, th)};
     } else if (y <= floor_y_) {
       const double slide = o.nonfoot_max_slide_mps;
-      boxes[static_cast<size_t>(num_boxes++)] = {
+      contacts.boxes[static_cast<size_t>(contacts.num_boxes++)] = {
           body, Eigen::Vector3d(-slide, 0, -slide),
           Eigen::Vector3d(slide, o.nonfoot_max_rise_mps, slide)};
     }
   }
-  const int n = kNv + 3 * nc;
   pr.num_contact_points = nc;
-  pr.n = n;
+  pr.n = kNv + 3 * nc;
+}
 
+void PhysicsOptimizer::assemble_cost(PhysicsState& state) const {
+  const OptimizerOptions& o = options_;
+  PhysicsState::Problem& pr = state.problem_;
+  const Eigen::MatrixXd& mass = state.data_.mass_matrix;
+  const int nc = pr.num_contact_points;
+  const int n = pr.n;
   // Reduced Hessian and gradient (§8.4), with T = W·[M, −Jcᵀ] the weighted torque rows:
   // H = TᵀT + blockdiag(S + w²·ΣJᵀJ, D²), c = Tᵀ·W·h − [S·s + w²·ΣJᵀb; 0]. Only the lower triangle
   // is accumulated. Point Jacobians vanish outside the point's supporting DoFs (≤ 27 of 75), which
@@ -423,7 +509,7 @@ bool PhysicsOptimizer::solve_frame(PhysicsState& state, const PhysicsInput& inpu
         pr.track_jacobian.middleRows(3 * static_cast<Eigen::Index>(r), 3)(Eigen::all, dofs);
     Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kNv, kNv> jtj;
     jtj.noalias() = w_jvel_sq * j_sub.transpose() * j_sub;
-    hess(dofs, dofs) += jtj;  // both triangles; the upper one is overwritten below
+    hess(dofs, dofs) += jtj;  // both triangles; the upper one is overwritten in condense()
   }
   hess.diagonal().segment(3, kNv - 3).array() += 1;
   if (nc > 0) {
@@ -446,16 +532,22 @@ bool PhysicsOptimizer::solve_frame(PhysicsState& state, const PhysicsInput& inpu
         .rankUpdate(wjc.transpose());
     hess.diagonal().tail(3 * nc) += pr.lambda_weight.head(3 * nc).cwiseAbs2();
   }
-  state.weighted_h_ = w.cwiseProduct(h);
+  state.weighted_h_ = w.cwiseProduct(state.data_.nonlinear_effects);
   auto grad = pr.gradient.head(n);
   grad.noalias() = t_rows.transpose() * state.weighted_h_;
   grad.segment(3, kNv - 3) -= pr.angle_target.tail(kNv - 3);
   grad.head(kNv).noalias() -= w_jvel_sq * (pr.track_jacobian.transpose() * pr.track_target);
+}
 
+void PhysicsOptimizer::assemble_inequalities(PhysicsState& state,
+                                             const FrameContacts& contacts) const {
+  const CharacterData& data = state.data_;
+  PhysicsState::Problem& pr = state.problem_;
+  const int nc = pr.num_contact_points;
   // Inequalities G·z ≤ g (§4.10): friction pyramids on λ, velocity boxes Δt·J·q̈ ∈ [lo, hi] − v.
-  const int m = 4 * nc + 6 * num_boxes;
+  const int m = 4 * nc + 6 * contacts.num_boxes;
   pr.m = m;
-  auto g_mat = pr.constraint_matrix.topLeftCorner(m, n);
+  auto g_mat = pr.constraint_matrix.topLeftCorner(m, pr.n);
   auto g_vec = pr.constraint_bound.head(m);
   g_mat.setZero();
   g_vec.setZero();
@@ -466,31 +558,32 @@ bool PhysicsOptimizer::solve_frame(PhysicsState& state, const PhysicsInput& inpu
     for (const int tangent : {0, 2}) {
       for (const double sign : {1.0, -1.0}) {
         g_mat(row, base + tangent) = sign * sqrt2;  // √2·|λ_t| ≤ μ·λ_y
-        g_mat(row, base + 1) = -o.friction_mu;
+        g_mat(row, base + 1) = -options_.friction_mu;
         ++row;
       }
     }
   }
-  for (int b = 0; b < num_boxes; ++b) {
-    const Box& box = boxes[static_cast<size_t>(b)];
+  for (int b = 0; b < contacts.num_boxes; ++b) {
+    const FrameContacts::Box& box = contacts.boxes[static_cast<size_t>(b)];
     const Eigen::Vector3d& origin = data.position[static_cast<size_t>(box.body)];
     point_jacobian(model_, data, box.body, origin, state.point_jacobian_);
     const Eigen::Vector3d v = point_velocity(data, box.body, origin);
     for (int a = 0; a < 3; ++a) {
-      g_mat.row(row).head(kNv) = dt * state.point_jacobian_.row(a);
+      g_mat.row(row).head(kNv) = delta_t_ * state.point_jacobian_.row(a);
       g_vec[row++] = box.hi[a] - v[a];
-      g_mat.row(row).head(kNv) = -dt * state.point_jacobian_.row(a);
+      g_mat.row(row).head(kNv) = -delta_t_ * state.point_jacobian_.row(a);
       g_vec[row++] = v[a] - box.lo[a];
     }
   }
   MP_CHECK(row == m, "constraint row count");
-  // A finite but diverged state (e.g. unstable user gains) can overflow M or h; such a frame is
-  // treated like bad input rather than handed to the solver.
-  if (!hess.allFinite() || !grad.allFinite() || !g_mat.allFinite() ||
-      (g_vec.array() != g_vec.array()).any()) {
-    return false;
-  }
+}
 
+bool PhysicsOptimizer::condense(PhysicsState& state) const {
+  PhysicsState::Problem& pr = state.problem_;
+  const int n = pr.n, m = pr.m;
+  auto hess = pr.hessian.topLeftCorner(n, n);
+  const auto grad = pr.gradient.head(n);
+  const auto g_mat = pr.constraint_matrix.topLeftCorner(m, n);
   // Condensing (a numerical choice; PIP hands the whole problem to quadprog): q̈ DoFs that no
   // inequality touches (usually spine, arms and head, 45 of 75) are minimised out exactly by a
   // Schur complement, H_red = H_CC − H_CF·H_FF⁻¹·H_FC, c_red = c_C − H_CF·H_FF⁻¹·c_F. The QP then
@@ -514,24 +607,44 @@ bool PhysicsOptimizer::solve_frame(PhysicsState& state, const PhysicsInput& inpu
   h_red = hess(kept, kept);
   c_red = grad(kept);
   g_red = g_mat(Eigen::all, kept);
+  if (nf == 0) return true;
   Eigen::Ref<Eigen::MatrixXd> h_ff = state.h_ff_.topLeftCorner(nf, nf);
+  h_ff = hess(free_dofs, free_dofs);
+  // In place: h_ff then holds L_F, which solve_condensed() uses to expand the solution.
+  const Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>, Eigen::Lower> llt_free(h_ff);
+  // H is positive definite, so only overflow can fail here.
+  if (llt_free.info() != Eigen::Success) return false;
   auto x_fc = state.x_fc_.topLeftCorner(nf, nk);
   auto y_f = state.y_f_.head(nf);
-  if (nf > 0) h_ff = hess(free_dofs, free_dofs);
-  Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>, Eigen::Lower> llt_free(h_ff);  // in place
-  if (nf > 0) {
-    // H is positive definite, so only overflow can fail here.
-    if (llt_free.info() != Eigen::Success) return false;
-    x_fc = hess(free_dofs, kept);
-    llt_free.matrixL().solveInPlace(x_fc);  // L_F⁻¹·H_FC
-    y_f = grad(free_dofs);
-    llt_free.matrixL().solveInPlace(y_f);  // L_F⁻¹·c_F
-    h_red.selfadjointView<Eigen::Lower>().rankUpdate(x_fc.transpose(), -1.0);
-    c_red.noalias() -= x_fc.transpose() * y_f;
-  }
+  x_fc = hess(free_dofs, kept);
+  llt_free.matrixL().solveInPlace(x_fc);  // L_F⁻¹·H_FC
+  y_f = grad(free_dofs);
+  llt_free.matrixL().solveInPlace(y_f);  // L_F⁻¹·c_F
+  h_red.selfadjointView<Eigen::Lower>().rankUpdate(x_fc.transpose(), -1.0);
+  c_red.noalias() -= x_fc.transpose() * y_f;
+  return true;
+}
+
+bool PhysicsOptimizer::solve_condensed(PhysicsState& state, PhysicsFrameInfo& info) const {
+  PhysicsState::Problem& pr = state.problem_;
+  const int n = pr.n, m = pr.m;
+  const std::vector<int>& free_dofs = state.free_;
+  const std::vector<int>& kept = state.kept_;
+  const int nf = static_cast<int>(free_dofs.size());
+  const int nk = static_cast<int>(kept.size());
+  const auto h_red = state.h_red_.topLeftCorner(nk, nk);
+  const auto c_red = state.c_red_.head(nk);
+  const auto g_red = state.g_red_.topLeftCorner(m, nk);
+  const auto g_vec = pr.constraint_bound.head(m);
+  // L_F from condense(), as LLT's matrixL() and matrixU() view it.
+  const Eigen::Ref<Eigen::MatrixXd> h_ff = state.h_ff_.topLeftCorner(nf, nf);
+  const auto l_free = h_ff.triangularView<Eigen::Lower>();
+  const auto u_free = h_ff.adjoint().triangularView<Eigen::Upper>();
+  const auto x_fc = state.x_fc_.topLeftCorner(nf, nk);
+  auto y_f = state.y_f_.head(nf);
 
   QpOptions qp_options;
-  qp_options.max_iterations = o.max_qp_iterations;
+  qp_options.max_iterations = options_.max_qp_iterations;
   const Eigen::MatrixXd no_equalities(0, nk);
   const Eigen::VectorXd no_bounds(0);
   const QpStatus status =
@@ -548,33 +661,38 @@ bool PhysicsOptimizer::solve_frame(PhysicsState& state, const PhysicsInput& inpu
     z(kept) = z_kept;
     if (nf > 0) {
       y_f.noalias() += x_fc * z_kept;
-      llt_free.matrixU().solveInPlace(y_f);
+      u_free.solveInPlace(y_f);
       z(free_dofs) = -y_f;
     }
   };
   if (status == QpStatus::kOptimal) expand();
-  if (status != QpStatus::kOptimal || z.norm() > o.blowup_norm) {
+  if (status != QpStatus::kOptimal || z.norm() > options_.blowup_norm) {
     // Fallback of PIP's live-demo branch (physics.md §4.12, §8.5): drop the inequalities.
     info.qp_fallback = true;
     ++state.stats_.qp_fallbacks;
     if (status == QpStatus::kNotConvex) return false;
     if (status == QpStatus::kOptimal) {  // y_f was consumed by the expansion above
-      y_f = grad(free_dofs);
-      if (nf > 0) llt_free.matrixL().solveInPlace(y_f);
+      y_f = pr.gradient.head(n)(free_dofs);
+      if (nf > 0) l_free.solveInPlace(y_f);
     }
     z_kept = state.solver_.unconstrained_x();
     expand();
   }
+  return true;
+}
 
+void PhysicsOptimizer::integrate(PhysicsState& state, PhysicsFrameInfo& info) const {
+  PhysicsState::Problem& pr = state.problem_;
+  const int nc = pr.num_contact_points;
+  const auto z = pr.solution.head(pr.n);
   const auto qdd = z.head(kNv);
-  pr.tau.noalias() = mass * qdd + h;
+  pr.tau.noalias() = state.data_.mass_matrix * qdd + state.data_.nonlinear_effects;
   if (nc > 0) pr.tau.noalias() -= pr.contact_jacobian.topRows(3 * nc).transpose() * z.tail(3 * nc);
   for (int k = 0; k < nc; ++k) info.contact_force += z.segment<3>(kNv + 3 * k);
 
   // Semi-implicit Euler (§4.13).
-  state.qd_ += dt * qdd;
-  state.q_ += dt * state.qd_;
-  return true;
+  state.qd_ += delta_t_ * qdd;
+  state.q_ += delta_t_ * state.qd_;
 }
 
 PhysicsOutput PhysicsOptimizer::step(PhysicsState& state, const PhysicsInput& input) const {

@@ -1,5 +1,5 @@
-// Shared fixtures of the infer tests: a seeded random network in eval mode, masked IMU input and
-// the max-difference measure.
+// Test support shared by the infer, export and live tests: a seeded random network and masked IMU
+// input.
 #pragma once
 
 #include <ATen/ATen.h>
@@ -8,11 +8,13 @@
 
 #include "infer/model.h"
 
-namespace mp::infer::testing_inputs {
+namespace mp::testing_support {
 
-inline LoadedModel seeded_model(uint64_t seed = 7, const models::NetworkHiddenSizes& hidden = {}) {
+// A random network in eval mode, the same for the same seed.
+inline infer::LoadedModel seeded_model(uint64_t seed = 7,
+                                       const models::NetworkHiddenSizes& hidden = {}) {
   at::manual_seed(seed);
-  return random_model(hidden);
+  return infer::random_model(hidden);
 }
 
 // Four different hidden sizes, none the published one, so code that uses one module's size for
@@ -24,11 +26,6 @@ inline models::NetworkHiddenSizes distinct_hidden_sizes() {
   h.foot_contact = 12;
   h.velocity = 32;
   return h;
-}
-
-// Largest absolute difference, in double.
-inline double max_diff(const at::Tensor& a, const at::Tensor& b) {
-  return (a.to(at::kDouble) - b.to(at::kDouble)).abs().max().item<double>();
 }
 
 // imu [T,60] of unit scale with the slots outside lw_rp (0, 3) zeroed, as a masked combo is.
@@ -43,4 +40,4 @@ inline at::Tensor masked_imu(int64_t frames, uint64_t seed = 11) {
   return at::cat({acc.reshape({frames, 15}), ori.reshape({frames, 45})}, 1).contiguous();
 }
 
-}  // namespace mp::infer::testing_inputs
+}  // namespace mp::testing_support
