@@ -9,13 +9,12 @@
 
 #include <chrono>
 #include <cmath>
-#include <cstdlib>
 #include <filesystem>
-#include <fstream>
-#include <iterator>
 
 #include "body/body_model.h"
 #include "core/error.h"
+#include "core/json.h"
+#include "core/process.h"
 #include "core/progress.h"
 #include "core/runtime.h"
 #include "data/amass.h"
@@ -211,40 +210,43 @@ core::BenchmarkReport benchmark_synth(const SynthBenchmarkOptions& options) {
   std::string reference_note =
       "reference not run (needs " + options.python + " with torch and --reference-script)";
   if (!options.reference_script.empty() && fs::exists(options.reference_script) &&
-      std::system((options.python + " -c 'import torch' >/dev/null 2>&1").c_str()) == 0) {
+      core::program_succeeds({options.python, "-c", "import torch"})) {
     const std::string out = dir + "/reference.json";
-    const std::string command = options.python + " " + options.reference_script + " " + dir +
-                                "/amass --threads 1 --every " +
-                                std::to_string(options.reference_every) + " >" + out +
-                                " 2>/dev/null";
-    if (std::system(command.c_str()) == 0) {
-      std::ifstream in(out);
-      std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-      const auto key = text.find("\"frames_per_s\": ");
-      const auto frames_key = text.find("\"frames\": ");
-      if (key != std::string::npos) {
-        const double fps = std::stod(text.substr(key + 16));
-        report.figures.push_back({"original algorithm in PyTorch (reference), 1 thread",
-                                  "reference_1_thread_frames_per_s",
-                                  "frames/s",
-                                  {fps},
-                                  ""});
-        for (size_t i = 0; i < runs.size(); ++i) {
-          const int jobs = options.jobs[i];
-          report.figures.push_back({"speed-up: ours end to end, " + std::to_string(jobs) + " job" +
-                                        (jobs > 1 ? "s" : "") + " / reference",
-                                    "speedup_" + std::to_string(jobs) + "_jobs",
-                                    "x",
-                                    {runs[i].figure.mean() / fps},
-                                    jobs == 2 ? ">= 100" : ""});
-        }
-        reference_note = "reference: bench/reference/original_synth.py on every " +
-                         std::to_string(options.reference_every) + ". file (" +
-                         (frames_key == std::string::npos
-                              ? std::string("?")
-                              : std::to_string(std::stoll(text.substr(frames_key + 10)))) +
-                         " output frames), run once";
+    core::Json result;
+    double fps = std::nan("");
+    if (core::run_program({options.python, options.reference_script, dir + "/amass", "--threads",
+                           "1", "--every", std::to_string(options.reference_every)},
+                          {out, "/dev/null"}) == 0) {
+      // A reference that printed something else costs its figures, not the whole benchmark.
+      try {
+        result = core::read_json_file(out);
+        fps = core::json_number(result, "frames_per_s", out);
+      } catch (const Error& e) {
+        reference_note = std::string("reference output not used: ") + e.what();
       }
+    }
+    if (std::isfinite(fps)) {
+      report.figures.push_back({"original algorithm in PyTorch (reference), 1 thread",
+                                "reference_1_thread_frames_per_s",
+                                "frames/s",
+                                {fps},
+                                ""});
+      for (size_t i = 0; i < runs.size(); ++i) {
+        const int jobs = options.jobs[i];
+        report.figures.push_back({"speed-up: ours end to end, " + std::to_string(jobs) + " job" +
+                                      (jobs > 1 ? "s" : "") + " / reference",
+                                  "speedup_" + std::to_string(jobs) + "_jobs",
+                                  "x",
+                                  {runs[i].figure.mean() / fps},
+                                  jobs == 2 ? ">= 100" : ""});
+      }
+      const auto reference_frames = result.find("frames");
+      reference_note = "reference: bench/reference/original_synth.py on every " +
+                       std::to_string(options.reference_every) + ". file (" +
+                       (reference_frames != result.end() && reference_frames->is_number()
+                            ? std::to_string(reference_frames->get<int64_t>())
+                            : std::string("?")) +
+                       " output frames), run once";
     }
   }
   report.machine = core::machine_description();

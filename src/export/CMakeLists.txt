@@ -2,9 +2,7 @@
 # inference from libonnx-dev), run in ONNX Runtime through node for the checks and `bench export`.
 find_package(Protobuf REQUIRED)
 find_package(ONNX REQUIRED)
-find_package(nlohmann_json REQUIRED)
 mp_library(export
   SOURCES detail/graph_builder.cpp onnx_model.cpp onnx_runtime.cpp export_job.cpp benchmark.cpp
-  DEPS mp::infer mp::models mp_torch onnx onnx_proto
-  PRIVATE_DEPS nlohmann_json::nlohmann_json)
+  DEPS mp::infer mp::models mp_torch onnx onnx_proto)
 mp_use_torch_pch(mp_export)

@@ -8,21 +8,16 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
-#include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "core/error.h"
+#include "core/json.h"
+#include "core/process.h"
 
 namespace mp::exporting {
 
 namespace {
 namespace fs = std::filesystem;
-
-std::string shell_quote(const std::string& s) {
-  std::string out = "'";
-  for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return out + "'";
-}
 
 std::string read_text(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);
@@ -68,7 +63,7 @@ OnnxRuntime::OnnxRuntime(std::string script) : script_(std::move(script)) {
         "--ignore-scripts)";
     return;
   }
-  if (std::system((shell_quote(node_) + " --version >/dev/null 2>&1").c_str()) != 0) {
+  if (!core::program_succeeds({node_, "--version"})) {
     unavailable_ = "node (Node.js) was not found (set MP_NODE or put node on the PATH)";
   }
 }
@@ -78,14 +73,14 @@ OnnxRuntimeResult OnnxRuntime::run(const OnnxRuntimeRequest& request) const {
   MP_CHECK(request.calls >= 1 && request.warmup >= 0 && request.threads >= 1,
            "ONNX Runtime request: calls >= 1, warmup >= 0, threads >= 1");
   TempFolder folder;
-  nlohmann::json json;
+  core::Json json;
   json["model"] = fs::absolute(request.model).string();
   json["output_dir"] = folder.path().string();
   json["calls"] = request.calls;
   json["warmup"] = request.warmup;
   json["threads"] = request.threads;
   if (!request.loop_input.empty()) json["loop"] = {{"sequence_input", request.loop_input}};
-  json["inputs"] = nlohmann::json::object();
+  json["inputs"] = core::Json::object();
   int index = 0;
   for (const auto& [name, tensor] : request.inputs) {
     const auto values = tensor.to(at::kCPU, at::kFloat).contiguous();
@@ -97,19 +92,17 @@ OnnxRuntimeResult OnnxRuntime::run(const OnnxRuntimeRequest& request) const {
     json["inputs"][name] = {{"file", file.string()}, {"shape", values.sizes().vec()}};
   }
   const auto request_file = folder.path() / "request.json";
-  std::ofstream(request_file) << json.dump();
+  std::ofstream(request_file) << core::json_text(json);
   const auto errors = folder.path() / "stderr.txt";
-  const std::string command = shell_quote(node_) + " " + shell_quote(script_) + " " +
-                              shell_quote(request_file.string()) + " >/dev/null 2>" +
-                              shell_quote(errors.string());
-  if (std::system(command.c_str()) != 0) {
+  if (core::run_program({node_, script_, request_file.string()}, {"/dev/null", errors.string()}) !=
+      0) {
     auto message = read_text(errors);
     while (!message.empty() && (message.back() == '\n' || message.back() == '\r'))
       message.pop_back();
     throw Error::internal("ONNX Runtime (" + script_ + ") failed on " + request.model + ": " +
                           message);
   }
-  const auto result = nlohmann::json::parse(read_text(folder.path() / "result.json"));
+  const auto result = core::read_json_file((folder.path() / "result.json").string());
   OnnxRuntimeResult out;
   for (const auto& [name, spec] : result["outputs"].items()) {
     const auto shape = spec["shape"].get<std::vector<int64_t>>();

@@ -7,10 +7,8 @@
 #include <array>
 #include <chrono>
 #include <cmath>
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <iterator>
 #include <map>
 #include <memory>
 #include <sstream>
@@ -18,6 +16,8 @@
 #include "body/body_model.h"
 #include "body/forward_kinematics.h"
 #include "core/error.h"
+#include "core/json.h"
+#include "core/process.h"
 #include "core/rotations.h"
 #include "core/runtime.h"
 #include "data/training_data.h"
@@ -31,10 +31,6 @@
 namespace mp::train {
 namespace {
 
-std::string read_text(const std::string& path) {
-  std::ifstream in(path);
-  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-}
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
@@ -258,17 +254,23 @@ core::BenchmarkReport benchmark_train(const TrainBenchmarkOptions& options) {
   std::string reference_note =
       "original's path not run (needs " + options.python + " with torch and --reference)";
   if (!options.reference_script.empty() &&
-      std::system((options.python + " -c 'import torch' >/dev/null 2>&1").c_str()) == 0) {
+      core::program_succeeds({options.python, "-c", "import torch"})) {
     const std::string out = dir + "/reference.json";
-    const std::string command =
-        options.python + " " + options.reference_script + " --batch-size " +
-        std::to_string(options.batch_size) + " --frames " + std::to_string(options.frames) +
-        " --threads " + std::to_string(core::configured_threads()) + " >" + out + " 2>/dev/null";
-    if (std::system(command.c_str()) == 0) {
-      const std::string text = read_text(out);
+    if (core::run_program(
+            {options.python, options.reference_script, "--batch-size",
+             std::to_string(options.batch_size), "--frames", std::to_string(options.frames),
+             "--threads", std::to_string(core::configured_threads())},
+            {out, "/dev/null"}) == 0) {
+      // A reference that printed something else costs its figures, not the whole benchmark.
+      core::Json result;
+      try {
+        result = core::read_json_file(out);
+      } catch (const Error& e) {
+        reference_note = std::string("original's path: output not used: ") + e.what();
+      }
       const auto number = [&](const std::string& key) {
-        const auto at = text.find("\"" + key + "\": ");
-        return at == std::string::npos ? std::nan("") : std::stod(text.substr(at + key.size() + 4));
+        const auto it = result.find(key);
+        return it != result.end() && it->is_number() ? it->get<double>() : std::nan("");
       };
       const double packed = number("packed_forward_ms") + number("packed_backward_ms");
       const double unpacked = number("unpacked_forward_ms") + number("unpacked_backward_ms");

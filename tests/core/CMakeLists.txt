@@ -1,2 +1,2 @@
 mp_test(core SOURCES rotations_test.cpp config_test.cpp progress_test.cpp atomic_file_test.cpp layering_test.cpp
-                    sha256_test.cpp runtime_test.cpp json_test.cpp DEPS mp::core)
+                    sha256_test.cpp runtime_test.cpp json_test.cpp process_test.cpp DEPS mp::core)

@@ -9,13 +9,14 @@
 #include <fstream>
 
 #include "body/body_model.h"
+#include "core/process.h"
 #include "e2e/cli_runner.h"
 
 namespace mp::e2e {
 namespace {
 namespace fs = std::filesystem;
 
-bool have_numpy() { return std::system("/usr/bin/python3 -c 'import numpy' >/dev/null 2>&1") == 0; }
+bool have_numpy() { return core::program_succeeds({"/usr/bin/python3", "-c", "import numpy"}); }
 
 std::string converter() {
   const char* source = std::getenv("MP_SOURCE_DIR");
@@ -65,10 +66,9 @@ TEST(ConvertPickle, SmplPickleBecomesALoadableBodyModel) {
   const std::string script = dir + "/make.py", pkl = dir + "/basicmodel_m.pkl",
                     npz = dir + "/smpl.npz";
   std::ofstream(script) << kMakePickle;
-  ASSERT_EQ(std::system(("/usr/bin/python3 " + script + " " + pkl).c_str()), 0);
-  const int rc = std::system(("/usr/bin/python3 " + converter() + " --kind smpl " + pkl + " " +
-                              npz + " >" + dir + "/out.txt 2>&1")
-                                 .c_str());
+  ASSERT_EQ(core::run_program({"/usr/bin/python3", script, pkl}), 0);
+  const int rc = core::run_program({"/usr/bin/python3", converter(), "--kind", "smpl", pkl, npz},
+                                   {dir + "/out.txt", dir + "/out.txt"});
   ASSERT_EQ(rc, 0) << read_text(dir + "/out.txt");
   EXPECT_NE(read_text(dir + "/out.txt").find("wrote " + npz), std::string::npos);
   const auto model = body::BodyModel::load_npz(npz);
@@ -90,10 +90,10 @@ TEST(ConvertPickle, RejectsNonModelPicklesWithOneLine) {
   fs::create_directories(dir);
   std::ofstream(dir + "/junk.pkl") << "definitely not a pickle";
   const std::string out = dir + "/out.txt";
-  const int status = std::system(("/usr/bin/python3 " + converter() + " --kind smpl " + dir +
-                                  "/junk.pkl " + dir + "/x.npz >" + out + " 2>&1")
-                                     .c_str());
-  EXPECT_EQ(WEXITSTATUS(status), 2);
+  const int status = core::run_program(
+      {"/usr/bin/python3", converter(), "--kind", "smpl", dir + "/junk.pkl", dir + "/x.npz"},
+      {out, out});
+  EXPECT_EQ(status, 2);
   EXPECT_EQ(read_text(out).rfind("error: " + dir + "/junk.pkl: not a readable pickle", 0), 0u)
       << read_text(out);
   EXPECT_FALSE(fs::exists(dir + "/x.npz"));

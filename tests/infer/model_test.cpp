@@ -5,12 +5,12 @@
 #include <ATen/ATen.h>
 #include <gtest/gtest.h>
 
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <functional>
 
 #include "core/error.h"
+#include "core/process.h"
 #include "infer/offline.h"
 #include "io/npz.h"
 #include "io/state_dict.h"
@@ -129,12 +129,12 @@ np.savez(sys.argv[2], x=x[0].numpy(), joints=j[0].numpy(), pose_r6d=p[0].numpy()
 
 TEST(LoadModel, ReadsAPythonStateDictAndReproducesItsForward) {
   const std::string python = "/usr/bin/python3";
-  if (std::system((python + " -c 'import torch, numpy' >/dev/null 2>&1").c_str()) != 0) {
+  if (!core::program_succeeds({python, "-c", "import torch, numpy"})) {
     GTEST_SKIP() << python << " has no torch/numpy";
   }
   const auto script = temp("make_weights.py"), pth = temp("python.pth"), ref = temp("python.npz");
   std::ofstream(script) << kPythonScript;
-  ASSERT_EQ(std::system((python + " " + script + " " + pth + " " + ref).c_str()), 0);
+  ASSERT_EQ(core::run_program({python, script, pth, ref}), 0);
   const auto model = load_model(pth);
   const io::NpzReader npz(ref);
   const auto x = npz.float_tensor("x");

@@ -18,6 +18,7 @@
 #include <thread>
 
 #include "core/error.h"
+#include "core/process.h"
 #include "e2e/cli_runner.h"
 #include "infer/stream_replay.h"
 #include "io/dataset_file.h"
@@ -101,7 +102,7 @@ TEST_F(LiveLoopback, ReplayIntoLiveReproducesStreamOnThe30HzGrid) {
         ">replay.out 2>&1\n"
         "wait\n";
     { std::ofstream(dir_ + "/loopback.sh") << script; }
-    ASSERT_EQ(std::system(("bash " + dir_ + "/loopback.sh").c_str()), 0);
+    ASSERT_EQ(core::run_program({"bash", dir_ + "/loopback.sh"}), 0);
     const auto err = e2e::read_text(dir_ + "/live.err");
     if (err.find("already in use") != std::string::npos) continue;
     ASSERT_EQ(e2e::read_text(dir_ + "/live.rc"), "0\n") << err;

@@ -12,6 +12,7 @@
 #include <string>
 
 #include "core/error.h"
+#include "core/process.h"
 #include "view/view_testing.h"
 
 namespace mp::view {
@@ -24,7 +25,7 @@ std::string source_dir() {
   return env != nullptr ? env : MP_SOURCE_DIR_FALLBACK;
 }
 
-bool have_node() { return std::system("node --version >/dev/null 2>&1") == 0; }
+bool have_node() { return core::program_succeeds({"node", "--version"}); }
 
 // Runs `script` (a classic script) in node with a bare `window` and prints `expression`.
 std::string run_in_node(const std::string& script, const std::string& expression) {
@@ -35,9 +36,8 @@ std::string run_in_node(const std::string& script, const std::string& expression
                            "global.window = {};\nrequire('vm').runInThisContext(require('fs')."
                            "readFileSync(process.argv[2], 'utf8'));\nconsole.log(" +
                                expression + ");\n");
-  const std::string command =
-      "node " + dir + "/run.js " + dir + "/three.js >" + dir + "/out.txt 2>&1";
-  const int status = std::system(command.c_str());
+  const int status = core::run_program({"node", dir + "/run.js", dir + "/three.js"},
+                                       {dir + "/out.txt", dir + "/out.txt"});
   std::ifstream in(dir + "/out.txt");
   std::stringstream s;
   s << in.rdbuf();
