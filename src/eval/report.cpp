@@ -1,4 +1,5 @@
-// Evaluation reports: tables, JSON and SVG plots written by hand (no plotting library).
+// Evaluation reports: tables, metrics.json (through core/json) and SVG plots written as text
+// (no plotting library).
 #include "eval/report.h"
 
 #include <algorithm>
@@ -11,6 +12,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/json.h"
 #include "io/table.h"
 
 namespace mp::eval {
@@ -26,31 +28,6 @@ std::string csv_number(double v) {
   char buffer[32];
   std::snprintf(buffer, sizeof(buffer), "%.6g", v);
   return buffer;
-}
-
-std::string json_number(double v) {
-  if (!std::isfinite(v)) return "null";
-  char buffer[32];
-  std::snprintf(buffer, sizeof(buffer), "%.9g", v);
-  return buffer;
-}
-
-std::string json_string(const std::string& s) {
-  std::string out = "\"";
-  for (const char ch : s) {
-    const auto c = static_cast<unsigned char>(ch);
-    if (c == '"' || c == '\\') {
-      out += '\\';
-      out += ch;
-    } else if (c < 0x20) {
-      char buffer[8];
-      std::snprintf(buffer, sizeof(buffer), "\\u%04x", c);
-      out += buffer;
-    } else {
-      out += ch;
-    }
-  }
-  return out + "\"";
 }
 
 std::string xml_escape(const std::string& s) {
@@ -76,14 +53,6 @@ std::string xml_escape(const std::string& s) {
   return out;
 }
 
-template <typename T>
-std::string json_list(const std::vector<T>& values) {
-  std::string out = "[";
-  for (size_t i = 0; i < values.size(); ++i)
-    out += (i ? ", " : "") + json_number(static_cast<double>(values[i]));
-  return out + "]";
-}
-
 std::string distance_label(double v) {
   std::ostringstream s;
   s << v;
@@ -104,28 +73,19 @@ std::vector<const GroupSummary*> groups(const EvalReport& r) {
   return g;
 }
 
-// Body of one group's JSON object.
-std::string json_group(const EvalReport& r, const GroupSummary& g, const std::string& indent) {
+// One group's metrics.json object; NaN (n/a) becomes null (core::json_text).
+core::Json json_group(const EvalReport& r, const GroupSummary& g) {
   const auto& metrics = reported_metrics(r.compat);
-  std::ostringstream o;
-  o << "{\n";
-  for (size_t i = 0; i < metrics.size(); ++i) {
-    o << indent << "  " << json_string(metrics[i].key) << ": " << json_number(g.values[i].mean)
-      << ",\n";
-  }
-  o << indent << "  \"cumulative_translation_error_cm\": " << json_list(g.cumulative_cm) << ",\n";
-  o << indent << "  \"translation_error_vs_time_cm\": " << json_list(g.te_by_window_cm) << ",\n";
-  o << indent << "  \"std\": {";
-  for (size_t i = 0; i < metrics.size(); ++i) {
-    o << (i ? ", " : "") << json_string(metrics[i].key) << ": " << json_number(g.values[i].std);
-  }
-  o << "},\n";
-  o << indent << "  \"counts\": {";
-  for (size_t i = 0; i < metrics.size(); ++i)
-    o << (i ? ", " : "") << json_string(metrics[i].key) << ": " << g.counts[i];
-  o << "},\n";
-  o << indent << "  \"items\": " << g.items << "\n" << indent << "}";
-  return o.str();
+  core::Json out = core::Json::object();
+  for (size_t i = 0; i < metrics.size(); ++i) out[metrics[i].key] = g.values[i].mean;
+  out["cumulative_translation_error_cm"] = g.cumulative_cm;
+  out["translation_error_vs_time_cm"] = g.te_by_window_cm;
+  auto& std_devs = out["std"] = core::Json::object();
+  for (size_t i = 0; i < metrics.size(); ++i) std_devs[metrics[i].key] = g.values[i].std;
+  auto& counts = out["counts"] = core::Json::object();
+  for (size_t i = 0; i < metrics.size(); ++i) counts[metrics[i].key] = g.counts[i];
+  out["items"] = g.items;
+  return out;
 }
 
 // ---- SVG ---------------------------------------------------------------------------------------
@@ -395,42 +355,30 @@ std::string items_csv(const EvalReport& r) {
 }
 
 std::string report_json(const EvalReport& r) {
-  std::ostringstream o;
-  o << "{\n  \"combos\": {\n";
-  for (size_t c = 0; c < r.per_combo.size(); ++c) {
-    o << "    " << json_string(r.per_combo[c].name) << ": " << json_group(r, r.per_combo[c], "    ")
-      << (c + 1 < r.per_combo.size() ? ",\n" : "\n");
+  core::Json out;
+  auto& combos = out["combos"] = core::Json::object();
+  for (const auto& c : r.per_combo) combos[c.name] = json_group(r, c);
+  out["mean"] = json_group(r, r.mean);
+  out["frames"] = r.frames;
+  out["sequences"] = r.sequences;
+  out["items"] = r.items.size();
+  auto& skipped = out["skipped"] = core::Json::array();
+  for (const auto& s : r.skipped) {
+    skipped.push_back({{"sequence", s.sequence_name}, {"combo", s.combo}, {"reason", s.reason}});
   }
-  o << "  },\n";
-  o << "  \"mean\": " << json_group(r, r.mean, "  ") << ",\n";
-  o << "  \"frames\": " << r.frames << ",\n";
-  o << "  \"sequences\": " << r.sequences << ",\n";
-  o << "  \"items\": " << r.items.size() << ",\n";
-  o << "  \"skipped\": [";
-  for (size_t i = 0; i < r.skipped.size(); ++i) {
-    const auto& s = r.skipped[i];
-    o << (i ? ",\n    " : "\n    ") << "{\"sequence\": " << json_string(s.sequence_name)
-      << ", \"combo\": " << json_string(s.combo) << ", \"reason\": " << json_string(s.reason)
-      << "}";
-  }
-  o << (r.skipped.empty() ? "],\n" : "\n  ],\n");
-  o << "  \"not_applicable\": [";
-  for (size_t i = 0; i < r.not_applicable.size(); ++i)
-    o << (i ? ", " : "") << json_string(r.not_applicable[i]);
-  o << "],\n";
-  o << "  \"distances_m\": " << json_list(r.distances_m) << ",\n";
-  o << "  \"time_windows_s\": " << json_list(r.time_windows_s) << ",\n";
-  o << "  \"dataset\": " << json_string(r.dataset_path) << ",\n";
-  o << "  \"source\": " << json_string(r.source) << ",\n";
-  o << "  \"weights\": " << json_string(r.weights_path) << ",\n";
-  o << "  \"body_model\": " << json_string(r.body_model) << ",\n";
-  o << "  \"fps\": " << json_number(r.fps) << ",\n";
-  o << "  \"has_translation\": " << (r.has_translation ? "true" : "false") << ",\n";
-  o << "  \"online\": " << (r.online ? "true" : "false") << ",\n";
-  o << "  \"physics\": " << (r.physics ? "true" : "false") << ",\n";
-  o << "  \"compat\": " << (r.compat ? "true" : "false") << "\n";
-  o << "}\n";
-  return o.str();
+  out["not_applicable"] = r.not_applicable;
+  out["distances_m"] = r.distances_m;
+  out["time_windows_s"] = r.time_windows_s;
+  out["dataset"] = r.dataset_path;
+  out["source"] = r.source;
+  out["weights"] = r.weights_path;
+  out["body_model"] = r.body_model;
+  out["fps"] = r.fps;
+  out["has_translation"] = r.has_translation;
+  out["online"] = r.online;
+  out["physics"] = r.physics;
+  out["compat"] = r.compat;
+  return core::json_text(out, 2) + "\n";
 }
 
 std::string svg_combo_errors(const EvalReport& r) {

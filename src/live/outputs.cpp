@@ -3,12 +3,14 @@
 
 #include <ATen/ATen.h>
 
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <sstream>
 
 #include "core/error.h"
+#include "core/json.h"
 #include "core/rotations.h"
 #include "io/npy.h"
 #include "io/npz.h"
@@ -23,40 +25,36 @@ void append_number(std::string& out, double v, const char* format = "%.6g") {
   out += buffer;
 }
 
-void append_array(std::string& out, const at::Tensor& t) {
-  const auto c = t.to(at::kFloat).contiguous();
-  const float* p = c.data_ptr<float>();
-  out += '[';
-  for (int64_t i = 0; i < c.numel(); ++i) {
-    if (i) out += ", ";
-    append_number(out, p[i], "%.7g");
-  }
-  out += ']';
+// The double nearest `v` printed with `format`, so the JSON writer (shortest round trip) prints
+// no more digits than that: float32 values would otherwise grow to 17 digits per number in a
+// packet sent every frame.
+double rounded(double v, const char* format) {
+  if (!std::isfinite(v)) return v;  // written as null
+  char buffer[40];
+  std::snprintf(buffer, sizeof buffer, format, v);
+  return std::strtod(buffer, nullptr);
 }
 
-std::string json_string(const std::string& s) {
-  std::string out = "\"";
-  for (char c : s) {
-    if (c == '"' || c == '\\') out += '\\';
-    out += c;
-  }
-  return out + "\"";
+core::Json json_array(const at::Tensor& t) {
+  const auto c = t.to(at::kFloat).contiguous();
+  const float* p = c.data_ptr<float>();
+  core::Json out = core::Json::array();
+  for (int64_t i = 0; i < c.numel(); ++i) out.push_back(rounded(p[i], "%.7g"));
+  return out;
 }
 
 }  // namespace
 
 std::string frame_json(const LiveFrame& frame) {
-  std::string out = "{\"frame\": " + std::to_string(frame.frame) + ", \"time\": ";
-  append_number(out, frame.time_s, "%.6f");
-  out += ", \"combo\": " + json_string(frame.combo) + ", \"pose_local\": ";
-  append_array(out, frame.output.pose_local);
-  out += ", \"tran\": ";
-  append_array(out, frame.output.tran);
-  out += ", \"contact_prob\": ";
-  append_array(out, at::sigmoid(frame.output.contact_logits.to(at::kFloat)));
-  out += ", \"latency_ms\": ";
-  append_number(out, frame.latency_ms, "%.3f");
-  return out + "}";
+  core::Json out;
+  out["frame"] = frame.frame;
+  out["time"] = rounded(frame.time_s, "%.6f");
+  out["combo"] = frame.combo;
+  out["pose_local"] = json_array(frame.output.pose_local);
+  out["tran"] = json_array(frame.output.tran);
+  out["contact_prob"] = json_array(at::sigmoid(frame.output.contact_logits.to(at::kFloat)));
+  out["latency_ms"] = rounded(frame.latency_ms, "%.3f");
+  return core::json_text(out);
 }
 
 std::string unity_text(const infer::FrameOutput& output) {

@@ -20,6 +20,7 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/interrupt.h"
+#include "core/json.h"
 #include "core/log.h"
 #include "core/progress.h"
 #include "core/runtime.h"
@@ -543,20 +544,11 @@ bool has_prefix(const models::NamedTensors& tensors, const std::string& prefix) 
                      [&](const auto& item) { return item.first.rfind(prefix, 0) == 0; });
 }
 
-std::string json_string_list(const std::vector<std::string>& items) {
-  std::string out = "[";
-  for (size_t i = 0; i < items.size(); ++i) out += (i ? ", " : "") + detail::json_string(items[i]);
-  return out + "]";
-}
-
 // {"poser": B, ...}: the batch each process ran per step (× world_size windows per step).
-std::string batch_sizes_json(const TrainOptions& options) {
-  std::string out = "{";
-  for (const auto m : training_order()) {
-    out += std::string(m == ModuleKind::kPoser ? "" : ", ") + detail::json_string(module_name(m)) +
-           ": " + std::to_string(options.module(m).batch_size);
-  }
-  return out + "}";
+core::Json batch_sizes_json(const TrainOptions& options) {
+  core::Json out = core::Json::object();
+  for (const auto m : training_order()) out[module_name(m)] = options.module(m).batch_size;
+  return out;
 }
 
 struct ModelSource {
@@ -571,7 +563,6 @@ void write_model_json(const std::string& path, const TrainOptions& options,
                       const std::vector<io::DatasetAttributes>& attributes,
                       const body::BodyModel& body,
                       const std::array<ModelSource, kNumModules>& sources, int world_size) {
-  std::ostringstream out;
   std::vector<std::string> trained, sets, kinds;
   for (const auto m : options.modules) trained.emplace_back(module_name(m));
   for (const auto& a : attributes) {
@@ -579,44 +570,39 @@ void write_model_json(const std::string& path, const TrainOptions& options,
       sets.push_back(a.sensor_set);
     if (std::find(kinds.begin(), kinds.end(), a.source) == kinds.end()) kinds.push_back(a.source);
   }
-  out << "{\n  \"format\": \"mobileposer-model\",\n  \"version\": 1,\n"
-      << "  \"weights\": "
-      << detail::json_string(fs::path(path).replace_extension(".pth").filename().string())
-      << ",\n  \"fps\": " << detail::json_number(data.fps()) << ",\n"
-      << "  \"sensor_set\": " << detail::json_string(sets.empty() ? "mobileposer" : sets.front())
-      << ",\n"
-      << "  \"combos\": [";
-  for (size_t c = 0; c < data.combos().size(); ++c) {
-    const auto& combo = data.combos()[c];
-    out << (c ? ", " : "") << "{\"name\": " << detail::json_string(combo.name) << ", \"slots\": [";
-    for (size_t s = 0; s < combo.slots.size(); ++s) out << (s ? ", " : "") << combo.slots[s];
-    out << "]}";
-  }
-  out << "],\n  \"window\": " << options.data_options.window << ",\n"
-      << "  \"acc_scale\": " << detail::json_number(options.data_options.acc_scale) << ",\n"
-      << "  \"vel_scale\": " << detail::json_number(options.data_options.vel_scale) << ",\n"
-      << "  \"modules_trained\": " << json_string_list(trained) << ",\n"
-      << "  \"modules\": {";
+  core::Json out;
+  out["format"] = "mobileposer-model";
+  out["version"] = 1;
+  out["weights"] = fs::path(path).replace_extension(".pth").filename().string();
+  out["fps"] = data.fps();
+  out["sensor_set"] = sets.empty() ? "mobileposer" : sets.front();
+  auto& combos = out["combos"] = core::Json::array();
+  for (const auto& combo : data.combos())
+    combos.push_back({{"name", combo.name}, {"slots", combo.slots}});
+  out["window"] = options.data_options.window;
+  out["acc_scale"] = options.data_options.acc_scale;
+  out["vel_scale"] = options.data_options.vel_scale;
+  out["modules_trained"] = trained;
+  auto& modules = out["modules"] = core::Json::object();
   for (const auto m : training_order()) {
     const auto& s = sources[static_cast<int>(m)];
-    out << (m == ModuleKind::kPoser ? "\n" : ",\n") << "    " << detail::json_string(module_name(m))
-        << ": {\"source\": " << detail::json_string(s.path)
-        << ", \"trained\": " << (s.trained ? "true" : "false") << ", \"epochs\": " << s.epochs
-        << ", \"best_epoch\": " << s.best_epoch
-        << ", \"best_val_loss\": " << detail::json_number(s.best_val_loss) << "}";
+    modules[module_name(m)] = {{"source", s.path},
+                               {"trained", s.trained},
+                               {"epochs", s.epochs},
+                               {"best_epoch", s.best_epoch},
+                               {"best_val_loss", s.best_val_loss}};
   }
-  out << "\n  },\n"
-      << "  \"data\": " << json_string_list(options.data) << ",\n"
-      << "  \"data_sources\": " << json_string_list(kinds) << ",\n"
-      << "  \"init\": " << detail::json_string(options.init) << ",\n"
-      << "  \"body_model\": " << detail::json_string(body.name()) << ",\n"
-      << "  \"body_model_sha256\": " << detail::json_string(body.sha256()) << ",\n"
-      << "  \"compat\": " << (options.compat ? "true" : "false") << ",\n"
-      << "  \"seed\": " << options.seed << ",\n"
-      << "  \"world_size\": " << world_size << ",\n"
-      << "  \"batch_size_per_process\": " << batch_sizes_json(options) << ",\n"
-      << "  \"config\": " << detail::json_string(options.to_toml()) << "\n}\n";
-  core::write_file_atomically(path, out.str());
+  out["data"] = options.data;
+  out["data_sources"] = kinds;
+  out["init"] = options.init;
+  out["body_model"] = body.name();
+  out["body_model_sha256"] = body.sha256();
+  out["compat"] = options.compat;
+  out["seed"] = options.seed;
+  out["world_size"] = world_size;
+  out["batch_size_per_process"] = batch_sizes_json(options);
+  out["config"] = options.to_toml();
+  core::write_file_atomically(path, core::json_text(out, 2) + "\n");
 }
 
 }  // namespace

@@ -21,6 +21,7 @@
 
 #include "body/body_model.h"
 #include "body/forward_kinematics.h"
+#include "core/json.h"
 #include "core/rotations.h"
 #include "data/amass.h"
 #include "data/training_data.h"
@@ -82,10 +83,11 @@ void write_dataset(const std::string& path, const std::vector<int64_t>& lengths)
 std::vector<std::array<double, 2>> logged_losses(const std::string& path) {
   std::vector<std::array<double, 2>> out;
   std::ifstream in(path);
-  const std::regex pattern("\"train_loss\":([^,]+),\"val_loss\":([^,]+),");
   for (std::string line; std::getline(in, line);) {
-    std::smatch m;
-    if (std::regex_search(line, m, pattern)) out.push_back({std::stod(m[1]), std::stod(m[2])});
+    const auto record = core::parse_json(line, path);
+    if (record["epoch"] == 0) continue;
+    out.push_back({core::json_number(record, "train_loss", path),
+                   core::json_number(record, "val_loss", path)});
   }
   return out;
 }
@@ -170,7 +172,7 @@ TEST_F(DistributedE2E, TwoProcessesReproduceOneProcessWithDoubleBatch) {
   EXPECT_NE(two.out.find("2 processes"), std::string::npos) << two.out;
   EXPECT_EQ(two.out.find("wrote " + dir_ + "/two/foot_contact/last.pt"),
             two.out.rfind("wrote " + dir_ + "/two/foot_contact/last.pt"));
-  EXPECT_NE(read_text(dir_ + "/two/model.json").find("\"world_size\": 2"), std::string::npos);
+  EXPECT_EQ(core::read_json_file(dir_ + "/two/model.json")["world_size"], 2);
 
   // Same logged losses: float32 sums taken in another order (two slices, then the all-reduce).
   const auto a = logged_losses(dir_ + "/one/foot_contact/log.jsonl");

@@ -6,10 +6,11 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <vector>
 
+#include "core/json.h"
 #include "e2e/cli_runner.h"
 #include "eval/eval_fixture.h"
-#include "eval/json_check.h"
 #include "models/mobileposer_net.h"
 #include "models/weights.h"
 
@@ -45,17 +46,24 @@ TEST_F(EvalE2E, WritesTablesJsonAndPlots) {
   }
   EXPECT_NE(r.out.find("| lw_rp"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("| mean"), std::string::npos) << r.out;
-  const std::string json = read_text(dir_ + "/report/metrics.json");
-  std::string error;
-  EXPECT_TRUE(testing_json::json_valid(json, &error)) << error;
-  EXPECT_NE(json.find("\"lw_rp\": {"), std::string::npos);
-  EXPECT_NE(json.find("\"rp\": {"), std::string::npos);
-  EXPECT_EQ(json.find("\"lw_rp_h\""), std::string::npos);  // --combos restricts the set
-  EXPECT_NE(json.find("\"mean\": {"), std::string::npos);
-  EXPECT_NE(json.find("\"frames\": 76"), std::string::npos);
-  EXPECT_NE(json.find("\"sequences\": 2"), std::string::npos);
-  EXPECT_NE(json.find("\"mpjre_deg\": "), std::string::npos);
-  EXPECT_NE(json.find("\"cumulative_translation_error_cm\": ["), std::string::npos);
+  const auto json = core::read_json_file(dir_ + "/report/metrics.json");
+  std::vector<std::string> combos;
+  for (const auto& [name, group] : json["combos"].items()) combos.push_back(name);
+  EXPECT_EQ(combos, (std::vector<std::string>{"lw_rp", "rp"}));  // --combos restricts the set
+  EXPECT_EQ(json["frames"], 76);
+  EXPECT_EQ(json["sequences"], 2);
+  EXPECT_EQ(json["items"], 4);  // 2 sequences × 2 combos
+  EXPECT_EQ(json["online"], false);
+  EXPECT_EQ(json["weights"], dir_ + "/model.pth");
+  // The mean is over items; each combo has both sequences, so it is the mean of the combos.
+  const auto& mean = json["mean"];
+  const double lw_rp = json["combos"]["lw_rp"]["mpjre_deg"].get<double>();
+  const double rp = json["combos"]["rp"]["mpjre_deg"].get<double>();
+  EXPECT_GT(lw_rp, 0);
+  EXPECT_NEAR(mean["mpjre_deg"].get<double>(), (lw_rp + rp) / 2, 1e-9 * (lw_rp + rp));
+  EXPECT_EQ(mean["items"], 4);
+  EXPECT_EQ(mean["counts"]["mpjre_deg"], 4);
+  EXPECT_EQ(mean["cumulative_translation_error_cm"].size(), 7u);
 }
 
 TEST_F(EvalE2E, EvaluatesThePhysicsRefinedStreamingOutput) {
@@ -65,9 +73,9 @@ TEST_F(EvalE2E, EvaluatesThePhysicsRefinedStreamingOutput) {
               dir_);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("mode: online + physics"), std::string::npos) << r.out;
-  const std::string json = read_text(dir_ + "/report/metrics.json");
-  EXPECT_NE(json.find("\"online\": true"), std::string::npos) << json;
-  EXPECT_NE(json.find("\"physics\": true"), std::string::npos) << json;
+  const auto json = core::read_json_file(dir_ + "/report/metrics.json");
+  EXPECT_EQ(json["online"], true);
+  EXPECT_EQ(json["physics"], true);
 }
 
 TEST_F(EvalE2E, BadInputExitsWithTwoAndWritesNothing) {

@@ -12,6 +12,8 @@
 
 #include "body/body_model.h"
 #include "body/forward_kinematics.h"
+#include "core/config.h"
+#include "core/json.h"
 #include "core/rotations.h"
 #include "e2e/cli_runner.h"
 #include "io/dataset_file.h"
@@ -102,9 +104,14 @@ TEST_F(TrainE2E, QuickConfigTrainsAllModulesAndAssemblesModel) {
   EXPECT_EQ(tensors.front().first, "pose.pose.linear1.weight");
 
   // The effective config, --set included, is in the sidecar.
-  const auto json = read_text(dir_ + "/run/model.json");
-  EXPECT_NE(json.find("lr = 0.0005"), std::string::npos) << json;
-  EXPECT_NE(json.find("window = 20"), std::string::npos) << json;
+  const auto json = core::read_json_file(dir_ + "/run/model.json");
+  const auto config = core::Config::parse(json["config"].get<std::string>(), "model.json config");
+  for (const char* m : {"poser", "joints", "foot_contact", "velocity"})
+    EXPECT_EQ(config.get_double(std::string("train.") + m + ".lr", 0), 5e-4) << m;
+  EXPECT_EQ(config.get_int("data.window", 0), 20);
+  EXPECT_EQ(json["window"], 20);
+  EXPECT_EQ(json["modules_trained"],
+            core::Json::array({"poser", "joints", "foot_contact", "velocity"}));
   for (const auto& entry : fs::recursive_directory_iterator(dir_ + "/run")) {
     EXPECT_NE(entry.path().extension(), ".tmp") << entry.path();
   }

@@ -4,13 +4,14 @@
 
 #include <ATen/ATen.h>
 #include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 
 #include "core/error.h"
+#include "core/json.h"
 #include "core/rotations.h"
 #include "io/npz.h"
 
@@ -33,7 +34,7 @@ LiveFrame frame(int64_t n) {
 
 TEST(FrameJson, HasTheDocumentedFields) {
   const auto f = frame(3);
-  const auto j = nlohmann::json::parse(frame_json(f));
+  const auto j = core::parse_json(frame_json(f), "frame");
   EXPECT_EQ(j["frame"], 3);
   EXPECT_NEAR(j["time"].get<double>(), 0.1, 1e-6);
   EXPECT_EQ(j["combo"], "lw_rp");
@@ -43,6 +44,19 @@ TEST(FrameJson, HasTheDocumentedFields) {
   EXPECT_NEAR(j["tran"][0].get<double>(), 0.3, 1e-6);
   EXPECT_NEAR(j["contact_prob"][0].get<double>(), 0.5, 1e-6);  // sigmoid(0)
   EXPECT_NEAR(j["latency_ms"].get<double>(), 1.25, 1e-9);
+}
+
+TEST(FrameJson, KeepsSevenDigitsAndWritesNonFiniteValuesAsNull) {
+  auto f = frame(4);
+  f.output.tran = at::tensor({std::nanf(""), 1.0f / 3.0f, INFINITY});
+  f.time_s = 1.0 / 3.0;
+  const std::string text = frame_json(f);
+  const auto j = core::parse_json(text, "frame");
+  EXPECT_TRUE(j["tran"][0].is_null());
+  EXPECT_TRUE(j["tran"][2].is_null());
+  EXPECT_EQ(j["tran"][1].get<double>(), 0.3333333);  // %.7g of the float32
+  EXPECT_EQ(j["time"].get<double>(), 0.333333);      // %.6f
+  EXPECT_EQ(text.find("0.33333334"), std::string::npos) << text;
 }
 
 TEST(UnityText, IsSeventyTwoAxisAnglesThenTheRoot) {

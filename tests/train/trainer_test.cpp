@@ -10,7 +10,9 @@
 #include <fstream>
 #include <sstream>
 
+#include "core/config.h"
 #include "core/error.h"
+#include "core/json.h"
 #include "core/log.h"
 #include "core/progress.h"
 #include "core/runtime.h"
@@ -136,9 +138,21 @@ TEST_F(TrainerTest, ResumeGivesBitIdenticalWeights) {
     EXPECT_EQ(a.modules.front().history[e].val_loss, b.modules.front().history[e].val_loss);
   }
   // The logs of the resumed run list both epochs.
-  const auto log = read_text(second.out + "/foot_contact/log.jsonl");
-  EXPECT_NE(log.find("{\"epoch\":1,"), std::string::npos);
-  EXPECT_NE(log.find("{\"epoch\":2,"), std::string::npos);
+  std::istringstream log(read_text(second.out + "/foot_contact/log.jsonl"));
+  std::vector<core::Json> lines;
+  for (std::string line; std::getline(log, line);) lines.push_back(core::parse_json(line, "log"));
+  ASSERT_EQ(lines.size(), 3u);  // epoch 0 (initial validation loss), 1, 2
+  for (size_t e = 0; e < 3; ++e) {
+    EXPECT_EQ(lines[e]["epoch"], e);
+    EXPECT_EQ(lines[e]["module"], "foot_contact");
+  }
+  for (size_t e = 1; e < 3; ++e) {
+    const auto& record = b.modules.front().history[e - 1];
+    EXPECT_EQ(lines[e]["train_loss"].get<double>(), record.train_loss);  // exact round trip
+    EXPECT_EQ(lines[e]["val_loss"].get<double>(), record.val_loss);
+    EXPECT_EQ(lines[e]["samples_per_s"].get<double>(), record.samples_per_s);
+    ASSERT_EQ(lines[e]["val_terms"].size(), record.val_terms.size());
+  }
   // A finished module is not trained again.
   const auto c = train(second);
   EXPECT_EQ(c.modules.front().epochs_run, 0);
@@ -178,15 +192,28 @@ TEST_F(TrainerTest, FineTunesFromInitAndAssemblesLoadableModel) {
   models::load_weights(*poser, tuned.modules[0].best_checkpoint, "pose.");
   EXPECT_TRUE(torch::equal(poser->pose->linear1->weight, after->pose->pose->linear1->weight));
 
-  const auto json = read_text(tuned.model_json);
-  EXPECT_NE(json.find("\"format\": \"mobileposer-model\""), std::string::npos);
-  EXPECT_NE(json.find("\"combos\": [{\"name\": \"lw_rp\", \"slots\": [0, 3]}]"), std::string::npos);
-  EXPECT_NE(json.find("\"body_model_sha256\": \""), std::string::npos);
-  EXPECT_NE(json.find("\"modules_trained\": [\"poser\", \"joints\"]"), std::string::npos);
-  EXPECT_NE(json.find("\"foot_contact\": {\"source\": " + detail::json_string(init) +
-                      ", \"trained\": false"),
-            std::string::npos)
-      << json;
+  const auto json = core::read_json_file(tuned.model_json);
+  EXPECT_EQ(json["format"], "mobileposer-model");
+  EXPECT_EQ(json["version"], 1);
+  EXPECT_EQ(json["weights"], "model.pth");
+  EXPECT_EQ(json["combos"], core::parse_json(R"([{"name": "lw_rp", "slots": [0, 3]}])", "want"));
+  EXPECT_EQ(json["body_model_sha256"].get<std::string>().size(), 64u);  // hex SHA-256
+  EXPECT_EQ(json["modules_trained"], core::Json::array({"poser", "joints"}));
+  const auto& foot_contact = json["modules"]["foot_contact"];
+  EXPECT_EQ(foot_contact["source"], init);
+  EXPECT_EQ(foot_contact["trained"], false);
+  EXPECT_TRUE(foot_contact["best_val_loss"].is_null());  // not trained: NaN
+  const auto& poser_source = json["modules"]["poser"];
+  EXPECT_EQ(poser_source["trained"], true);
+  EXPECT_EQ(poser_source["epochs"], tuned.modules[0].epochs);
+  EXPECT_EQ(poser_source["best_val_loss"].get<double>(), tuned.modules[0].best_val_loss);
+  EXPECT_EQ(json["init"], init);
+  EXPECT_EQ(json["world_size"], 1);
+  EXPECT_EQ(json["batch_size_per_process"]["poser"], fine.module(ModuleKind::kPoser).batch_size);
+  // The echoed config reads back as the options the run used.
+  const auto config = TrainOptions::from_config(
+      core::Config::parse(json["config"].get<std::string>(), "model.json config"));
+  EXPECT_EQ(config.to_toml(), fine.to_toml());
   for (const char* m : {"poser", "joints"}) {
     EXPECT_TRUE(fs::exists(dir_ + "/fine/" + m + "/log.csv")) << m;
     EXPECT_TRUE(fs::exists(dir_ + "/fine/" + m + "/last.pt")) << m;

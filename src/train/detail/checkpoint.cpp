@@ -6,11 +6,11 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <fstream>
 #include <sstream>
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/json.h"
 #include "core/tensor_check.h"
 
 namespace mp::train::detail {
@@ -44,7 +44,16 @@ std::vector<std::string> split(const std::string& text) {
   return out;
 }
 
-std::string csv_number(double value) { return std::isfinite(value) ? json_number(value) : "nan"; }
+// Shortest text that reads back as the same double; "nan" for non-finite values.
+std::string csv_number(double value) {
+  if (!std::isfinite(value)) return "nan";
+  char buffer[64];
+  for (int precision = 6; precision <= 17; ++precision) {
+    std::snprintf(buffer, sizeof buffer, "%.*g", precision, value);
+    if (std::strtod(buffer, nullptr) == value) break;
+  }
+  return buffer;
+}
 
 TrainState read_state_fields(torch::serialize::InputArchive& archive, const std::string& path) {
   c10::IValue value;
@@ -102,48 +111,6 @@ TrainState read_state_fields(torch::serialize::InputArchive& archive, const std:
 }
 
 }  // namespace
-
-std::string json_number(double value) {
-  if (!std::isfinite(value)) return "null";
-  char buffer[64];
-  for (int precision = 6; precision <= 17; ++precision) {
-    std::snprintf(buffer, sizeof buffer, "%.*g", precision, value);
-    if (std::strtod(buffer, nullptr) == value) break;
-  }
-  return buffer;
-}
-
-std::string json_string(const std::string& text) {
-  std::string out = "\"";
-  for (const char c : text) {
-    switch (c) {
-      case '"':
-        out += "\\\"";
-        break;
-      case '\\':
-        out += "\\\\";
-        break;
-      case '\n':
-        out += "\\n";
-        break;
-      case '\t':
-        out += "\\t";
-        break;
-      case '\r':
-        out += "\\r";
-        break;
-      default:
-        if (static_cast<unsigned char>(c) < 0x20) {
-          char buffer[8];
-          std::snprintf(buffer, sizeof buffer, "\\u%04x", c);
-          out += buffer;
-        } else {
-          out += c;
-        }
-    }
-  }
-  return out + "\"";
-}
 
 void save_train_state(const std::string& path, const torch::nn::Module& module,
                       const torch::optim::Optimizer& optimizer, const TrainState& state) {
@@ -252,14 +219,15 @@ TrainState load_train_state(const std::string& path, torch::nn::Module& module,
 void write_logs(const std::string& dir, const TrainState& state) {
   std::ostringstream jsonl, csv;
   const auto terms_object = [&](const std::vector<double>& values) {
-    std::string out = "{";
-    for (size_t k = 0; k < state.term_names.size(); ++k) {
-      out += (k ? "," : "") + json_string(state.term_names[k]) + ":" + json_number(values[k]);
-    }
-    return out + "}";
+    core::Json out = core::Json::object();
+    for (size_t k = 0; k < state.term_names.size(); ++k) out[state.term_names[k]] = values[k];
+    return out;
   };
-  jsonl << "{\"epoch\":0,\"module\":" << json_string(state.module)
-        << ",\"val_loss\":" << json_number(state.initial_val_loss) << "}\n";
+  core::Json initial;
+  initial["epoch"] = 0;
+  initial["module"] = state.module;
+  initial["val_loss"] = state.initial_val_loss;
+  jsonl << core::json_text(initial) << "\n";
   csv << "epoch,train_loss,val_loss";
   for (const auto& t : state.term_names) csv << ",train_" << t;
   for (const auto& t : state.term_names) csv << ",val_" << t;
@@ -267,13 +235,16 @@ void write_logs(const std::string& dir, const TrainState& state) {
   csv << "0,," << csv_number(state.initial_val_loss)
       << std::string(2 * state.term_names.size(), ',') << ",,\n";
   for (const auto& r : state.history) {
-    jsonl << "{\"epoch\":" << r.epoch << ",\"module\":" << json_string(state.module)
-          << ",\"train_loss\":" << json_number(r.train_loss)
-          << ",\"val_loss\":" << json_number(r.val_loss)
-          << ",\"train_terms\":" << terms_object(r.train_terms)
-          << ",\"val_terms\":" << terms_object(r.val_terms)
-          << ",\"seconds\":" << json_number(r.seconds)
-          << ",\"samples_per_s\":" << json_number(r.samples_per_s) << "}\n";
+    core::Json line;
+    line["epoch"] = r.epoch;
+    line["module"] = state.module;
+    line["train_loss"] = r.train_loss;
+    line["val_loss"] = r.val_loss;
+    line["train_terms"] = terms_object(r.train_terms);
+    line["val_terms"] = terms_object(r.val_terms);
+    line["seconds"] = r.seconds;
+    line["samples_per_s"] = r.samples_per_s;
+    jsonl << core::json_text(line) << "\n";
     csv << r.epoch << "," << csv_number(r.train_loss) << "," << csv_number(r.val_loss);
     for (double v : r.train_terms) csv << "," << csv_number(v);
     for (double v : r.val_terms) csv << "," << csv_number(v);

@@ -48,8 +48,4 @@ TrainState load_train_state(const std::string& path, torch::nn::Module& module,
 // run's logs equal an uninterrupted run's). Epoch 0 holds the initial validation loss.
 void write_logs(const std::string& dir, const TrainState& state);
 
-// "null" for non-finite values, else the shortest round-trip decimal.
-std::string json_number(double value);
-std::string json_string(const std::string& text);
-
 }  // namespace mp::train::detail
