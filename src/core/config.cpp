@@ -4,6 +4,9 @@
 #include <toml++/toml.h>
 
 #include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -57,34 +60,95 @@ void flatten(const toml::table& table, const std::string& prefix, const std::str
   }
 }
 
-std::string render(const Config::Value& value) {
-  std::ostringstream out;
+// True if `value` and every float inside it read back exactly from 6 significant digits.
+bool floats_exact_at_six_digits(const Config::Value& value) {
+  if (value.type == Config::Value::Type::kArray) {
+    return std::all_of(value.array.begin(), value.array.end(), floats_exact_at_six_digits);
+  }
+  if (value.type != Config::Value::Type::kFloat || !std::isfinite(value.floating)) return true;
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%.6g", value.floating);
+  return std::strtod(buffer, nullptr) == value.floating;
+}
+
+toml::array toml_array(const Config::Value& value);
+
+// Inserts `value` into `table` under `name` as the toml++ node of its type.
+void insert_node(toml::table& table, const std::string& name, const Config::Value& value) {
   switch (value.type) {
     case Config::Value::Type::kBool:
-      out << (value.boolean ? "true" : "false");
+      table.insert_or_assign(name, value.boolean);
       break;
     case Config::Value::Type::kInt:
-      out << value.integer;
+      table.insert_or_assign(name, value.integer);
       break;
-    case Config::Value::Type::kFloat: {
-      out.precision(17);
-      out << value.floating;
-      const std::string text = out.str();
-      if (text.find_first_of(".eEn") == std::string::npos) out << ".0";
+    case Config::Value::Type::kFloat:
+      table.insert_or_assign(name, value.floating);
       break;
-    }
     case Config::Value::Type::kString:
-      out << toml::value<std::string>(value.string);
+      table.insert_or_assign(name, value.string);
       break;
-    case Config::Value::Type::kArray: {
-      out << '[';
-      for (size_t i = 0; i < value.array.size(); ++i)
-        out << (i ? ", " : "") << render(value.array[i]);
-      out << ']';
+    case Config::Value::Type::kArray:
+      table.insert_or_assign(name, toml_array(value));
       break;
+  }
+}
+
+toml::array toml_array(const Config::Value& value) {
+  toml::array out;
+  for (const auto& element : value.array) {
+    switch (element.type) {
+      case Config::Value::Type::kBool:
+        out.push_back(element.boolean);
+        break;
+      case Config::Value::Type::kInt:
+        out.push_back(element.integer);
+        break;
+      case Config::Value::Type::kFloat:
+        out.push_back(element.floating);
+        break;
+      case Config::Value::Type::kString:
+        out.push_back(element.string);
+        break;
+      case Config::Value::Type::kArray:
+        out.push_back(toml_array(element));
+        break;
     }
   }
+  return out;
+}
+
+// The table at dotted `path` under `root`, created as needed.
+toml::table& section_table(toml::table& root, const std::string& path, const std::string& key) {
+  toml::table* table = &root;
+  std::stringstream parts(path);
+  for (std::string part; std::getline(parts, part, '.');) {
+    auto* node = table->get(part);
+    if (node == nullptr) node = &table->insert_or_assign(part, toml::table{}).first->second;
+    MP_CHECK(node->is_table(), "config key " + key + ": " + part + " is a value and a section");
+    table = node->as_table();
+  }
+  return *table;
+}
+
+std::string toml_text(const toml::table& table, bool six_digits) {
+  // toml++'s default string forms ('literal' where no escape is needed), without its
+  // indentation of sub-tables: the text is for files people read and diff.
+  auto flags =
+      toml::format_flags::allow_literal_strings | toml::format_flags::allow_unicode_strings;
+  if (six_digits) flags |= toml::format_flags::relaxed_float_precision;
+  std::ostringstream out;
+  out << toml::toml_formatter(table, flags);
   return out.str();
+}
+
+std::string render(const Config::Value& value) {
+  toml::table table;
+  insert_node(table, "v", value);
+  std::string text = toml_text(table, floats_exact_at_six_digits(value));
+  text = text.substr(text.find('=') + 2);  // "v = <value>"
+  while (!text.empty() && (text.back() == '\n' || text.back() == ' ')) text.pop_back();
+  return text;
 }
 
 [[noreturn]] void type_error(const std::string& key, const Config::Value& value,
@@ -241,18 +305,78 @@ void Config::check_known_sections(const std::vector<std::string>& known) const {
 }
 
 std::string Config::to_toml() const {
-  std::ostringstream out;
-  std::string current;
+  toml::table root;
+  bool six_digits = true;
   for (const auto& [key, value] : entries_) {
     const auto dot = key.rfind('.');
-    const std::string section = dot == std::string::npos ? "" : key.substr(0, dot);
-    if (section != current) {
-      out << "\n[" << section << "]\n";
-      current = section;
-    }
-    out << key.substr(dot == std::string::npos ? 0 : dot + 1) << " = " << render(value) << "\n";
+    auto& table = dot == std::string::npos ? root : section_table(root, key.substr(0, dot), key);
+    const std::string name = key.substr(dot == std::string::npos ? 0 : dot + 1);
+    MP_CHECK(table.get(name) == nullptr, "config key " + key + " is a value and a section");
+    insert_node(table, name, value);
+    six_digits = six_digits && floats_exact_at_six_digits(value);
   }
-  return out.str();
+  return toml_text(root, six_digits) + "\n";
+}
+
+std::string Config::value_toml(const std::string& key) const {
+  const auto it = entries_.find(key);
+  MP_CHECK(it != entries_.end(), "config: no entry " + key);
+  return render(it->second);
+}
+
+namespace {
+Config::Value typed(Config::Value::Type type) {
+  Config::Value value;
+  value.type = type;
+  value.where = "effective options";
+  return value;
+}
+}  // namespace
+
+void Config::set_bool(const std::string& key, bool value) {
+  auto v = typed(Value::Type::kBool);
+  v.boolean = value;
+  entries_[key] = v;
+}
+
+void Config::set_int(const std::string& key, int64_t value) {
+  auto v = typed(Value::Type::kInt);
+  v.integer = value;
+  v.floating = static_cast<double>(value);
+  entries_[key] = v;
+}
+
+void Config::set_double(const std::string& key, double value) {
+  auto v = typed(Value::Type::kFloat);
+  v.floating = value;
+  entries_[key] = v;
+}
+
+void Config::set_string(const std::string& key, const std::string& value) {
+  auto v = typed(Value::Type::kString);
+  v.string = value;
+  entries_[key] = v;
+}
+
+void Config::set_int_list(const std::string& key, const std::vector<int64_t>& values) {
+  auto v = typed(Value::Type::kArray);
+  for (const int64_t x : values) {
+    auto element = typed(Value::Type::kInt);
+    element.integer = x;
+    element.floating = static_cast<double>(x);
+    v.array.push_back(element);
+  }
+  entries_[key] = v;
+}
+
+void Config::set_string_list(const std::string& key, const std::vector<std::string>& values) {
+  auto v = typed(Value::Type::kArray);
+  for (const auto& x : values) {
+    auto element = typed(Value::Type::kString);
+    element.string = x;
+    v.array.push_back(element);
+  }
+  entries_[key] = v;
 }
 
 }  // namespace mp::core

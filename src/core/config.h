@@ -46,9 +46,23 @@ class Config {
   // kBadInput for any top-level section not listed.
   void check_known_sections(const std::vector<std::string>& known) const;
 
+  // Typed entries set from code, e.g. effective options rendered for a sidecar; `key` is
+  // "section.key" (sections may nest: "train.poser.lr").
+  void set_bool(const std::string& key, bool value);
+  void set_int(const std::string& key, int64_t value);
+  void set_double(const std::string& key, double value);
+  void set_string(const std::string& key, const std::string& value);
+  void set_int_list(const std::string& key, const std::vector<int64_t>& values);
+  void set_string_list(const std::string& key, const std::vector<std::string>& values);
+
   const std::map<std::string, Value>& entries() const { return entries_; }
-  // TOML text of all entries (for sidecars).
+  // TOML text of all entries, written by toml++: a table per section, keys sorted. Floats get
+  // 6 significant digits when every float of the document reads back exactly from them, else 17.
+  // kInternal if a key is both a value and a section.
   std::string to_toml() const;
+  // TOML text of one entry's value, as to_toml() writes it alone ("0.001", "[ 1, 3 ]");
+  // kInternal if there is no such entry.
+  std::string value_toml(const std::string& key) const;
 
  private:
   std::map<std::string, Value> entries_;

@@ -5,7 +5,6 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <sstream>
 
 #include "core/config.h"
 #include "core/error.h"
@@ -23,21 +22,6 @@ std::string format_double(double value) {
   std::string text = buffer;
   if (text.find_first_of(".eEn") == std::string::npos) text += ".0";
   return text;
-}
-
-std::string quote(const std::string& text) {
-  std::string out = "\"";
-  for (const char c : text) {
-    if (c == '"' || c == '\\') out += '\\';
-    out += c;
-  }
-  return out + "\"";
-}
-
-std::string string_list(const std::vector<std::string>& items) {
-  std::string out = "[";
-  for (size_t i = 0; i < items.size(); ++i) out += (i ? ", " : "") + quote(items[i]);
-  return out + "]";
 }
 
 const char* optimizer_name(OptimizerKind kind) {
@@ -86,37 +70,33 @@ void check_device_syntax(const std::string& device) {
                          "\": expected \"auto\", \"cpu\", \"cuda\" or \"cuda:N\"");
 }
 
-std::string module_section_toml(const ModuleTrainOptions& o, ModuleKind m, bool with_epochs) {
-  std::ostringstream out;
-  out << "[train." << module_name(m) << "]\n";
-  if (with_epochs) out << "epochs = " << o.epochs << "\n";
-  out << "batch_size = " << o.batch_size << "\n"
-      << "lr = " << format_double(o.lr) << "\n"
-      << "optimizer = " << quote(optimizer_name(o.optimizer)) << "\n"
-      << "weight_decay = " << format_double(o.weight_decay) << "\n"
-      << "grad_clip_norm = " << format_double(o.grad_clip_norm) << "\n"
-      << "keep_best = " << o.keep_best << "\n";
-  if (m != ModuleKind::kJoints) out << "noise_std = " << format_double(o.noise_std) << "\n";
-  return out.str();
+// [train.<module>] of the effective options; the fingerprint leaves epochs out.
+void add_module_section(core::Config& config, const ModuleTrainOptions& o, ModuleKind m,
+                        bool with_epochs) {
+  const std::string section = std::string("train.") + module_name(m) + ".";
+  if (with_epochs) config.set_int(section + "epochs", o.epochs);
+  config.set_int(section + "batch_size", o.batch_size);
+  config.set_double(section + "lr", o.lr);
+  config.set_string(section + "optimizer", optimizer_name(o.optimizer));
+  config.set_double(section + "weight_decay", o.weight_decay);
+  config.set_double(section + "grad_clip_norm", o.grad_clip_norm);
+  config.set_int(section + "keep_best", o.keep_best);
+  if (m != ModuleKind::kJoints) config.set_double(section + "noise_std", o.noise_std);
 }
 
-std::string data_section_toml(const data::TrainingDataOptions& d) {
-  std::ostringstream out;
-  out << "[data]\n"
-      << "window = " << d.window << "\n"
-      << "acc_scale = " << format_double(d.acc_scale) << "\n"
-      << "vel_scale = " << format_double(d.vel_scale) << "\n"
-      << "combos = " << string_list(d.combos) << "\n"
-      << "val_fraction = " << format_double(d.val_fraction) << "\n"
-      << "split_seed = " << d.split_seed << "\n"
-      << "by_sequence = " << (d.by_sequence ? "true" : "false") << "\n";
-  return out.str();
+void add_data_section(core::Config& config, const data::TrainingDataOptions& d) {
+  config.set_int("data.window", d.window);
+  config.set_double("data.acc_scale", d.acc_scale);
+  config.set_double("data.vel_scale", d.vel_scale);
+  config.set_string_list("data.combos", d.combos);
+  config.set_double("data.val_fraction", d.val_fraction);
+  config.set_int("data.split_seed", static_cast<int64_t>(d.split_seed));
+  config.set_bool("data.by_sequence", d.by_sequence);
 }
 
-std::string windows_list(const std::vector<int64_t>& windows) {
-  std::string out = "[";
-  for (size_t i = 0; i < windows.size(); ++i) out += (i ? ", " : "") + std::to_string(windows[i]);
-  return out + "]";
+void add_velocity_loss(core::Config& config, const VelocityLossOptions& v) {
+  config.set_string("train.velocity_loss", velocity_form_name(v.form));
+  config.set_int_list("train.velocity_windows", v.windows);
 }
 
 }  // namespace
@@ -309,37 +289,33 @@ TrainOptions TrainOptions::from_config(const core::Config& config) {
 }
 
 std::string TrainOptions::to_toml() const {
-  std::ostringstream text;
+  core::Config config;
   std::vector<std::string> names;
   for (const auto m : modules) names.emplace_back(module_name(m));
-  text << "[train]\n"
-       << "modules = " << string_list(names) << "\n"
-       << "drop_last = " << (drop_last ? "true" : "false") << "\n"
-       << "dropout = " << format_double(dropout) << "\n"
-       << "device = " << quote(device) << "\n"
-       << "seed = " << seed << "\n"
-       << "compat = " << (compat ? "true" : "false") << "\n"
-       << "body_model = " << quote(body_model) << "\n"
-       << "velocity_loss = " << quote(velocity_form_name(velocity_loss.form)) << "\n"
-       << "velocity_windows = " << windows_list(velocity_loss.windows) << "\n";
-  for (const auto m : training_order()) text << "\n" << module_section_toml(module(m), m, true);
-  text << "\n" << data_section_toml(data_options);
-  return text.str();
+  config.set_string_list("train.modules", names);
+  config.set_bool("train.drop_last", drop_last);
+  config.set_double("train.dropout", dropout);
+  config.set_string("train.device", device);
+  config.set_int("train.seed", static_cast<int64_t>(seed));
+  config.set_bool("train.compat", compat);
+  config.set_string("train.body_model", body_model);
+  add_velocity_loss(config, velocity_loss);
+  for (const auto m : training_order()) add_module_section(config, module(m), m, true);
+  add_data_section(config, data_options);
+  return config.to_toml();
 }
 
 std::string TrainOptions::module_fingerprint(ModuleKind m) const {
-  std::ostringstream text;
-  text << module_section_toml(module(m), m, /*with_epochs=*/false) << "seed = " << seed << "\n"
-       << "compat = " << (compat ? "true" : "false") << "\n"
-       << "drop_last = " << (drop_last ? "true" : "false") << "\n"
-       << "dropout = " << format_double(dropout) << "\n";
-  if (m == ModuleKind::kPoser) text << "body_model = " << quote(body_model) << "\n";
-  if (m == ModuleKind::kVelocity) {
-    text << "velocity_loss = " << quote(velocity_form_name(velocity_loss.form)) << "\n"
-         << "velocity_windows = " << windows_list(velocity_loss.windows) << "\n";
-  }
-  text << data_section_toml(data_options);
-  return text.str();
+  core::Config config;
+  add_module_section(config, module(m), m, /*with_epochs=*/false);
+  config.set_int("train.seed", static_cast<int64_t>(seed));
+  config.set_bool("train.compat", compat);
+  config.set_bool("train.drop_last", drop_last);
+  config.set_double("train.dropout", dropout);
+  if (m == ModuleKind::kPoser) config.set_string("train.body_model", body_model);
+  if (m == ModuleKind::kVelocity) add_velocity_loss(config, velocity_loss);
+  add_data_section(config, data_options);
+  return config.to_toml();
 }
 
 }  // namespace mp::train

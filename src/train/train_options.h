@@ -100,10 +100,11 @@ struct TrainOptions {
   // any other section or key is kBadInput "<file>:<line>: unknown key ...". Values missing from
   // the config keep the defaults above.
   static TrainOptions from_config(const core::Config& config);
-  // The effective options as TOML, every key (for model.json).
+  // The effective options as TOML, every key (for model.json); from_config of its parse gives
+  // these options back.
   std::string to_toml() const;
   // What a resumed run of module `m` must share with the interrupted one to continue it: its
-  // hyperparameters except epochs (which may be raised), data, seed, compat, losses (TOML lines).
+  // hyperparameters except epochs (which may be raised), data, seed, compat, losses (TOML).
   std::string module_fingerprint(ModuleKind m) const;
 };
 

@@ -11,13 +11,14 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <memory>
 #include <optional>
 #include <set>
-#include <sstream>
 
 #include "body/body_model.h"
 #include "core/atomic_file.h"
+#include "core/config.h"
 #include "core/error.h"
 #include "core/interrupt.h"
 #include "core/json.h"
@@ -251,13 +252,22 @@ void remove_stray_best_files(const std::string& dir, const detail::TrainState& s
 }
 
 // Lines of `a` missing from `b`, for the resume warning.
-std::string changed_lines(const std::string& before, const std::string& now) {
-  std::set<std::string> old_lines;
-  std::stringstream a(before), b(now);
-  for (std::string line; std::getline(a, line);) old_lines.insert(line);
+// "key = value" of each option in fingerprint `now` that `before` lacks or holds with another
+// value. Matched by the key's last part: fingerprints of older versions put the shared keys
+// (seed, data...) under [train.<module>], and all last parts of a fingerprint are distinct.
+std::string changed_options(const std::string& before, const std::string& now) {
+  const auto last_part = [](const std::string& key) { return key.substr(key.rfind('.') + 1); };
+  const auto old_config = core::Config::parse(before, "last.pt fingerprint");
+  const auto new_config = core::Config::parse(now, "fingerprint");
+  std::map<std::string, std::string> old_values;
+  for (const auto& [key, value] : old_config.entries())
+    old_values[last_part(key)] = old_config.value_toml(key);
   std::string out;
-  for (std::string line; std::getline(b, line);) {
-    if (!old_lines.count(line)) out += (out.empty() ? "" : ", ") + line;
+  for (const auto& [key, value] : new_config.entries()) {
+    const auto it = old_values.find(last_part(key));
+    const std::string text = new_config.value_toml(key);
+    if (it == old_values.end() || it->second != text)
+      out += (out.empty() ? "" : ", ") + key + " = " + text;
   }
   return out;
 }
@@ -363,7 +373,7 @@ ModuleSummary train_module(Context& ctx, ModuleKind m) {
                     "deciding whether to resume " + name)) {
     const std::string fingerprint = state.fingerprint;
     state = load_state_everywhere(ctx, last, module, *optimizer);
-    const std::string changed = changed_lines(state.fingerprint, fingerprint);
+    const std::string changed = changed_options(state.fingerprint, fingerprint);
     if (!changed.empty()) {
       core::log_warning(name +
                         ": resuming with options that differ from the interrupted run: " + changed);

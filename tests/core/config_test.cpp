@@ -3,6 +3,9 @@
 
 #include <gtest/gtest.h>
 
+#include <string>
+#include <vector>
+
 #include "core/error.h"
 
 namespace mp::core {
@@ -71,6 +74,36 @@ TEST(Config, ToTomlRoundTrips) {
   EXPECT_TRUE(again.get_bool("a.y", false));
   EXPECT_EQ(again.get_string("b.z", ""), "s");
   EXPECT_EQ(again.get_int_list("b.w", {}), (std::vector<int64_t>{1, 2}));
+}
+
+TEST(Config, RendersTypedEntriesThroughTomlAndReadsThemBack) {
+  Config config;
+  config.set_double("train.poser.lr", 5e-5);
+  config.set_double("train.third", 1.0 / 3);
+  config.set_string("train.device", "it's \"quoted\"\\ and\ttabbed");
+  config.set_bool("train.compat", true);
+  config.set_int("data.window", 125);
+  config.set_int_list("train.velocity_windows", {1, 3, 9});
+  config.set_string_list("data.combos", {"lw_rp", "rp"});
+  const std::string text = config.to_toml();
+  const auto back = Config::parse(text, "rendered");
+  EXPECT_EQ(back.get_double("train.poser.lr", 0), 5e-5);
+  EXPECT_EQ(back.get_double("train.third", 0), 1.0 / 3);  // 17 digits when 6 do not read back
+  EXPECT_EQ(back.get_string("train.device", ""), "it's \"quoted\"\\ and\ttabbed");
+  EXPECT_TRUE(back.get_bool("train.compat", false));
+  EXPECT_EQ(back.get_int("data.window", 0), 125);
+  EXPECT_EQ(back.get_int_list("train.velocity_windows", {}), (std::vector<int64_t>{1, 3, 9}));
+  EXPECT_EQ(back.get_string_list("data.combos", {}), (std::vector<std::string>{"lw_rp", "rp"}));
+  EXPECT_EQ(back.to_toml(), text);
+  EXPECT_NE(text.find("[train.poser]\n"), std::string::npos) << text;
+  EXPECT_EQ(config.value_toml("train.poser.lr"), "5e-05");
+  EXPECT_EQ(config.value_toml("train.velocity_windows"), "[ 1, 3, 9 ]");
+  // Without the one long float, every float is written with 6 digits.
+  Config short_floats;
+  short_floats.set_double("a.lr", 5e-5);
+  short_floats.set_double("a.scale", 30);
+  EXPECT_EQ(short_floats.to_toml(), "[a]\nlr = 5e-05\nscale = 30.0\n");
+  EXPECT_THROW(config.value_toml("no.such"), Error);
 }
 
 }  // namespace

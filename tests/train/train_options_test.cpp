@@ -139,6 +139,87 @@ TEST(TrainOptions, RendersTomlThatReadsBack) {
   EXPECT_EQ(back.modules, o.modules);
 }
 
+// Every option the TOML carries, away from its default, survives to_toml -> parse -> from_config
+// exactly: doubles needing all 17 digits, strings needing escapes, lists and booleans.
+TEST(TrainOptions, TomlRoundTripKeepsEveryOption) {
+  TrainOptions o;
+  o.modules = {ModuleKind::kPoser, ModuleKind::kVelocity};
+  for (const auto m : training_order()) {
+    auto& mo = o.module(m);
+    mo.epochs = 7 + static_cast<int>(m);
+    mo.batch_size = 33 + static_cast<int>(m);
+    mo.lr = 1.0 / (3000 + static_cast<int>(m));  // 17 significant digits
+    mo.optimizer = m == ModuleKind::kJoints ? OptimizerKind::kAdam : OptimizerKind::kAdamW;
+    mo.weight_decay = 0.015;
+    mo.grad_clip_norm = 0.1 + 0.2;  // 0.30000000000000004
+    mo.keep_best = 5;
+    if (m != ModuleKind::kJoints) mo.noise_std = 0.031;
+  }
+  o.drop_last = true;
+  o.dropout = 0.25;
+  o.device = "cuda:1";
+  o.seed = 123456789012345;
+  o.compat = true;
+  o.body_model = "models/my \"SMPL\" \\ body.npz";
+  o.velocity_loss.form = VelocityLossForm::kWindowedMse;
+  o.velocity_loss.windows = {2, 4, 8, 16};
+  o.data_options.window = 64;
+  o.data_options.acc_scale = 29.5;
+  o.data_options.vel_scale = 2.5;
+  o.data_options.combos = {"lw_rp", "rw_lp_h"};
+  o.data_options.val_fraction = 0.2;
+  o.data_options.split_seed = 7;
+  o.data_options.by_sequence = false;
+
+  const std::string text = o.to_toml();
+  const auto back = TrainOptions::from_config(core::Config::parse(text, "rendered"));
+  EXPECT_EQ(back.modules, o.modules);
+  for (const auto m : training_order()) {
+    SCOPED_TRACE(module_name(m));
+    const auto &a = back.module(m), &b = o.module(m);
+    EXPECT_EQ(a.epochs, b.epochs);
+    EXPECT_EQ(a.batch_size, b.batch_size);
+    EXPECT_EQ(a.lr, b.lr);  // exact, not approximately
+    EXPECT_EQ(a.optimizer, b.optimizer);
+    EXPECT_EQ(a.weight_decay, b.weight_decay);
+    EXPECT_EQ(a.grad_clip_norm, b.grad_clip_norm);
+    EXPECT_EQ(a.keep_best, b.keep_best);
+    EXPECT_EQ(a.noise_std, b.noise_std);
+  }
+  EXPECT_EQ(back.drop_last, o.drop_last);
+  EXPECT_EQ(back.dropout, o.dropout);
+  EXPECT_EQ(back.device, o.device);
+  EXPECT_EQ(back.seed, o.seed);
+  EXPECT_EQ(back.compat, o.compat);
+  EXPECT_EQ(back.body_model, o.body_model);
+  EXPECT_EQ(back.velocity_loss.form, o.velocity_loss.form);
+  EXPECT_EQ(back.velocity_loss.windows, o.velocity_loss.windows);
+  EXPECT_EQ(back.data_options.window, o.data_options.window);
+  EXPECT_EQ(back.data_options.acc_scale, o.data_options.acc_scale);
+  EXPECT_EQ(back.data_options.vel_scale, o.data_options.vel_scale);
+  EXPECT_EQ(back.data_options.combos, o.data_options.combos);
+  EXPECT_EQ(back.data_options.val_fraction, o.data_options.val_fraction);
+  EXPECT_EQ(back.data_options.split_seed, o.data_options.split_seed);
+  EXPECT_EQ(back.data_options.by_sequence, o.data_options.by_sequence);
+  EXPECT_EQ(back.to_toml(), text);
+  // Each module's fingerprint is TOML too and reads back to the same values.
+  const auto fingerprint =
+      core::Config::parse(o.module_fingerprint(ModuleKind::kVelocity), "fingerprint");
+  EXPECT_EQ(fingerprint.get_double("train.velocity.lr", 0), o.module(ModuleKind::kVelocity).lr);
+  EXPECT_EQ(fingerprint.get_string("train.velocity_loss", ""), "windowed_mse");
+  EXPECT_FALSE(fingerprint.has("train.velocity.epochs"));
+}
+
+// Defaults are short decimals, so the rendered TOML shows them as written in configs/.
+TEST(TrainOptions, RendersDefaultsReadably) {
+  const std::string text = TrainOptions().to_toml();
+  for (const char* line :
+       {"[train]\n", "[train.poser]\n", "[data]\n", "lr = 0.001\n", "noise_std = 0.04\n",
+        "acc_scale = 30.0\n", "dropout = 0.4\n", "velocity_windows = [ 1, 3, 9 ]\n"}) {
+    EXPECT_NE(text.find(line), std::string::npos) << line << text;
+  }
+}
+
 TEST(TrainOptions, FingerprintIgnoresEpochsOnly) {
   TrainOptions a, b;
   b.module(ModuleKind::kPoser).epochs = 80;
