@@ -1,6 +1,5 @@
-// Evaluation reports: markdown and CSV tables, metrics.json, per-item CSV and hand-written SVG
-// plots (error per combo, translation error vs distance travelled and vs time window). The
-// numbers come from evaluate.h.
+// Evaluation reports: markdown and CSV tables, metrics.json, per-item CSV, and the report folder
+// with the SVG plots of plots.h. The numbers come from evaluate.h.
 #pragma once
 
 #include <string>
@@ -22,11 +21,6 @@ std::string items_csv(const EvalReport& report);
 // {"combos": {"<name>": {"mpjre_deg": …, …, "cumulative_translation_error_cm": [e1 … e7],
 // "std": {…}, "items": n}, …}, "mean": {…}, "frames": …, "sequences": …, …}; null for n/a.
 std::string report_json(const EvalReport& report);
-
-// SVG plots (self-contained, no library).
-std::string svg_combo_errors(const EvalReport& report);  // MPJRE and MPJPE bars per combo
-std::string svg_translation_vs_distance(const EvalReport& report);  // cumulative error, 1..7 m
-std::string svg_translation_vs_time(const EvalReport& report);      // windowed error per window
 
 // Writes metrics.md, metrics.csv, metrics.json, items.csv, combo_errors.svg,
 // translation_vs_distance.svg and translation_vs_time.svg into `out_dir` (created if missing),

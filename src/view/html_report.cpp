@@ -18,7 +18,7 @@
 #include "core/error.h"
 #include "eval/evaluate.h"
 #include "eval/metrics.h"
-#include "eval/report.h"
+#include "eval/plots.h"
 #include "infer/offline.h"
 #include "io/dataset_file.h"
 

@@ -1,5 +1,5 @@
 // Reports from a hand-made EvalReport: metrics.json structure and values, n/a as null, markdown
-// and CSV tables, SVG plots, files written atomically.
+// and CSV tables, files written atomically.
 #include "eval/report.h"
 
 #include <gtest/gtest.h>
@@ -11,50 +11,15 @@
 #include <vector>
 
 #include "core/json.h"
+#include "eval/report_fixture.h"
 
 namespace mp::eval {
 namespace {
 
+using report_testing::count;
+using report_testing::make_report;
+
 namespace fs = std::filesystem;
-
-size_t count(const std::string& text, const std::string& what) {
-  size_t n = 0;
-  for (size_t p = text.find(what); p != std::string::npos; p = text.find(what, p + 1)) ++n;
-  return n;
-}
-
-ItemErrors item(double angle_deg, double te_cm) {
-  ItemErrors e;
-  e.frames = 40;
-  e.gae_deg = {angle_deg, 1};
-  e.je_m = {0.05, 0.01};
-  e.te_cm = {te_cm, 0.5};
-  for (int k = 0; k < 7; ++k)
-    e.cumulative.push_back({k < 3 ? 0.01 * (k + 1) : kNaN, k < 3 ? 4 : 0});
-  for (int k = 0; k < 10; ++k) e.te_by_window_cm.push_back({k == 0 ? te_cm : kNaN, kNaN});
-  return e;
-}
-
-EvalReport make_report(bool has_translation) {
-  EvalReport r;
-  r.dataset_path = "data.h5";
-  r.weights_path = "w.pth";
-  r.body_model = "builtin";
-  r.has_translation = has_translation;
-  r.combos = {"lw_rp", "rp"};
-  r.distances_m = {1, 2, 3, 4, 5, 6, 7};
-  r.time_windows_s = {1, 2, 3, 4, 5, 6, 7, 8, 9, 10};
-  r.sequences = 1;
-  r.frames = 40;
-  r.items.push_back({0, "seq0.npz", 0, item(10, 4)});
-  r.items.push_back({0, "seq0.npz", 1, item(20, 8)});
-  r.skipped.push_back({1, "seq1.npz", "rp", "IMU input not finite (all 40 frames)"});
-  r.per_combo.push_back(summarize("lw_rp", {&r.items[0].errors}, false, has_translation));
-  r.per_combo.push_back(summarize("rp", {&r.items[1].errors}, false, has_translation));
-  r.mean = summarize("mean", {&r.items[0].errors, &r.items[1].errors}, false, has_translation);
-  if (!has_translation) r.not_applicable = {"translation_error_cm"};
-  return r;
-}
 
 TEST(ReportJson, HasTheDocumentedStructureAndValues) {
   const auto r = make_report(true);
@@ -162,20 +127,6 @@ TEST(ReportCsv, HasMeanAndStdColumns) {
   EXPECT_EQ(first.rfind("lw_rp,1,10,1,5,1,", 0), 0u) << first;
   EXPECT_NE(header.find("cumulative_translation_error_7m_cm"), std::string::npos);
   EXPECT_EQ(count(csv, "\n"), 4u);  // header, 2 combos, mean
-}
-
-TEST(ReportSvg, DrawsBarsAndLines) {
-  const auto r = make_report(true);
-  const auto bars = svg_combo_errors(r);
-  EXPECT_EQ(bars.rfind("<svg", 0), 0u);
-  EXPECT_NE(bars.find("</svg>"), std::string::npos);
-  EXPECT_EQ(count(bars, "<rect x="), 2u * 3u);  // 2 metrics × (2 combos + mean)
-  const auto distance = svg_translation_vs_distance(r);
-  EXPECT_EQ(count(distance, "<polyline"), 3u);
-  EXPECT_NE(distance.find("distance travelled (m)"), std::string::npos);
-  const auto na = svg_translation_vs_distance(make_report(false));
-  EXPECT_EQ(count(na, "<polyline"), 0u);
-  EXPECT_NE(na.find("n/a"), std::string::npos);
 }
 
 TEST(WriteReport, WritesAllFilesIntoANewFolder) {
