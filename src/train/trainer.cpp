@@ -347,150 +347,249 @@ detail::TrainState load_state_everywhere(Context& ctx, const std::string& last,
   }
 }
 
-ModuleSummary train_module(Context& ctx, ModuleKind m) {
+// What one module's training holds from its first epoch to its last.
+struct ModuleRun {
+  ModuleKind m;
+  const ModuleTrainOptions& mo;
+  std::string name, dir, last;  // last = <dir>/last.pt
+  detail::StepSettings settings;
+  torch::nn::Module& module;
+  std::unique_ptr<torch::optim::Optimizer> optimizer;
+  bool drop_last;
+  double clip;                               // gradient norm bound; 0 = off
+  std::unique_ptr<GradientReducer> reducer;  // several processes only
+  size_t terms_per_step = 0;
+};
+
+ModuleRun begin_module(Context& ctx, ModuleKind m) {
   const auto& options = *ctx.options;
   const auto& mo = options.module(m);
   const std::string name = module_name(m);
   const std::string dir = options.out + "/" + name;
-  const std::string last = dir + "/last.pt";
-  const auto start = Clock::now();
-  const auto settings = step_settings(ctx, m);
+  auto settings = step_settings(ctx, m);
   auto& module = detail::module_of(*ctx.net, m);
   auto optimizer = make_optimizer(module, mo);
   const bool compat = options.compat;
-  const bool drop_last = compat || options.drop_last;
   // Differs from the original (§6.5): gradient clipping on by default; compat turns it off.
-  const double clip = compat ? 0.0 : mo.grad_clip_norm;
-  const auto& train_items = ctx.data->train_items();
-  const int rank = ctx.rank(), world = ctx.world();
+  return ModuleRun{m,
+                   mo,
+                   name,
+                   dir,
+                   dir + "/last.pt",
+                   std::move(settings),
+                   module,
+                   std::move(optimizer),
+                   compat || options.drop_last,
+                   compat ? 0.0 : mo.grad_clip_norm,
+                   nullptr,
+                   0};
+}
 
+// The state of an interrupted run from last.pt (--resume), or a new one holding the initial
+// validation loss.
+detail::TrainState resume_or_start(Context& ctx, ModuleRun& run) {
+  const auto& options = *ctx.options;
+  const int world = ctx.world();
   detail::TrainState state;
-  state.module = name;
-  state.optimizer = optimizer_name(mo.optimizer);
-  state.fingerprint = options.module_fingerprint(m);
+  state.module = run.name;
+  state.optimizer = optimizer_name(run.mo.optimizer);
+  state.fingerprint = options.module_fingerprint(run.m);
   state.world_size = world;
-  if (rank0_decides(ctx, options.resume && ctx.writer() && fs::exists(last),
-                    "deciding whether to resume " + name)) {
+  if (rank0_decides(ctx, options.resume && ctx.writer() && fs::exists(run.last),
+                    "deciding whether to resume " + run.name)) {
     const std::string fingerprint = state.fingerprint;
-    state = load_state_everywhere(ctx, last, module, *optimizer);
+    state = load_state_everywhere(ctx, run.last, run.module, *run.optimizer);
     const std::string changed = changed_options(state.fingerprint, fingerprint);
     if (!changed.empty()) {
-      core::log_warning(name +
+      core::log_warning(run.name +
                         ": resuming with options that differ from the interrupted run: " + changed);
     }
     if (state.world_size != world) {
-      core::log_warning(name + ": " + last + " was written by a run of " +
+      core::log_warning(run.name + ": " + run.last + " was written by a run of " +
                         std::to_string(state.world_size) + " process(es); resuming with " +
                         std::to_string(world) + ", so a step now averages " +
-                        std::to_string(world) + " × " + std::to_string(mo.batch_size) + " windows");
+                        std::to_string(world) + " × " + std::to_string(run.mo.batch_size) +
+                        " windows");
     }
     state.fingerprint = fingerprint;
     state.world_size = world;
-    if (ctx.writer()) remove_stray_best_files(dir, state);
-    broadcast_weights(ctx, module, "broadcasting the resumed " + name + " weights");
-    core::log_info(name + ": resuming after epoch " + std::to_string(state.epochs_done) + " from " +
-                   last);
+    if (ctx.writer()) remove_stray_best_files(run.dir, state);
+    broadcast_weights(ctx, run.module, "broadcasting the resumed " + run.name + " weights");
+    core::log_info(run.name + ": resuming after epoch " + std::to_string(state.epochs_done) +
+                   " from " + run.last);
   } else {
-    if (ctx.writer()) core::create_directories(dir);
-    torch::manual_seed(rank_seed(epoch_seed(options.seed, static_cast<int>(m), 0), rank));
+    if (ctx.writer()) core::create_directories(run.dir);
+    const int m = static_cast<int>(run.m);
+    torch::manual_seed(rank_seed(epoch_seed(options.seed, m, 0), ctx.rank()));
     const auto initial =
-        evaluate(ctx, settings, mo.batch_size, epoch_seed(options.seed, static_cast<int>(m), 0));
+        evaluate(ctx, run.settings, run.mo.batch_size, epoch_seed(options.seed, m, 0));
     state.initial_val_loss = initial.mean();
     state.term_names = initial.names;
-    core::log_info(name + ": initial validation loss " + format_loss(state.initial_val_loss));
+    core::log_info(run.name + ": initial validation loss " + format_loss(state.initial_val_loss));
   }
+  return state;
+}
 
-  ModuleSummary summary = summary_from_state(m, state, dir);
-  summary.train_windows = static_cast<int64_t>(train_items.size());
+// Forward and backward of this rank's slice of one step (none when the slice is empty), the
+// gradients summed over the ranks; returns the step's loss over all ranks.
+EpochLoss forward_backward(Context& ctx, ModuleRun& run, const std::optional<data::Batch>& batch,
+                           int64_t local_size, int64_t global_size) {
+  run.optimizer->zero_grad();
+  if (run.reducer) run.reducer->begin_step();
+  EpochLoss step_loss;
+  if (batch) {
+    const auto b = detail::batch_to_device(*batch, ctx.device);
+    const auto loss = detail::module_loss(*ctx.net, run.settings, b, /*add_noise=*/true);
+    const double value = loss.total.item<double>();
+    step_loss.add(loss, value, batch->size());
+    if (!run.reducer) {
+      if (std::isfinite(value)) loss.total.backward();
+    } else {
+      // Every rank runs backward (a non-finite loss included) so all issue the same
+      // all-reduces; the gradients summed over ranks are then the window-weighted mean.
+      (loss.total * (static_cast<double>(local_size) / static_cast<double>(global_size)))
+          .backward();
+    }
+  }
+  if (run.reducer) {
+    run.reducer->finish_step();
+    step_loss.all_reduce(*ctx.group, run.terms_per_step, "the step loss reduction");
+  }
+  return step_loss;
+}
+
+// kBadInput naming the epoch, the step and what to do when the loss or the gradient norm is not
+// finite: the step is not taken, so last.pt keeps the last good epoch.
+void stop_if_not_finite(const ModuleRun& run, const detail::TrainState& state, double loss,
+                        double grad_norm, int64_t epoch, int64_t step, int64_t steps) {
+  if (std::isfinite(loss) && std::isfinite(grad_norm)) return;
+  const std::string what = std::isfinite(loss) ? "gradient norm is " + format_loss(grad_norm)
+                                               : "loss is " + format_loss(loss);
+  const std::string kept =
+      state.epochs_done > 0
+          ? "the last good checkpoint " + run.last + " (epoch " +
+                std::to_string(state.epochs_done) + ") is kept; lower train." + run.name +
+                ".lr and continue with --resume"
+          : "no epoch was completed, so there is no checkpoint; lower train." + run.name + ".lr";
+  throw Error::bad_input("train: " + run.name + ": " + what + " at epoch " + std::to_string(epoch) +
+                         ", step " + std::to_string(step) + " of " + std::to_string(steps) +
+                         "; training stopped: " + kept);
+}
+
+// One pass over the training windows with `seed` (shuffle, dropout, noise); returns the
+// epoch's training loss.
+EpochLoss train_epoch(Context& ctx, ModuleRun& run, const detail::TrainState& state, int64_t epoch,
+                      uint64_t seed) {
+  torch::manual_seed(rank_seed(seed, ctx.rank()));
+  run.module.train();
+  // Same seed on every rank: one shuffle, each rank its slice of every batch (rank_slice()).
+  auto batches = rank_batches(ctx, ctx.data->train_items(), run.mo.batch_size, /*shuffle=*/true,
+                              run.drop_last, seed);
+  const auto steps = static_cast<int64_t>(batches.global_sizes.size());
+  data::BatchLoader loader(*ctx.data, std::move(batches.local));
+  const std::string epoch_label = std::to_string(epoch) + "/" + std::to_string(run.mo.epochs);
+  EpochLoss train_loss;
+  core::Progress progress(run.name + " epoch " + epoch_label, steps, "steps");
+  for (int64_t step = 1; step <= steps; ++step) {
+    const int64_t local_size = batches.local_sizes[static_cast<size_t>(step - 1)];
+    const int64_t global_size = batches.global_sizes[static_cast<size_t>(step - 1)];
+    std::optional<data::Batch> batch;
+    if (local_size > 0) batch = loader.next();
+    const EpochLoss step_loss = forward_backward(ctx, run, batch, local_size, global_size);
+    const double value = step_loss.mean();
+    double grad_norm = 0;
+    if (std::isfinite(value) && run.clip > 0) {
+      grad_norm = torch::nn::utils::clip_grad_norm_(run.module.parameters(), run.clip);
+    }
+    stop_if_not_finite(run, state, value, grad_norm, epoch, step, steps);
+    run.optimizer->step();
+    train_loss.add_sums(step_loss);
+    const double elapsed = progress.elapsed_s();
+    char note[96];
+    std::snprintf(note, sizeof note, "%.1f samples/s, loss %.5g",
+                  elapsed > 0 ? static_cast<double>(train_loss.samples) / elapsed : 0.0,
+                  train_loss.mean());
+    progress.set_note(note);
+    progress.advance();
+  }
+  progress.finish();
+  return train_loss;
+}
+
+// Best-k by validation loss (§6.7), decided on rank 0 (which alone writes): the new checkpoint
+// is written before last.pt lists it, and an evicted one removed only after (save_epoch), so a
+// crash never leaves last.pt naming a missing file.
+struct BestUpdate {
+  std::vector<std::string> evicted;  // checkpoints that left the best-k list
+  bool is_best = false;              // the epoch is the best so far
+};
+BestUpdate update_best_checkpoints(Context& ctx, ModuleRun& run, detail::TrainState& state,
+                                   const EpochRecord& record) {
+  BestUpdate out;
+  const bool selected =
+      rank0_decides(ctx,
+                    std::isfinite(record.val_loss) &&
+                        (static_cast<int64_t>(state.best.size()) < run.mo.keep_best ||
+                         record.val_loss < state.best.back().second),
+                    "the best-k decision");
+  if (!selected) return out;
+  if (ctx.writer()) {
+    models::save_weights(run.module, best_path(run.dir, record.epoch), module_prefix(run.m));
+  }
+  out.is_best = state.best.empty() || record.val_loss < state.best.front().second;
+  state.best.emplace_back(record.epoch, record.val_loss);
+  std::stable_sort(state.best.begin(), state.best.end(),
+                   [](const auto& a, const auto& b) { return a.second < b.second; });
+  while (static_cast<int64_t>(state.best.size()) > run.mo.keep_best) {
+    out.evicted.push_back(best_path(run.dir, state.best.back().first));
+    state.best.pop_back();
+  }
+  return out;
+}
+
+// Logs and last.pt after a completed epoch (rank 0), then the evicted checkpoints go.
+void save_epoch(Context& ctx, ModuleRun& run, const detail::TrainState& state,
+                const std::vector<std::string>& evicted) {
+  if (!ctx.writer()) return;
+  detail::write_logs(run.dir, state);
+  detail::save_train_state(run.last, run.module, *run.optimizer, state);
+  for (const auto& path : evicted) {
+    std::error_code ec;
+    fs::remove(path, ec);
+  }
+}
+
+ModuleSummary train_module(Context& ctx, ModuleKind m) {
+  const auto start = Clock::now();
+  ModuleRun run = begin_module(ctx, m);
+  detail::TrainState state = resume_or_start(ctx, run);
+
+  ModuleSummary summary = summary_from_state(m, state, run.dir);
+  summary.train_windows = static_cast<int64_t>(ctx.data->train_items().size());
   summary.val_windows = static_cast<int64_t>(ctx.val_items->size());
-  if (state.epochs_done >= mo.epochs) {
-    core::log_info(name + ": already trained for " + std::to_string(state.epochs_done) + " epochs");
+  if (state.epochs_done >= run.mo.epochs) {
+    core::log_info(run.name + ": already trained for " + std::to_string(state.epochs_done) +
+                   " epochs");
     summary.seconds = seconds_since(start);
     return summary;
   }
 
-  std::unique_ptr<GradientReducer> reducer;
-  if (ctx.group)
-    reducer = std::make_unique<GradientReducer>(*ctx.group, module.parameters(), ctx.bucket_mb);
-  const size_t terms_per_step = term_count(ctx, m);
+  if (ctx.group) {
+    run.reducer =
+        std::make_unique<GradientReducer>(*ctx.group, run.module.parameters(), ctx.bucket_mb);
+  }
+  run.terms_per_step = term_count(ctx, m);
 
   double train_seconds_total = 0;
   int64_t samples_total = 0;
-  for (int64_t epoch = state.epochs_done + 1; epoch <= mo.epochs; ++epoch) {
+  for (int64_t epoch = state.epochs_done + 1; epoch <= run.mo.epochs; ++epoch) {
     const auto epoch_start = Clock::now();
-    const uint64_t seed = epoch_seed(options.seed, static_cast<int>(m), epoch);
-    torch::manual_seed(rank_seed(seed, rank));
-    module.train();
-    // Same seed on every rank: one shuffle, each rank its slice of every batch (rank_slice()).
-    auto batches = rank_batches(ctx, train_items, mo.batch_size, /*shuffle=*/true, drop_last, seed);
-    const auto steps = static_cast<int64_t>(batches.global_sizes.size());
-    data::BatchLoader loader(*ctx.data, std::move(batches.local));
-    const std::string epoch_label = std::to_string(epoch) + "/" + std::to_string(mo.epochs);
-    EpochLoss train_loss;
-    {
-      core::Progress progress(name + " epoch " + epoch_label, steps, "steps");
-      for (int64_t step = 1; step <= steps; ++step) {
-        const int64_t local_size = batches.local_sizes[static_cast<size_t>(step - 1)];
-        const int64_t global_size = batches.global_sizes[static_cast<size_t>(step - 1)];
-        std::optional<data::Batch> batch;
-        if (local_size > 0) batch = loader.next();
-        optimizer->zero_grad();
-        if (reducer) reducer->begin_step();
-        EpochLoss step_loss;
-        if (batch) {
-          const auto b = detail::batch_to_device(*batch, ctx.device);
-          const auto loss = detail::module_loss(*ctx.net, settings, b, /*add_noise=*/true);
-          const double value = loss.total.item<double>();
-          step_loss.add(loss, value, batch->size());
-          if (!reducer) {
-            if (std::isfinite(value)) loss.total.backward();
-          } else {
-            // Every rank runs backward (a non-finite loss included) so all issue the same
-            // all-reduces; the gradients summed over ranks are then the window-weighted mean.
-            (loss.total * (static_cast<double>(local_size) / static_cast<double>(global_size)))
-                .backward();
-          }
-        }
-        if (reducer) {
-          reducer->finish_step();
-          step_loss.all_reduce(*ctx.group, terms_per_step, "the step loss reduction");
-        }
-        const double value = step_loss.mean();
-        double grad_norm = 0;
-        if (std::isfinite(value) && clip > 0) {
-          grad_norm = torch::nn::utils::clip_grad_norm_(module.parameters(), clip);
-        }
-        if (!std::isfinite(value) || !std::isfinite(grad_norm)) {
-          const std::string what = std::isfinite(value)
-                                       ? "gradient norm is " + format_loss(grad_norm)
-                                       : "loss is " + format_loss(value);
-          const std::string kept =
-              state.epochs_done > 0
-                  ? "the last good checkpoint " + last + " (epoch " +
-                        std::to_string(state.epochs_done) + ") is kept; lower train." + name +
-                        ".lr and continue with --resume"
-                  : "no epoch was completed, so there is no checkpoint; lower train." + name +
-                        ".lr";
-          throw Error::bad_input("train: " + name + ": " + what + " at epoch " +
-                                 std::to_string(epoch) + ", step " + std::to_string(step) + " of " +
-                                 std::to_string(steps) + "; training stopped: " + kept);
-        }
-        optimizer->step();
-        train_loss.add_sums(step_loss);
-        const double elapsed = progress.elapsed_s();
-        char note[96];
-        std::snprintf(note, sizeof note, "%.1f samples/s, loss %.5g",
-                      elapsed > 0 ? static_cast<double>(train_loss.samples) / elapsed : 0.0,
-                      train_loss.mean());
-        progress.set_note(note);
-        progress.advance();
-      }
-      progress.finish();
-    }
+    const uint64_t seed = epoch_seed(ctx.options->seed, static_cast<int>(m), epoch);
+    const EpochLoss train_loss = train_epoch(ctx, run, state, epoch, seed);
     const double train_seconds = seconds_since(epoch_start);
     train_seconds_total += train_seconds;
     samples_total += train_loss.samples;
-    const auto val = evaluate(ctx, settings, mo.batch_size, seed ^ 1);
+    const auto val = evaluate(ctx, run.settings, run.mo.batch_size, seed ^ 1);
 
     EpochRecord record;
     record.epoch = epoch;
@@ -503,46 +602,20 @@ ModuleSummary train_module(Context& ctx, ModuleKind m) {
         train_seconds > 0 ? static_cast<double>(train_loss.samples) / train_seconds : 0;
     state.history.push_back(record);
 
-    // Best-k by validation loss (§6.7), decided on rank 0 (which alone writes): the new
-    // checkpoint is written before last.pt lists it, and an evicted one removed only after, so
-    // a crash never leaves last.pt naming a missing file.
-    std::vector<std::string> evicted;
-    bool is_best = false;
-    const bool selected = rank0_decides(
-        ctx,
-        std::isfinite(record.val_loss) && (static_cast<int64_t>(state.best.size()) < mo.keep_best ||
-                                           record.val_loss < state.best.back().second),
-        "the best-k decision");
-    if (selected) {
-      if (ctx.writer()) models::save_weights(module, best_path(dir, epoch), module_prefix(m));
-      is_best = state.best.empty() || record.val_loss < state.best.front().second;
-      state.best.emplace_back(epoch, record.val_loss);
-      std::stable_sort(state.best.begin(), state.best.end(),
-                       [](const auto& a, const auto& b) { return a.second < b.second; });
-      while (static_cast<int64_t>(state.best.size()) > mo.keep_best) {
-        evicted.push_back(best_path(dir, state.best.back().first));
-        state.best.pop_back();
-      }
-    }
+    const auto best = update_best_checkpoints(ctx, run, state, record);
     state.epochs_done = epoch;
-    if (ctx.writer()) {
-      detail::write_logs(dir, state);
-      detail::save_train_state(last, module, *optimizer, state);
-      for (const auto& path : evicted) {
-        std::error_code ec;
-        fs::remove(path, ec);
-      }
-    }
-    core::log_info(name + " epoch " + epoch_label + ": train " + format_loss(record.train_loss) +
-                   ", val " + format_loss(record.val_loss) + (is_best ? " (best)" : "") + ", " +
-                   core::format_duration(record.seconds) + ", " +
+    save_epoch(ctx, run, state, best.evicted);
+    core::log_info(run.name + " epoch " + std::to_string(epoch) + "/" +
+                   std::to_string(run.mo.epochs) + ": train " + format_loss(record.train_loss) +
+                   ", val " + format_loss(record.val_loss) + (best.is_best ? " (best)" : "") +
+                   ", " + core::format_duration(record.seconds) + ", " +
                    samples_rate(record.samples_per_s));
   }
 
-  ModuleSummary out = summary_from_state(m, state, dir);
+  ModuleSummary out = summary_from_state(m, state, run.dir);
   out.train_windows = summary.train_windows;
   out.val_windows = summary.val_windows;
-  out.epochs_run = mo.epochs - summary.epochs;
+  out.epochs_run = run.mo.epochs - summary.epochs;
   out.seconds = seconds_since(start);
   out.samples_per_s =
       train_seconds_total > 0 ? static_cast<double>(samples_total) / train_seconds_total : 0;
