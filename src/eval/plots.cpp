@@ -16,9 +16,7 @@
 
 namespace mp::eval {
 
-namespace {
-
-std::string xml_escape(const std::string& s) {
+std::string markup_escape(const std::string& s) {
   std::string out;
   for (const char c : s) {
     switch (c) {
@@ -40,6 +38,8 @@ std::string xml_escape(const std::string& s) {
   }
   return out;
 }
+
+namespace {
 
 const char* const kPalette[] = {"#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b",
                                 "#e377c2", "#7f7f7f", "#bcbd22", "#17becf", "#393b79", "#ad494a"};
@@ -94,7 +94,7 @@ void draw_axes(std::ostringstream& o, const Frame& f, double y_max, double y_ste
   o << "<text x=\"" << svg_number(f.left - 48) << "\" y=\"" << svg_number(cy)
     << "\" font-size=\"12\" "
     << "text-anchor=\"middle\" transform=\"rotate(-90 " << svg_number(f.left - 48) << " "
-    << svg_number(cy) << ")\">" << xml_escape(y_label) << "</text>\n";
+    << svg_number(cy) << ")\">" << markup_escape(y_label) << "</text>\n";
 }
 
 std::string svg_header(double width, double height, const std::string& title) {
@@ -103,7 +103,7 @@ std::string svg_header(double width, double height, const std::string& title) {
     << "\" viewBox=\"0 0 " << width << " " << height << "\" font-family=\"sans-serif\">\n";
   o << "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
   o << "<text x=\"" << width / 2 << "\" y=\"22\" text-anchor=\"middle\" font-size=\"15\">"
-    << xml_escape(title) << "</text>\n";
+    << markup_escape(title) << "</text>\n";
   return o.str();
 }
 
@@ -144,7 +144,7 @@ void draw_bars(std::ostringstream& o, const EvalReport& r, const Frame& f, int m
         << "\" text-anchor=\"middle\" font-size=\"10\">n/a</text>\n";
     }
     o << "<text x=\"" << svg_number(cx) << "\" y=\"" << svg_number(f.top + f.height + 14)
-      << "\" text-anchor=\"middle\" font-size=\"10\">" << xml_escape(g[i]->name) << "</text>\n";
+      << "\" text-anchor=\"middle\" font-size=\"10\">" << markup_escape(g[i]->name) << "</text>\n";
   }
 }
 
@@ -180,14 +180,14 @@ std::string line_chart(const EvalReport& r, const std::string& title, const std:
   }
   o << "<text x=\"" << svg_number(f.left + f.width / 2) << "\" y=\""
     << svg_number(f.top + f.height + 36) << "\" text-anchor=\"middle\" font-size=\"12\">"
-    << xml_escape(x_label + " (" + x_unit + ")") << "</text>\n";
+    << markup_escape(x_label + " (" + x_unit + ")") << "</text>\n";
   if (!any) {
     const std::string why = !r.not_applicable.empty()
                                 ? "n/a: the dataset has no ground-truth translation (D8)"
                                 : "no item long enough for these windows";
     o << "<text x=\"" << svg_number(f.left + f.width / 2) << "\" y=\""
       << svg_number(f.top + f.height / 2)
-      << "\" text-anchor=\"middle\" font-size=\"14\" fill=\"#a00\">" << xml_escape(why)
+      << "\" text-anchor=\"middle\" font-size=\"14\" fill=\"#a00\">" << markup_escape(why)
       << "</text>\n";
   }
   for (size_t i = 0; i < g.size() && any; ++i) {
@@ -211,7 +211,7 @@ std::string line_chart(const EvalReport& r, const std::string& title, const std:
       << "\" x2=\"" << svg_number(f.left + f.width + 45) << "\" y2=\"" << svg_number(ly)
       << "\" stroke=\"" << stroke << "\" stroke-width=\"" << (mean ? 3 : 1.5) << "\"/>\n";
     o << "<text x=\"" << svg_number(f.left + f.width + 50) << "\" y=\"" << svg_number(ly + 4)
-      << "\" font-size=\"11\">" << xml_escape(g[i]->name) << "</text>\n";
+      << "\" font-size=\"11\">" << markup_escape(g[i]->name) << "</text>\n";
   }
   o << "</svg>\n";
   return o.str();

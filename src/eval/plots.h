@@ -8,6 +8,9 @@
 
 namespace mp::eval {
 
+// & < > " as XML/HTML entities: text and attribute values of the SVG plots and the HTML report.
+std::string markup_escape(const std::string& s);
+
 std::string svg_combo_errors(const EvalReport& report);  // MPJRE and MPJPE bars per combo
 std::string svg_translation_vs_distance(const EvalReport& report);  // cumulative error, 1..7 m
 std::string svg_translation_vs_time(const EvalReport& report);      // windowed error per window

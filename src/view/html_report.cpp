@@ -26,29 +26,6 @@ namespace mp::view {
 
 namespace {
 
-std::string escape(const std::string& s) {
-  std::string out;
-  for (const char c : s) {
-    switch (c) {
-      case '&':
-        out += "&amp;";
-        break;
-      case '<':
-        out += "&lt;";
-        break;
-      case '>':
-        out += "&gt;";
-        break;
-      case '"':
-        out += "&quot;";
-        break;
-      default:
-        out += c;
-    }
-  }
-  return out;
-}
-
 std::string cell(double v) {
   if (!std::isfinite(v)) return "n/a";
   char buffer[32];
@@ -115,15 +92,16 @@ std::string report_html(const eval::EvalReport& report, const std::vector<WorstI
   }
   std::ostringstream o;
   o << "<!doctype html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n"
-    << "<title>MobilePoser evaluation: " << escape(report.dataset_path) << "</title>\n"
+    << "<title>MobilePoser evaluation: " << eval::markup_escape(report.dataset_path) << "</title>\n"
     << "<style>body{font:14px system-ui,sans-serif;margin:24px;color:#222}"
        "table{border-collapse:collapse;margin:8px 0 20px}th,td{border:1px solid #ccc;"
        "padding:4px 8px;text-align:right}th:first-child,td:first-child{text-align:left}"
        "th{background:#f2f2f2}tr.mean td{font-weight:bold}.plots{display:flex;flex-wrap:wrap;"
        "gap:16px}.plots>div{border:1px solid #ddd;padding:8px}code{background:#f4f4f4}</style>\n"
     << "</head><body>\n<h1>MobilePoser evaluation</h1>\n<p>dataset <code>"
-    << escape(report.dataset_path) << "</code> (" << escape(report.source) << "), weights <code>"
-    << escape(report.weights_path) << "</code>, body <code>" << escape(report.body_model)
+    << eval::markup_escape(report.dataset_path) << "</code> (" << eval::markup_escape(report.source)
+    << "), weights <code>" << eval::markup_escape(report.weights_path) << "</code>, body <code>"
+    << eval::markup_escape(report.body_model)
     << "</code><br>mode: " << (report.online ? "online" : "offline")
     << (report.physics ? " + physics" : "") << (report.compat ? ", compat" : "") << "; "
     << report.sequences << " sequences, " << report.frames << " frames, " << report.items.size()
@@ -134,13 +112,13 @@ std::string report_html(const eval::EvalReport& report, const std::vector<WorstI
   for (size_t i = 0; i < metrics.size(); ++i) {
     if (!metrics[i].in_table) continue;
     columns.push_back(i);
-    o << "<th data-key=\"" << escape(metrics[i].key) << "\">" << escape(metrics[i].label)
-      << "</th>";
+    o << "<th data-key=\"" << eval::markup_escape(metrics[i].key) << "\">"
+      << eval::markup_escape(metrics[i].label) << "</th>";
   }
   o << "</tr>\n";
   const auto row = [&](const eval::GroupSummary& g, bool mean) {
-    o << "<tr" << (mean ? " class=\"mean\"" : "") << "><td>" << escape(g.name) << "</td><td>"
-      << g.items << "</td>";
+    o << "<tr" << (mean ? " class=\"mean\"" : "") << "><td>" << eval::markup_escape(g.name)
+      << "</td><td>" << g.items << "</td>";
     for (const size_t i : columns)
       o << "<td>" << (i < g.values.size() ? cell(g.values[i].mean) : "n/a") << "</td>";
     o << "</tr>\n";
@@ -149,20 +127,21 @@ std::string report_html(const eval::EvalReport& report, const std::vector<WorstI
   row(report.mean, true);
   o << "</table>\n";
 
-  o << "<h2>Worst items by " << escape(metric_label) << "</h2>\n";
+  o << "<h2>Worst items by " << eval::markup_escape(metric_label) << "</h2>\n";
   if (worst.empty()) {
     o << "<p>No item with a finite value.</p>\n";
   } else {
     o << "<p>Each link opens the <a href=\"view/index.html\">viewer</a> at that item (truth and "
          "prediction side by side, per-frame errors).</p>\n<table id=\"worst\"><tr><th>sequence</"
          "th><th>combo</th><th>"
-      << escape(metric_label) << "</th><th></th></tr>\n";
+      << eval::markup_escape(metric_label) << "</th><th></th></tr>\n";
     for (size_t i = 0; i < worst.size(); ++i) {
       const auto& w = worst[i];
       const std::string combo =
           static_cast<size_t>(w.combo) < report.combos.size() ? report.combos[w.combo] : "?";
-      o << "<tr><td>" << escape(w.sequence_name) << " (#" << w.sequence << ")</td><td>"
-        << escape(combo) << "</td><td>" << cell(w.value) << "</td><td><a class=\"view-link\" "
+      o << "<tr><td>" << eval::markup_escape(w.sequence_name) << " (#" << w.sequence << ")</td><td>"
+        << eval::markup_escape(combo) << "</td><td>" << cell(w.value)
+        << "</td><td><a class=\"view-link\" "
         << "href=\"view/index.html#item=" << item_ids[i] << "\">view</a></td></tr>\n";
     }
     o << "</table>\n";
@@ -174,8 +153,8 @@ std::string report_html(const eval::EvalReport& report, const std::vector<WorstI
   if (!report.skipped.empty()) {
     o << "<h2>Skipped items</h2>\n<ul>\n";
     for (const auto& s : report.skipped) {
-      o << "<li>" << escape(s.sequence_name) << " (" << escape(s.combo) << "): " << escape(s.reason)
-        << "</li>\n";
+      o << "<li>" << eval::markup_escape(s.sequence_name) << " (" << eval::markup_escape(s.combo)
+        << "): " << eval::markup_escape(s.reason) << "</li>\n";
     }
     o << "</ul>\n";
   }

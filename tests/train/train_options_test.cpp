@@ -9,20 +9,12 @@
 
 #include "core/config.h"
 #include "core/error.h"
+#include "support/errors.h"
 
 namespace mp::train {
 namespace {
 
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    EXPECT_EQ(e.kind(), Error::Kind::kBadInput) << e.what();
-    return e.what();
-  }
-  ADD_FAILURE() << "no error";
-  return "";
-}
+using testing_support::bad_input_message;
 
 TEST(TrainOptions, DefaultsAreTheMethods) {
   const TrainOptions o;
@@ -76,20 +68,20 @@ TEST(TrainOptions, SetOverridesConfigFile) {
 
 TEST(TrainOptions, RejectsUnknownKeysWithFileAndLine) {
   EXPECT_NE(
-      error_of([] {
+      bad_input_message([] {
         TrainOptions::from_config(core::Config::parse("[train]\nepochs = 1\nlrr = 2\n", "b.toml"));
       }).find("b.toml:3: unknown key 'train.lrr'"),
       std::string::npos);
-  EXPECT_NE(error_of([] {
+  EXPECT_NE(bad_input_message([] {
               TrainOptions::from_config(
                   core::Config::parse("[train.joints]\nnoise_std = 0.1\n", "j.toml"));
             }).find("j.toml:2: unknown key 'train.joints.noise_std'"),
             std::string::npos);
-  EXPECT_NE(error_of([] {
+  EXPECT_NE(bad_input_message([] {
               TrainOptions::from_config(core::Config::parse("[trian]\nlr = 1\n", "s.toml"));
             }).find("s.toml:2: unknown key 'trian.lr'"),
             std::string::npos);
-  EXPECT_NE(error_of([] {
+  EXPECT_NE(bad_input_message([] {
               TrainOptions::from_config(core::Config::parse("[data]\nwindw = 1\n", "d.toml"));
             }).find("d.toml:2: unknown key 'data.windw'"),
             std::string::npos);
@@ -97,17 +89,17 @@ TEST(TrainOptions, RejectsUnknownKeysWithFileAndLine) {
 
 TEST(TrainOptions, RejectsWrongTypesAndValues) {
   EXPECT_NE(
-      error_of([] {
+      bad_input_message([] {
         TrainOptions::from_config(core::Config::parse("[train]\nepochs = \"two\"\n", "t.toml"));
       }).find("t.toml:2: train.epochs = 'two': expected an integer"),
       std::string::npos);
-  EXPECT_NE(error_of([] {
+  EXPECT_NE(bad_input_message([] {
               TrainOptions::from_config(
                   core::Config::parse("[train.poser]\noptimizer = \"sgd\"\n", "o.toml"));
             }).find("train.poser.optimizer = \"sgd\": expected \"adam\" or \"adamw\""),
             std::string::npos);
   EXPECT_NE(
-      error_of([] {
+      bad_input_message([] {
         TrainOptions::from_config(core::Config::parse("[train]\nmodules = [\"pose\"]\n", "m.toml"));
       }).find("unknown module 'pose'"),
       std::string::npos);
@@ -115,15 +107,17 @@ TEST(TrainOptions, RejectsWrongTypesAndValues) {
   o.data = {"x.h5"};
   o.out = "run";
   o.module(ModuleKind::kVelocity).lr = -1e-3;
-  EXPECT_NE(error_of([&] { o.validate(); }).find("train.velocity.lr = -0.001: must be > 0"),
-            std::string::npos);
+  EXPECT_NE(
+      bad_input_message([&] { o.validate(); }).find("train.velocity.lr = -0.001: must be > 0"),
+      std::string::npos);
   o.module(ModuleKind::kVelocity).lr = 1e-3;
   o.device = "gpu";
-  EXPECT_NE(error_of([&] { o.validate(); }).find("train.device = \"gpu\""), std::string::npos);
+  EXPECT_NE(bad_input_message([&] { o.validate(); }).find("train.device = \"gpu\""),
+            std::string::npos);
   o.device = "cuda:1";
   EXPECT_NO_THROW(o.validate());
   o.data.clear();
-  EXPECT_NE(error_of([&] { o.validate(); }).find("--data"), std::string::npos);
+  EXPECT_NE(bad_input_message([&] { o.validate(); }).find("--data"), std::string::npos);
 }
 
 TEST(TrainOptions, RendersTomlThatReadsBack) {
