@@ -288,9 +288,10 @@ TEST(OptimizerOptions, EveryCheckedKeyNamesItsConfigLine) {
 }
 
 TEST(TranslationSource, NamesRoundTrip) {
-  EXPECT_EQ(translation_source_names("'"), "'fused' or 'physics'");
+  EXPECT_EQ(translation_source_names("'"), "'fused', 'physics' or 'refined'");
   EXPECT_EQ(translation_source_from_name("fused"), TranslationSource::kFused);
   EXPECT_EQ(translation_source_from_name("physics"), TranslationSource::kPhysics);
+  EXPECT_EQ(translation_source_from_name("refined"), TranslationSource::kRefined);
   EXPECT_FALSE(translation_source_from_name("gps").has_value());
 }
 
