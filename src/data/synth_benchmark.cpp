@@ -178,19 +178,25 @@ core::BenchmarkReport benchmark_synth(const SynthBenchmarkOptions& options) {
     const auto files = find_motion_files(dir + "/amass", SynthOptions().patterns);
     at::set_num_threads(1);
     struct Stage {
+      const char* short_name;
       const char* name;
       const char* key;
       std::vector<double> seconds;
     };
     Stage stages[] = {
-        {"stage: read npz (poses, trans, betas, gender, rate)", "stage_read_frames_per_s", {}},
-        {"stage: conversion (SMPL+H -> SMPL, axis-angle -> matrices, z-up -> y-up, resampling)",
+        {"read",
+         "stage: read npz (poses, trans, betas, gender, rate)",
+         "stage_read_frames_per_s",
+         {}},
+        {"convert",
+         "stage: conversion (SMPL+H -> SMPL, axis-angle -> matrices, z-up -> y-up, resampling)",
          "stage_convert_frames_per_s",
          {}},
-        {"stage: synthesis (FK, sensor-vertex skinning, acceleration, contacts, joints)",
+        {"synthesize",
+         "stage: synthesis (FK, sensor-vertex skinning, acceleration, contacts, joints)",
          "stage_synthesize_frames_per_s",
          {}},
-        {"stage: HDF5 write (no compression)", "stage_write_frames_per_s", {}}};
+        {"write", "stage: HDF5 write (no compression)", "stage_write_frames_per_s", {}}};
     int64_t frames = 0;
     const auto now = [] { return std::chrono::steady_clock::now(); };
     const auto since = [](auto start) {
@@ -232,24 +238,24 @@ core::BenchmarkReport benchmark_synth(const SynthBenchmarkOptions& options) {
       }
     }
     at::set_num_threads(saved_mode_threads);
-    double total = 0;
-    for (const auto& stage : stages) {
-      core::BenchmarkFigure figure{stage.name, stage.key, "frames/s", {}, ""};
-      for (double sec : stage.seconds) figure.samples.push_back(static_cast<double>(frames) / sec);
-      total += frames / figure.mean();
+    double total = 0;  // s per frame, all stages
+    double per_frame[4];
+    for (int i = 0; i < 4; ++i) {
+      core::BenchmarkFigure figure{stages[i].name, stages[i].key, "frames/s", {}, ""};
+      for (double sec : stages[i].seconds) {
+        figure.samples.push_back(static_cast<double>(frames) / sec);
+      }
+      per_frame[i] = 1 / figure.mean();
+      total += per_frame[i];
       report.figures.push_back(figure);
     }
-    std::string split = "one job's stages (share of their sum): ";
-    for (size_t i = 0; i < report.figures.size(); ++i) {
-      const auto& f = report.figures[i];
-      if (f.key.rfind("stage_", 0) != 0) continue;
+    stage_split = "one job's stages (share of their sum): ";
+    for (int i = 0; i < 4; ++i) {
       char share[64];
-      std::snprintf(share, sizeof share, "%s%s %.0f %%", split.back() == ' ' ? "" : ", ",
-                    f.key.substr(6, f.key.find("_frames") - 6).c_str(),
-                    100.0 * (frames / f.mean()) / total);
-      split += share;
+      std::snprintf(share, sizeof share, "%s%s %.0f %%", i == 0 ? "" : ", ", stages[i].short_name,
+                    100.0 * per_frame[i] / total);
+      stage_split += share;
     }
-    stage_split = split;
   }
 
   // End to end through files, as `mobileposer synth` runs: each job count with the default

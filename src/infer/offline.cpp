@@ -67,8 +67,8 @@ Prediction predict_offline(const models::MobilePoserNet& net, const at::Tensor& 
     }
     refine_with_physics(optimizer, *state, p);
     if (optimizer.options().physics_translation == physics::TranslationSource::kRefined) {
-      p.tran = fuse_translation(p.joints.to(at::kFloat), p.contact_logits, p.velocity, floor_y,
-                                options.translation);
+      p.tran =
+          fuse_translation(p.joints, p.contact_logits, p.velocity, floor_y, options.translation);
     }
   }
   return p;

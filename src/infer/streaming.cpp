@@ -177,24 +177,24 @@ std::optional<FrameOutput> step(const StreamingPipeline& pipeline, StreamState& 
   out.joints = at::from_blob(values.joints.data(), {24, 3}, at::kFloat).clone();
   out.contact_logits = at::from_blob(values.contact.data(), {2}, at::kFloat).clone();
   out.root_velocity = at::from_blob(values.velocity.data(), {3}, at::kFloat).clone();
-  const bool refit = b.physics && options.physics.optimizer->options().physics_translation ==
-                                      physics::TranslationSource::kRefined;
+  // §9: the optimizer refines the emitted frame. The translation is the online fusion (§8) of
+  // the network's joints (fused) or of the refined ones (refined), or the optimizer's own
+  // (physics, D18(d)).
+  const auto source = b.physics ? options.physics.optimizer->options().physics_translation
+                                : physics::TranslationSource::kFused;
+  std::array<float, 3> physics_tran{};
   if (b.physics) {
-    // §9: the optimizer refines the emitted frame; its translation replaces the fused one only
-    // with physics_translation = physics (D18(d)); with refined the fusion below reads the refined
-    // joints.
     const auto& optimizer = *options.physics.optimizer;
-    std::array<float, 3> physics_tran{};
     refine_frame(optimizer, *b.physics, out.pose_local.data_ptr<float>(), values.velocity.data(),
                  values.contact.data(), physics_tran.data());
-    out.joints =
-        refined_joints(optimizer, out.pose_local.unsqueeze(0))[0].to(at::kFloat).contiguous();
-    if (optimizer.options().physics_translation == physics::TranslationSource::kPhysics) {
-      out.tran = at::tensor({physics_tran[0], physics_tran[1], physics_tran[2]});
-    }
+    out.joints = refined_joints(optimizer, out.pose_local.unsqueeze(0))[0].contiguous();
   }
-  if (!out.tran.defined()) {
-    const float* joints = refit ? out.joints.data_ptr<float>() : values.joints.data();
+  if (source == physics::TranslationSource::kPhysics) {
+    out.tran = at::tensor({physics_tran[0], physics_tran[1], physics_tran[2]});
+  } else {
+    const float* joints = source == physics::TranslationSource::kRefined
+                              ? out.joints.data_ptr<float>()
+                              : values.joints.data();
     const auto root =
         online_translation_step(options.translation, pipeline.floor_y(), b.translation, joints,
                                 values.contact.data(), values.velocity.data());
