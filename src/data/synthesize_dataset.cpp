@@ -5,8 +5,8 @@
 #include <ATen/Parallel.h>
 
 #include <algorithm>
-#include <atomic>
 #include <condition_variable>
+#include <exception>
 #include <filesystem>
 #include <map>
 #include <mutex>
@@ -119,6 +119,7 @@ struct FileResult {
   std::string reason;
   ResampleKind kind = ResampleKind::kDecimate;
   int64_t step = 1;
+  int producer = 0;  // the worker that made it, and frees it
 };
 
 FileResult process_file(const std::string& root, const std::string& relative,
@@ -256,23 +257,96 @@ SynthSummary synthesize_dataset(const SynthOptions& options) {
   at::set_num_threads(1);
 
   core::Progress progress("synth", static_cast<int64_t>(todo.size()), "files");
-  std::mutex mutex;
-  std::condition_variable ready_cv, space_cv;
-  std::map<size_t, FileResult> ready;
-  std::atomic<size_t> next_index{0};
-  size_t next_to_write = 0;
-  bool stop = false;
+  int64_t new_frames = 0;
+  // Results are written in file order by whichever worker holds the next one: no thread only
+  // writes, so `--jobs N` keeps N cores busy and no more (a writing thread beside one worker made
+  // `--jobs 1` use 1.2 cores and two workers contend with a third thread for two cores).
+  auto write_result = [&](size_t index, FileResult& result) {
+    ++summary.files_read;
+    switch (result.outcome) {
+      case Outcome::kRecord:
+        writer.append(result.record);
+        new_frames += result.record.frames();
+        (result.kind == ResampleKind::kResample ? summary.resampled : summary.decimated)++;
+        break;
+      case Outcome::kShort:
+        ++summary.skipped_short;
+        summary.skipped.emplace_back(todo[index], "too short: " + result.reason);
+        break;
+      case Outcome::kRate:
+        ++summary.skipped_rate;
+        core::log_warning("skipped " + result.reason);
+        summary.skipped.emplace_back(todo[index], result.reason);
+        break;
+      case Outcome::kBad:
+        ++summary.skipped_bad;
+        core::log_warning("skipped " + result.reason);
+        summary.skipped.emplace_back(todo[index], result.reason);
+        break;
+      case Outcome::kFault:
+        throw Error::internal(result.reason);
+    }
+    progress.set_note(
+        std::to_string(new_frames) + " frames, " +
+        std::to_string(static_cast<int64_t>(new_frames / std::max(progress.elapsed_s(), 1e-9))) +
+        " frames/s");
+    progress.advance();
+  };
+
+  std::mutex mutex;  // guards everything below up to `failure`
+  std::condition_variable space_cv;
+  std::map<size_t, FileResult> ready;  // finished, waiting for their turn to be written
+  size_t next_index = 0, next_to_write = 0;
+  bool writing = false, stop = false;
+  std::exception_ptr failure;
+  // Written results go back to the worker that made them, to be freed there: glibc's malloc
+  // takes the owning arena's lock to free another thread's memory, and those frees were half of
+  // the time the workers of `synth --jobs 2` waited (perf sched_switch: _int_free on a futex).
+  std::vector<std::vector<FileResult>> spent(static_cast<size_t>(jobs));
   const size_t window = static_cast<size_t>(2 * jobs + 2);  // bounded memory: pending results
 
-  auto worker = [&] {
+  // Writes ready results in order while the next one is there; one thread at a time.
+  auto drain = [&](std::unique_lock<std::mutex>& lock) {
+    if (writing) return;
+    writing = true;
+    while (!stop && ready.count(next_to_write) != 0) {
+      const size_t index = next_to_write;
+      FileResult result = std::move(ready[index]);
+      ready.erase(index);
+      lock.unlock();
+      try {
+        write_result(index, result);
+      } catch (...) {
+        lock.lock();
+        if (!failure) failure = std::current_exception();
+        stop = true;
+        break;
+      }
+      lock.lock();
+      spent[static_cast<size_t>(result.producer)].push_back(std::move(result));
+      next_to_write = index + 1;
+      space_cv.notify_all();
+    }
+    writing = false;
+    space_cv.notify_all();
+  };
+
+  auto worker = [&](int id) {
     for (;;) {
-      // Chunks the writer queued are compressed here, off the writing thread.
+      std::vector<FileResult> mine;  // freed on this thread, outside the lock
+      {
+        std::lock_guard<std::mutex> lock(mutex);
+        mine.swap(spent[static_cast<size_t>(id)]);
+      }
+      mine.clear();
+      // Chunks the writer queued are compressed by whichever worker gets there first.
       while (writer.compress_pending_chunk()) {
       }
-      const size_t index = next_index.fetch_add(1);
-      if (index >= todo.size()) return;
+      size_t index = 0;
       {
         std::unique_lock<std::mutex> lock(mutex);
+        if (stop || next_index >= todo.size()) return;
+        index = next_index++;
         space_cv.wait(lock, [&] { return stop || index < next_to_write + window; });
         if (stop) return;
       }
@@ -291,68 +365,33 @@ SynthSummary synthesize_dataset(const SynthOptions& options) {
         result.outcome = Outcome::kFault;
         result.reason = path + ": unknown exception";
       }
-      std::lock_guard<std::mutex> lock(mutex);
+      result.producer = id;
+      std::unique_lock<std::mutex> lock(mutex);
       ready.emplace(index, std::move(result));
-      ready_cv.notify_all();
+      drain(lock);
     }
   };
-  std::vector<std::thread> threads;
-  for (int i = 0; i < jobs; ++i) threads.emplace_back(worker);
-
-  int64_t new_frames = 0;
-  try {
-    for (size_t index = 0; index < todo.size(); ++index) {
-      FileResult result;
-      {
-        std::unique_lock<std::mutex> lock(mutex);
-        ready_cv.wait(lock, [&] { return ready.count(index) != 0; });
-        result = std::move(ready[index]);
-        ready.erase(index);
-        next_to_write = index + 1;
-        space_cv.notify_all();
-      }
-      ++summary.files_read;
-      switch (result.outcome) {
-        case Outcome::kRecord:
-          writer.append(result.record);
-          new_frames += result.record.frames();
-          (result.kind == ResampleKind::kResample ? summary.resampled : summary.decimated)++;
-          break;
-        case Outcome::kShort:
-          ++summary.skipped_short;
-          summary.skipped.emplace_back(todo[index], "too short: " + result.reason);
-          break;
-        case Outcome::kRate:
-          ++summary.skipped_rate;
-          core::log_warning("skipped " + result.reason);
-          summary.skipped.emplace_back(todo[index], result.reason);
-          break;
-        case Outcome::kBad:
-          ++summary.skipped_bad;
-          core::log_warning("skipped " + result.reason);
-          summary.skipped.emplace_back(todo[index], result.reason);
-          break;
-        case Outcome::kFault:
-          throw Error::internal(result.reason);
-      }
-      progress.set_note(
-          std::to_string(new_frames) + " frames, " +
-          std::to_string(static_cast<int64_t>(new_frames / std::max(progress.elapsed_s(), 1e-9))) +
-          " frames/s");
-      progress.advance();
-    }
-  } catch (...) {
-    {
+  auto run_worker = [&](int id) {
+    try {
+      worker(id);
+    } catch (...) {  // outside a file (compressing a chunk, bad_alloc): stops the run too
       std::lock_guard<std::mutex> lock(mutex);
+      if (!failure) failure = std::current_exception();
       stop = true;
       space_cv.notify_all();
     }
+  };
+  {
+    // The calling thread is one of the workers.
+    std::vector<std::thread> threads;
+    for (int id = 1; id < jobs; ++id) threads.emplace_back(run_worker, id);
+    run_worker(0);
     for (auto& t : threads) t.join();
-    at::set_num_threads(saved_threads);
-    throw;
   }
-  for (auto& t : threads) t.join();
   at::set_num_threads(saved_threads);
+  if (failure) std::rethrow_exception(failure);
+  MP_CHECK(next_to_write == todo.size(),
+           "synth: " + std::to_string(todo.size() - next_to_write) + " results were not written");
   progress.finish();
 
   summary.sequences = writer.num_sequences();

@@ -6,10 +6,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <new>
 #include <string>
+#include <vector>
 
 #include "core/error.h"
 #include "data/amass.h"
@@ -113,6 +115,55 @@ TEST_F(SynthesizeDataset, StopsOnOutOfMemoryNamingTheFile) {
   EXPECT_EQ(e.kind(), Error::Kind::kInternal);
   EXPECT_EQ(std::string(e.what()), options_.amass_dir + "/SetA/c_poses.npz: std::bad_alloc");
   expect_no_output();
+}
+
+// Workers finish files out of order and whichever holds the next result writes it: the file must
+// not depend on the job count. 40 distinct clips of 240-500 frames (over 2 chunks of output) and a
+// bad file in the middle, with 1 and 3 jobs.
+TEST_F(SynthesizeDataset, AnyJobCountWritesTheSameFile) {
+  fs::remove_all(dir_ + "/amass");
+  fs::create_directories(dir_ + "/amass/SetB");
+  for (int i = 0; i < 40; ++i) {
+    AmassMotion m;
+    const int64_t frames = 240 + (i * 37) % 260;
+    at::manual_seed(i);
+    m.poses = 0.3 * at::randn({frames, 156}, at::kDouble);
+    m.poses.select(1, 0).add_(-M_PI / 2);
+    m.trans = at::cumsum(0.01 * at::randn({frames, 3}, at::kDouble), 0);
+    m.betas = at::zeros({16}, at::kDouble);
+    m.mocap_framerate = i % 2 == 0 ? 60 : 120;
+    char name[32];
+    std::snprintf(name, sizeof name, "/clip%02d_poses.npz", i);
+    write_amass_npz(dir_ + "/amass/SetB" + name, m);
+  }
+  std::ofstream(dir_ + "/amass/SetB/clip20b_poses.npz") << "not a zip file";
+  std::vector<io::SequenceRecord> first;
+  std::vector<std::string> first_names;
+  for (const int jobs : {1, 3}) {
+    options_.jobs = jobs;
+    options_.out = dir_ + "/jobs" + std::to_string(jobs) + ".h5";
+    const auto summary = synthesize_dataset(options_);
+    EXPECT_EQ(summary.sequences, 40);
+    EXPECT_EQ(summary.skipped_bad, 1);
+    const io::DatasetReader reader(options_.out);
+    ASSERT_EQ(reader.num_sequences(), 40);
+    EXPECT_GT(reader.num_frames(), 2 * 2048);
+    if (jobs == 1) {
+      first_names = reader.names();
+      for (int64_t s = 0; s < 40; ++s) first.push_back(reader.read_sequence(s));
+      continue;
+    }
+    EXPECT_EQ(reader.names(), first_names);
+    for (int64_t s = 0; s < 40; ++s) {
+      const auto record = reader.read_sequence(s);
+      EXPECT_TRUE(at::equal(record.acc, first[s].acc)) << s;
+      EXPECT_TRUE(at::equal(record.pose, first[s].pose)) << s;
+      EXPECT_TRUE(at::equal(record.tran, first[s].tran)) << s;
+      EXPECT_TRUE(at::equal(record.contact, first[s].contact)) << s;
+    }
+  }
+  EXPECT_EQ(first_names.front(), "SetB/clip00_poses.npz");
+  EXPECT_EQ(first_names.back(), "SetB/clip39_poses.npz");
 }
 
 }  // namespace
