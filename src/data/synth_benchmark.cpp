@@ -94,36 +94,46 @@ struct EndToEnd {
   int64_t frames = 0, bytes = 0;
 };
 
-EndToEnd measure_end_to_end(const std::string& dir, int jobs, const std::string& compression,
-                            int repetitions, const std::string& target) {
-  EndToEnd result;
-  result.figure = {"synth end to end (npz -> h5), " + std::to_string(jobs) + " job" +
-                       (jobs > 1 ? "s" : "") + ", compression " + compression,
-                   "synth_" + std::to_string(jobs) + "_jobs_" + compression + "_frames_per_s",
-                   "frames/s",
-                   {},
-                   target};
-  for (int rep = 0; rep <= repetitions; ++rep) {
-    SynthOptions synth;
-    synth.amass_dir = dir + "/amass";
-    synth.out = dir + "/bench.h5";
-    synth.jobs = jobs;
-    synth.compression = compression;
-    const auto start = std::chrono::steady_clock::now();
-    const auto summary = synthesize_dataset(synth);
-    const double seconds =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    result.frames = summary.frames;
-    if (rep > 0)
-      result.figure.samples.push_back(static_cast<double>(summary.frames) /
-                                      seconds);  // rep 0 warms up
+// One figure per job count, measured in turns (1 job, 2 jobs, 1 job, ...) so that a slower
+// stretch of a shared machine falls on every job count alike; repetition 0 warms up.
+std::vector<EndToEnd> measure_end_to_end(const std::string& dir, const std::vector<int>& jobs,
+                                         const std::string& compression, int repetitions) {
+  std::vector<EndToEnd> results(jobs.size());
+  for (size_t i = 0; i < jobs.size(); ++i) {
+    results[i].figure = {
+        "synth end to end (npz -> h5), " + std::to_string(jobs[i]) + " job" +
+            (jobs[i] > 1 ? "s" : "") + ", compression " + compression,
+        "synth_" + std::to_string(jobs[i]) + "_jobs_" + compression + "_frames_per_s",
+        "frames/s",
+        {},
+        ""};
   }
-  result.bytes = static_cast<int64_t>(fs::file_size(dir + "/bench.h5"));
-  return result;
+  for (int rep = 0; rep <= repetitions; ++rep) {
+    for (size_t i = 0; i < jobs.size(); ++i) {
+      SynthOptions synth;
+      synth.amass_dir = dir + "/amass";
+      synth.out = dir + "/bench.h5";
+      synth.jobs = jobs[i];
+      synth.compression = compression;
+      const auto start = std::chrono::steady_clock::now();
+      const auto summary = synthesize_dataset(synth);
+      const double seconds =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      results[i].frames = summary.frames;
+      results[i].bytes = static_cast<int64_t>(fs::file_size(synth.out));
+      if (rep > 0)
+        results[i].figure.samples.push_back(static_cast<double>(summary.frames) / seconds);
+    }
+  }
+  return results;
 }
 
-double ratio_of_means(const core::BenchmarkFigure& a, const core::BenchmarkFigure& b) {
-  return a.mean() / b.mean();
+// Ratio of each repetition's pair of runs, which were measured one after the other.
+std::vector<double> paired_ratios(const core::BenchmarkFigure& a, const core::BenchmarkFigure& b) {
+  std::vector<double> ratios;
+  for (size_t k = 0; k < std::min(a.samples.size(), b.samples.size()); ++k)
+    ratios.push_back(a.samples[k] / b.samples[k]);
+  return ratios;
 }
 
 }  // namespace
@@ -262,10 +272,10 @@ core::BenchmarkReport benchmark_synth(const SynthBenchmarkOptions& options) {
   // compression, then the other compressions at the largest job count.
   core::set_progress_mode(core::ProgressMode::kNever);
   const std::string default_compression = SynthOptions().compression;
-  std::vector<EndToEnd> runs;
-  for (int jobs : options.jobs) {
-    runs.push_back(measure_end_to_end(dir, jobs, default_compression, options.repetitions,
-                                      jobs == 2 ? ">= 100x the original (below)" : ""));
+  std::vector<EndToEnd> runs =
+      measure_end_to_end(dir, options.jobs, default_compression, options.repetitions);
+  for (size_t i = 0; i < runs.size(); ++i) {
+    if (options.jobs[i] == 2) runs[i].figure.target = ">= 100x the original (below)";
   }
   const int most_jobs = options.jobs.back();
   std::vector<EndToEnd> other_compressions;
@@ -274,7 +284,7 @@ core::BenchmarkReport benchmark_synth(const SynthBenchmarkOptions& options) {
     if (compression == default_compression) continue;
     other_names.push_back(compression);
     other_compressions.push_back(
-        measure_end_to_end(dir, most_jobs, compression, options.repetitions, ""));
+        measure_end_to_end(dir, {most_jobs}, compression, options.repetitions).front());
   }
   core::set_progress_mode(core::ProgressMode::kAuto);
   for (const auto& run : runs) report.figures.push_back(run.figure);
@@ -292,8 +302,7 @@ core::BenchmarkReport benchmark_synth(const SynthBenchmarkOptions& options) {
                                   (options.jobs[0] > 1 ? "s" : ""),
                               "scaling_" + std::to_string(options.jobs[i]) + "_over_" +
                                   std::to_string(options.jobs[0]) + "_jobs",
-                              "x",
-                              {ratio_of_means(runs[i].figure, runs[0].figure)},
+                              "x", paired_ratios(runs[i].figure, runs[0].figure),
                               options.jobs[i] == 2 && options.jobs[0] == 1 ? ">= 1.6" : ""});
   }
 
