@@ -1,8 +1,7 @@
 # The live path: the app's wire format, per-device clocks and resampling, calibration, combo
 # switching, sockets, outputs, recording and replay (method.md §11, D19).
-find_package(nlohmann_json 3 REQUIRED)
 mp_library(live
   SOURCES packet.cpp slot_map.cpp device_stream.cpp calibration.cpp combo_tracker.cpp session.cpp
           outputs.cpp sockets.cpp live_job.cpp replay.cpp benchmark.cpp
-  DEPS mp::infer Eigen3::Eigen PRIVATE_DEPS nlohmann_json::nlohmann_json)
+  DEPS mp::infer Eigen3::Eigen)
 mp_use_torch_pch(mp_live)

@@ -1,14 +1,11 @@
 // Calibration math and calibration.json (method.md §11.3).
 #include "live/calibration.h"
 
-#include <nlohmann/json.hpp>
-
 #include <cmath>
-#include <fstream>
-#include <sstream>
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/json.h"
 
 namespace mp::live {
 
@@ -54,15 +51,15 @@ DeviceCalibration tpose_calibration(const Eigen::Matrix3d& smpl_from_imu,
 
 namespace {
 
-nlohmann::json matrix_json(const Eigen::Matrix3d& m) {
-  nlohmann::json out = nlohmann::json::array();
+core::Json matrix_json(const Eigen::Matrix3d& m) {
+  core::Json out = core::Json::array();
   for (int r = 0; r < 3; ++r) {
     for (int c = 0; c < 3; ++c) out.push_back(m(r, c));
   }
   return out;
 }
 
-std::vector<double> numbers(const nlohmann::json& value, size_t count, const std::string& where) {
+std::vector<double> numbers(const core::Json& value, size_t count, const std::string& where) {
   MP_CHECK_INPUT(value.is_array() && value.size() == count,
                  where + ": expected an array of " + std::to_string(count) + " numbers, found " +
                      (value.is_array() ? std::to_string(value.size()) + " entries"
@@ -76,7 +73,7 @@ std::vector<double> numbers(const nlohmann::json& value, size_t count, const std
   return out;
 }
 
-Eigen::Matrix3d rotation(const nlohmann::json& value, const std::string& where) {
+Eigen::Matrix3d rotation(const core::Json& value, const std::string& where) {
   const auto v = numbers(value, 9, where);
   Eigen::Matrix3d m;
   for (int k = 0; k < 9; ++k) m(k / 3, k % 3) = v[k];
@@ -90,11 +87,11 @@ Eigen::Matrix3d rotation(const nlohmann::json& value, const std::string& where) 
 }  // namespace
 
 void save_calibration(const std::string& path, const Calibration& calibration) {
-  nlohmann::json j;
+  core::Json j;
   j["format"] = "mobileposer-calibration";
   j["version"] = 1;
   j["smpl_from_imu"] = matrix_json(calibration.smpl_from_imu);
-  j["devices"] = nlohmann::json::object();
+  j["devices"] = core::Json::object();
   for (int d = 0; d < kNumDevices; ++d) {
     if (!calibration.devices[d]) continue;
     const auto& c = *calibration.devices[d];
@@ -102,20 +99,11 @@ void save_calibration(const std::string& path, const Calibration& calibration) {
         {"device_to_bone", matrix_json(c.device_to_bone)},
         {"acc_offset", {c.acc_offset.x(), c.acc_offset.y(), c.acc_offset.z()}}};
   }
-  core::write_file_atomically(path, j.dump(2) + "\n");
+  core::write_file_atomically(path, core::json_text(j, 2) + "\n");
 }
 
 Calibration load_calibration(const std::string& path) {
-  std::ifstream in(path);
-  MP_CHECK_INPUT(in.good(), path + ": cannot read: no such file");
-  std::stringstream text;
-  text << in.rdbuf();
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(text.str());
-  } catch (const nlohmann::json::exception& e) {
-    throw Error::bad_input(path + ": not valid JSON (" + e.what() + ")");
-  }
+  const core::Json j = core::read_json_file(path);
   MP_CHECK_INPUT(j.is_object() && j.value("format", "") == "mobileposer-calibration",
                  path + ": format: expected \"mobileposer-calibration\"");
   MP_CHECK_INPUT(j.contains("smpl_from_imu"), path + ": smpl_from_imu: missing");

@@ -8,7 +8,6 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
-#include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -17,6 +16,7 @@
 #include "body/forward_kinematics.h"
 #include "body/lbs.h"
 #include "core/error.h"
+#include "core/json.h"
 #include "core/progress.h"
 #include "core/tensor_check.h"
 #include "data/device_combo.h"
@@ -29,7 +29,7 @@ namespace mp::view {
 namespace {
 
 namespace fs = std::filesystem;
-using nlohmann::json;
+using json = core::Json;
 
 constexpr int kDataFormatVersion = 1;
 constexpr int kSkinInfluences = 4;  // weights kept per vertex for the page's skinning
@@ -91,16 +91,14 @@ class ArrayPack {
     header["arrays"] = header_;
     header["dtype"] = "float32";
     header["byte_length"] = bytes_.size();
-    return "window." + callback + "(" + json(id).dump() + ", " + header.dump() + ",\n\"" +
-           base64(bytes_.data(), bytes_.size()) + "\");\n";
+    return "window." + callback + "(" + core::json_text(json(id)) + ", " + core::json_text(header) +
+           ",\n\"" + base64(bytes_.data(), bytes_.size()) + "\");\n";
   }
 
  private:
   json header_ = json::object();
   std::vector<uint8_t> bytes_;
 };
-
-json finite_or_null(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
 
 void check_item(const ViewerItem& item, size_t index) {
   const std::string where = "view: item " + std::to_string(index) + " (" + item.label + ")";
@@ -265,7 +263,7 @@ ViewerSummary write_viewer(const std::vector<ViewerItem>& items, const body::Bod
     std::vector<int> slots;
     if (!item.combo.empty()) slots = data::parse_combo(item.combo).slots;
     json metrics = json::object();
-    for (const auto& [key, value] : item.metrics) metrics[key] = finite_or_null(value);
+    for (const auto& [key, value] : item.metrics) metrics[key] = value;  // NaN -> null
     const std::string id = "item_" + std::to_string(i);
     json header = {{"label", item.label},
                    {"sequence", item.sequence},
@@ -297,7 +295,8 @@ ViewerSummary write_viewer(const std::vector<ViewerItem>& items, const body::Bod
                       {"sensor_set", options.sensor_set},
                       {"mesh", options.mesh ? json("data/mesh.js") : json(nullptr)},
                       {"items", index_items}};
-  write_file(temp / "data" / "index.js", "window.mobileposerViewerIndex = " + index.dump() + ";\n");
+  write_file(temp / "data" / "index.js",
+             "window.mobileposerViewerIndex = " + core::json_text(index) + ";\n");
 
   for (const auto& entry : fs::recursive_directory_iterator(temp)) {
     if (entry.is_regular_file()) summary.bytes += static_cast<int64_t>(entry.file_size());

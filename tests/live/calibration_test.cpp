@@ -89,7 +89,7 @@ TEST(CalibrationFile, RoundTripsAndRejectsBadFiles) {
       EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
     }
   };
-  expect_error("{", "not valid JSON");
+  expect_error("{", "invalid JSON");
   expect_error(
       R"({"format": "mobileposer-calibration", "smpl_from_imu": [1,0,0,0,1,0,0,0], "devices": {}})",
       "smpl_from_imu: expected an array of 9 numbers, found 8 entries");

@@ -1,5 +1,3 @@
 # The viewer writer and the HTML report; the browser check (browser_check.js) runs from the e2e
 # test tests/e2e/view_e2e_test.cpp on folders the real CLI wrote.
-find_package(nlohmann_json 3 REQUIRED)
-mp_test(view SOURCES three_bundle_test.cpp viewer_test.cpp html_report_test.cpp
-        DEPS mp::view nlohmann_json::nlohmann_json)
+mp_test(view SOURCES three_bundle_test.cpp viewer_test.cpp html_report_test.cpp DEPS mp::view)

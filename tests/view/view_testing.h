@@ -4,6 +4,7 @@
 
 #include <ATen/ATen.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -52,7 +53,7 @@ inline view::ViewerItem random_item(int64_t frames, uint64_t seed) {
   item.tran_pred = item.tran_true * 0.5 + 2.0;  // offset start, half the speed
   item.contact_true = at::ones({frames, 2});
   item.contact_pred = at::full({frames, 2}, 0.25);
-  item.metrics = {{"mpjpe_cm", 12.5}};
+  item.metrics = {{"mpjpe_cm", 12.5}, {"jitter", std::nan("")}};  // NaN: no value
   return item;
 }
 

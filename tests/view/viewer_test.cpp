@@ -9,7 +9,6 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
-#include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -17,13 +16,14 @@
 #include "body/body_model.h"
 #include "body/forward_kinematics.h"
 #include "core/error.h"
+#include "core/json.h"
 #include "view/view_testing.h"
 
 namespace mp::view {
 namespace {
 
 namespace fs = std::filesystem;
-using nlohmann::json;
+using json = core::Json;
 
 std::string read(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);
@@ -80,7 +80,7 @@ DataScript parse_data_script(const std::string& text) {
   EXPECT_EQ(text.rfind(prefix, 0), 0u);
   const size_t payload = text.rfind(",\n\"");
   const std::string args = "[" + text.substr(prefix.size(), payload - prefix.size()) + "]";
-  const auto parsed = json::parse(args);
+  const auto parsed = core::parse_json(args, "data script");
   DataScript d;
   d.id = parsed[0].get<std::string>();
   d.header = parsed[1];
@@ -121,7 +121,8 @@ TEST_F(ViewerTest, WritesPageScriptsAndFloat32Data) {
   const std::string index = read(dir_ + "/view/data/index.js");
   const std::string prefix = "window.mobileposerViewerIndex = ";
   ASSERT_EQ(index.rfind(prefix, 0), 0u);
-  const auto j = json::parse(index.substr(prefix.size(), index.rfind(';') - prefix.size()));
+  const auto j =
+      core::parse_json(index.substr(prefix.size(), index.rfind(';') - prefix.size()), "index.js");
   EXPECT_EQ(j["joints"], 24);
   EXPECT_EQ(j["items"].size(), 2u);
   EXPECT_EQ(j["items"][1]["frames"], 6);
@@ -134,6 +135,7 @@ TEST_F(ViewerTest, WritesPageScriptsAndFloat32Data) {
   EXPECT_EQ(d.header["combo"], "lw_rp");
   EXPECT_EQ(d.header["slots"], json::array({0, 3}));
   EXPECT_EQ(d.header["metrics"]["mpjpe_cm"], 12.5);
+  EXPECT_TRUE(d.header["metrics"]["jitter"].is_null());  // JSON has no NaN
   EXPECT_EQ(d.header["byte_length"].get<size_t>(), d.bytes.size());
   // joints_true = FK of the true pose with its translation.
   const auto rest = body::rest_shape(*model, at::Tensor()).joints;
