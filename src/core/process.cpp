@@ -56,6 +56,16 @@ int run_program(const std::vector<std::string>& argv, const RunOptions& options)
     posix_spawn_file_actions_addopen(actions.get(), fd, path.c_str(), O_WRONLY | O_CREAT | O_TRUNC,
                                      0644);
   };
+  if (!options.stdin_path.empty()) {
+    const int probe = ::open(options.stdin_path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (probe < 0) {
+      throw Error::bad_input("cannot run '" + program + "': " + options.stdin_path + ": " +
+                             std::strerror(errno));
+    }
+    ::close(probe);
+    posix_spawn_file_actions_addopen(actions.get(), STDIN_FILENO, options.stdin_path.c_str(),
+                                     O_RDONLY, 0);
+  }
   redirect(STDOUT_FILENO, options.stdout_path);
   if (!options.stderr_path.empty() && options.stderr_path == options.stdout_path) {
     // One file for both, in the order written (a shell's >file 2>&1), not two truncations.

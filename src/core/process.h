@@ -4,16 +4,24 @@
 #pragma once
 
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace mp::core {
 
 struct RunOptions {
+  RunOptions(std::string stdout_file = {}, std::string stderr_file = {},
+             std::string stdin_file = {})
+      : stdout_path(std::move(stdout_file)),
+        stderr_path(std::move(stderr_file)),
+        stdin_path(std::move(stdin_file)) {}
   // File that receives the program's stdout / stderr (created or truncated); "/dev/null" to
   // discard; empty = inherited from this process. The same path for both: one file holding
   // both streams in the order written.
   std::string stdout_path;
   std::string stderr_path;
+  // File the program reads as stdin ("/dev/null": nothing to read); empty = inherited.
+  std::string stdin_path;
 };
 
 // Runs `argv` (argv[0] looked up on PATH unless it contains '/') and waits for it. Returns its

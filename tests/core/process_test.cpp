@@ -47,6 +47,21 @@ TEST_F(RunProgram, PassesArgumentsWithSpacesAndRedirectsOutput) {
   EXPECT_EQ(read_text(out), "<one>\nto-stderr\n");
 }
 
+TEST_F(RunProgram, ReadsStdinFromAFile) {
+  const std::string in = dir_ + "/stdin file.txt", out = dir_ + "/out.txt";
+  std::ofstream(in) << "line one\nline two\n";
+  RunOptions options;
+  options.stdout_path = out;
+  options.stdin_path = in;
+  EXPECT_EQ(run_program({"sh", "-c", "wc -l"}, options), 0);
+  EXPECT_EQ(read_text(out), "2\n");
+  options.stdin_path = "/dev/null";
+  EXPECT_EQ(run_program({"sh", "-c", "cat; echo end"}, options), 0);
+  EXPECT_EQ(read_text(out), "end\n");
+  options.stdin_path = dir_ + "/missing.txt";
+  EXPECT_THROW(run_program({"sh", "-c", "true"}, options), Error);
+}
+
 TEST_F(RunProgram, ReturnsTheExitStatusAndSignal) {
   const std::string out = dir_ + "/out.txt";
   EXPECT_EQ(run_program({"sh", "-c", "exit 3"}), 3);

@@ -1,13 +1,16 @@
 // Runs the built `mobileposer` binary in a scratch folder and captures exit code, stdout and
-// stderr (git's t/ style end-to-end tests, STYLE.md §8).
+// stderr (git's t/ style end-to-end tests, STYLE.md §8). No shell is involved: arguments reach the
+// binary as given, so paths with spaces or quotes are tested as users pass them.
 #pragma once
 
-#include <sys/wait.h>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
+
+#include "core/process.h"
 
 namespace mp::e2e {
 
@@ -28,17 +31,59 @@ inline std::string read_text(const std::string& path) {
   return s.str();
 }
 
-// `args` is appended to the binary path as is (the caller quotes).
-inline CommandResult run_cli(const std::string& args, const std::string& scratch) {
+// Words of `args` split at spaces; '...' or "..." keep spaces inside one word (no escapes, no
+// expansion). For the many calls whose arguments are plain words.
+inline std::vector<std::string> split_words(const std::string& args) {
+  std::vector<std::string> words;
+  std::string word;
+  bool in_word = false;
+  char quote = 0;
+  for (const char c : args) {
+    if (quote != 0) {
+      if (c == quote) {
+        quote = 0;
+      } else {
+        word += c;
+      }
+    } else if (c == '\'' || c == '"') {
+      quote = c;
+      in_word = true;
+    } else if (c == ' ' || c == '\t' || c == '\n') {
+      if (in_word) words.push_back(word);
+      word.clear();
+      in_word = false;
+    } else {
+      word += c;
+      in_word = true;
+    }
+  }
+  if (in_word) words.push_back(word);
+  return words;
+}
+
+// Runs `program args...` with stdin from /dev/null and both outputs captured.
+inline CommandResult run_program_captured(const std::vector<std::string>& argv,
+                                          const std::string& scratch) {
   std::filesystem::create_directories(scratch);
-  const std::string out = scratch + "/.stdout", err = scratch + "/.stderr";
-  const std::string command = binary() + " " + args + " >" + out + " 2>" + err + " </dev/null";
-  const int status = std::system(command.c_str());
+  core::RunOptions options;
+  options.stdout_path = scratch + "/.stdout";
+  options.stderr_path = scratch + "/.stderr";
+  options.stdin_path = "/dev/null";
   CommandResult r;
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.out = read_text(out);
-  r.err = read_text(err);
+  r.exit_code = core::run_program(argv, options);
+  r.out = read_text(options.stdout_path);
+  r.err = read_text(options.stderr_path);
   return r;
+}
+
+inline CommandResult run_cli(const std::vector<std::string>& args, const std::string& scratch) {
+  std::vector<std::string> argv = {binary()};
+  argv.insert(argv.end(), args.begin(), args.end());
+  return run_program_captured(argv, scratch);
+}
+
+inline CommandResult run_cli(const std::string& args, const std::string& scratch) {
+  return run_cli(split_words(args), scratch);
 }
 
 }  // namespace mp::e2e

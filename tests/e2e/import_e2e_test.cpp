@@ -16,6 +16,7 @@
 #include "body/forward_kinematics.h"
 #include "body/lbs.h"
 #include "core/constants.h"
+#include "core/error.h"
 #include "core/rotations.h"
 #include "data/import_imuposer.h"
 #include "data/sensor_set.h"
@@ -199,7 +200,7 @@ class ImportE2E : public ::testing::Test {
     // One python call writes every pickle (python start-up is the cost).
     const std::string script = f.dir + "/make_pickles.py";
     std::ofstream(script) << kPickleScript;
-    f.python_output = run_shell(python() + " " + script + " " + f.dir);
+    f.python_output = run_captured({python(), script, f.dir});
     f.torch = f.python_output.find("no torch") == std::string::npos &&
               f.python_output.find("torch") != std::string::npos;
   }
@@ -207,10 +208,18 @@ class ImportE2E : public ::testing::Test {
     delete fixtures;
     fixtures = nullptr;
   }
-  static std::string run_shell(const std::string& command) {
-    const std::string out = testing::TempDir() + "/import_e2e_python.txt";
-    const int status = std::system((command + " >" + out + " 2>&1").c_str());
-    auto text = read_text(out);
+  // Output of `argv` (both streams), or "failed: <output>" when it did not exit with 0.
+  static std::string run_captured(const std::vector<std::string>& argv) {
+    core::RunOptions options;
+    options.stdout_path = options.stderr_path = testing::TempDir() + "/import_e2e_python.txt";
+    options.stdin_path = "/dev/null";
+    int status = -1;
+    try {
+      status = core::run_program(argv, options);
+    } catch (const Error& e) {
+      return std::string("failed: ") + e.what();
+    }
+    auto text = read_text(options.stdout_path);
     return status == 0 ? text : "failed: " + text;
   }
   void SetUp() override {

@@ -5,6 +5,8 @@
 
 #include <filesystem>
 #include <fstream>
+#include <string>
+#include <vector>
 
 #include "core/constants.h"
 #include "data/amass.h"
@@ -71,6 +73,21 @@ TEST_F(SynthE2E, WritesDatasetAndSummary) {
   EXPECT_NEAR((walk.tran[30][0] - walk.tran[0][0]).item<float>(), 1.0f, 1e-5);
   EXPECT_NEAR(walk.tran[0][1].item<float>(), 0.9f, 1e-6);  // AMASS z -> y
   EXPECT_FALSE(fs::exists(dir_ + "/train.h5.tmp"));
+}
+
+// Folders and files named as users name them (spaces, a quote) pass through unchanged.
+TEST_F(SynthE2E, TakesPathsWithSpacesAndQuotes) {
+  const std::string amass = dir_ + "/my data's copy/AMASS set",
+                    out = dir_ + "/out dir/train set.h5";
+  fs::create_directories(amass + "/Set A");
+  fs::create_directories(dir_ + "/out dir");
+  write_clip(amass + "/Set A/walk one_poses.npz", 120, 240);
+  const auto r = run_cli(
+      std::vector<std::string>{"synth", "--amass", amass, "--out", out, "--no-progress"}, dir_);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const io::DatasetReader reader(out);
+  EXPECT_EQ(reader.names(), (std::vector<std::string>{"Set A/walk one_poses.npz"}));
+  EXPECT_EQ(reader.num_frames(), 60);
 }
 
 TEST_F(SynthE2E, ResumeSkipsFinishedFiles) {

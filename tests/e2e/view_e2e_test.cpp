@@ -9,7 +9,9 @@
 #include <cstdlib>
 #include <filesystem>
 #include <string>
+#include <vector>
 
+#include "core/process.h"
 #include "e2e/cli_runner.h"
 #include "eval/eval_fixture.h"
 #include "models/mobileposer_net.h"
@@ -51,17 +53,18 @@ class ViewE2E : public ::testing::Test {
   static CommandResult browser_check(const std::string& view_dir, int64_t frames,
                                      const std::string& extra) {
     const std::string script = source_dir() + "/tests/view/browser_check.js";
+    std::vector<std::string> argv = {"timeout", "300",    "node",     script,
+                                     "--dir",   view_dir, "--frames", std::to_string(frames)};
+    for (auto& word : split_words(extra)) argv.push_back(word);
+    core::RunOptions options;
+    options.stdout_path = options.stderr_path = dir_ + "/.browser_out";  // one stream, in order
+    options.stdin_path = "/dev/null";
     CommandResult r;
-    const std::string out = dir_ + "/.browser_out";
-    const std::string command = "timeout 300 node " + script + " --dir " + view_dir + " --frames " +
-                                std::to_string(frames) + " " + extra + " >" + out +
-                                " 2>&1 </dev/null";
-    const int status = std::system(command.c_str());
-    r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    r.out = read_text(out);
+    r.exit_code = core::run_program(argv, options);
+    r.out = read_text(options.stdout_path);
     return r;
   }
-  static bool have_node() { return std::system("node --version >/dev/null 2>&1") == 0; }
+  static bool have_node() { return core::program_succeeds({"node", "--version"}); }
   static std::string dir_;
 };
 std::string ViewE2E::dir_;

@@ -15,6 +15,7 @@
 
 #include "core/error.h"
 #include "support/errors.h"
+#include "support/python.h"
 
 namespace mp::io {
 namespace {
@@ -497,20 +498,14 @@ namespace {
 
 // python3 with h5py and numpy (Debian python3-h5py), or "" when there is none.
 const std::string& h5py_python() {
-  static const std::string python = [] {
-    for (const char* candidate : {"python3", "/usr/bin/python3"}) {
-      const std::string probe = std::string(candidate) + " -c 'import h5py, numpy' >/dev/null 2>&1";
-      if (std::system(probe.c_str()) == 0) return std::string(candidate);
-    }
-    return std::string();
-  }();
+  static const std::string python = testing_support::python_with("h5py, numpy");
   return python;
 }
 
 int run_python(const std::string& name, const std::string& script, const std::string& argument) {
   const std::string script_path = testing::TempDir() + "/" + name;
   std::ofstream(script_path) << script;
-  return std::system((h5py_python() + " " + script_path + " " + argument).c_str());
+  return testing_support::run_python(h5py_python(), script_path, {argument});
 }
 
 // What a user writes with h5py from numpy arrays: float64 frames, int64 contact, bool present,

@@ -17,6 +17,7 @@
 #include "core/error.h"
 #include "io/detail/zip.h"
 #include "support/errors.h"
+#include "support/python.h"
 
 namespace mp::io {
 namespace {
@@ -226,20 +227,14 @@ TEST(ZipReader, ReadsZip64ExtraFieldInLocalHeaderOnly) {
 // python3 with numpy (Debian python3-numpy), or "" when there is none. The first python3 on
 // PATH may be another installation without numpy, so the system one is tried too.
 const std::string& numpy_python() {
-  static const std::string python = [] {
-    for (const char* candidate : {"python3", "/usr/bin/python3"}) {
-      const std::string probe = std::string(candidate) + " -c 'import numpy' >/dev/null 2>&1";
-      if (std::system(probe.c_str()) == 0) return std::string(candidate);
-    }
-    return std::string();
-  }();
+  static const std::string python = testing_support::python_with("numpy");
   return python;
 }
 
 int run_python(const std::string& python, const std::string& name, const std::string& script) {
   const std::string script_path = temp_path(name);
   std::ofstream(script_path) << script;
-  return std::system((python + " " + script_path + " " + testing::TempDir()).c_str());
+  return testing_support::run_python(python, script_path, {testing::TempDir()});
 }
 
 TEST(NpzInterop, ReadsFilesWrittenByNumpy) {

@@ -17,6 +17,7 @@
 #include "io/detail/zip.h"
 #include "io/npz.h"
 #include "support/errors.h"
+#include "support/python.h"
 
 namespace mp::io {
 namespace {
@@ -322,13 +323,7 @@ TEST(StateDict, CorruptBytesOnlyEverThrowMpError) {
 // --- Interoperability with Python's torch (python3-torch), skipped when it is not installed.
 
 std::string python_with_torch() {
-  static const std::string interpreter = [] {
-    for (const char* candidate : {"/usr/bin/python3", "python3"}) {
-      const std::string command = std::string(candidate) + " -c 'import torch' > /dev/null 2>&1";
-      if (std::system(command.c_str()) == 0) return std::string(candidate);
-    }
-    return std::string();
-  }();
+  static const std::string interpreter = testing_support::python_with("torch");
   return interpreter;
 }
 
@@ -404,8 +399,7 @@ class PythonInterop : public testing::Test {
     ASSERT_TRUE(written_) << "the Python fixture script failed";
   }
   static int run(const std::string& mode) {
-    const std::string command = python_with_torch() + " " + script_ + " " + mode + " " + folder_;
-    return std::system(command.c_str());
+    return testing_support::run_python(python_with_torch(), script_, {mode, folder_});
   }
 
   static std::string folder_, script_;
