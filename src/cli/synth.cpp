@@ -24,7 +24,8 @@ int run_synth(int argc, char** argv) {
       "fps", "target frame rate, Hz", cxxopts::value<double>()->default_value("30"))(
       "sensors", "sensor set: mobileposer (thigh pockets) or transpose (lower legs)",
       cxxopts::value<std::string>()->default_value("mobileposer"))(
-      "jobs", "files processed in parallel (0 = one per core)",
+      "jobs",
+      "worker threads, each reading, synthesizing and writing files in turn (0 = one per core)",
       cxxopts::value<int>()->default_value("0"))(
       "compression",
       "output compression: none (largest file, fastest), fast (shuffle + run-length deflate), "

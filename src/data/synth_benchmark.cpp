@@ -181,7 +181,8 @@ core::BenchmarkReport benchmark_synth(const SynthBenchmarkOptions& options) {
   }
 
   // Where one job's time goes: each stage of `synth` alone over the corpus files, one thread,
-  // in the order a worker runs them (the writer runs them on its own thread).
+  // in the order a worker runs them (writing included: the worker holding the next result writes
+  // it).
   {
     const auto model = body::BodyModel::builtin();
     const auto& sensors = sensor_set("mobileposer");

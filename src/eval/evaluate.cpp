@@ -23,6 +23,7 @@
 #include "infer/streaming.h"
 #include "infer/translation.h"
 #include "io/dataset_file.h"
+#include "models/mobileposer_net.h"
 #include "physics/optimizer.h"
 
 namespace mp::eval {

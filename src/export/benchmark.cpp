@@ -19,6 +19,7 @@
 #include "infer/model.h"
 #include "infer/offline.h"
 #include "infer/streaming.h"
+#include "models/mobileposer_net.h"
 
 namespace mp::exporting {
 

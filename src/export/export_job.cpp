@@ -13,6 +13,7 @@
 #include "core/rotations.h"
 #include "core/tensor_check.h"
 #include "infer/translation.h"
+#include "models/mobileposer_net.h"
 #include "models/network_sizes.h"
 #include "models/post_process.h"
 

@@ -14,6 +14,7 @@
 #include "core/error.h"
 #include "export/detail/graph_builder.h"
 #include "export/detail/network_graph.h"
+#include "models/mobileposer_net.h"
 #include "models/network_sizes.h"
 
 namespace mp::exporting {

@@ -9,7 +9,13 @@
 #include <vector>
 
 #include "infer/translation.h"
-#include "models/mobileposer_net.h"
+
+namespace mp::models {
+// models/mobileposer_net.h, included where the network is called: these headers pass it by
+// reference, so their includers do not compile the LibTorch module API.
+class MobilePoserNet;
+struct LstmState;
+}  // namespace mp::models
 
 namespace mp::exporting {
 

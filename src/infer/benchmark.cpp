@@ -15,6 +15,7 @@
 #include "infer/model.h"
 #include "infer/offline.h"
 #include "infer/streaming.h"
+#include "models/mobileposer_net.h"
 
 namespace mp::infer {
 

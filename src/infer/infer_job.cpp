@@ -15,6 +15,7 @@
 #include "infer/physics_hook.h"
 #include "infer/streaming.h"
 #include "infer/translation.h"
+#include "models/mobileposer_net.h"
 
 namespace mp::infer {
 

@@ -8,6 +8,7 @@
 #include "core/error.h"
 #include "core/json.h"
 #include "io/state_dict.h"
+#include "models/mobileposer_net.h"
 #include "models/weights.h"
 
 namespace mp::infer {
@@ -34,7 +35,7 @@ void read_sidecar(const std::string& path, LoadedModel& model) {
 LoadedModel load_model(const std::string& weights_path, c10::Device device) {
   LoadedModel model;
   model.path = weights_path;
-  model.net = models::MobilePoserNet();
+  model.net = models::MobilePoserNet().ptr();
   models::load_state_dict(*model.net, io::load_state_dict(weights_path), weights_path);
   model.net->to(device);
   model.net->eval();
@@ -55,7 +56,7 @@ LoadedModel load_model(const std::string& weights_path, c10::Device device) {
 LoadedModel random_model(const models::NetworkHiddenSizes& hidden) {
   LoadedModel model;
   model.path = "random";
-  model.net = models::MobilePoserNet(hidden);
+  model.net = models::MobilePoserNet(hidden).ptr();
   model.net->eval();
   return model;
 }

@@ -5,15 +5,22 @@
 
 #include <c10/core/Device.h>
 
+#include <memory>
 #include <string>
 
-#include "models/mobileposer_net.h"
+#include "models/network_sizes.h"
+
+namespace mp::models {
+class MobilePoserNetImpl;  // models/mobileposer_net.h, included only where the network is used
+}
 
 namespace mp::infer {
 
 // A loaded network in eval() mode. Treated as immutable after load_model (shared by streams).
+// The network is held by its module pointer, which converts to models::MobilePoserNet, so that
+// code passing models around (the CLI) does not compile the whole LibTorch module API.
 struct LoadedModel {
-  models::MobilePoserNet net{nullptr};
+  std::shared_ptr<models::MobilePoserNetImpl> net;
   std::string path;                        // the weight file
   double fps = 30;                         // Hz, from the sidecar when present (method.md §1.1)
   std::string sensor_set = "mobileposer";  // from the sidecar when present

@@ -10,6 +10,7 @@
 #include "core/tensor_check.h"
 #include "infer/detail/network_kernel.h"
 #include "infer/physics_hook.h"
+#include "models/mobileposer_net.h"
 #include "models/network_sizes.h"
 #include "models/post_process.h"
 #include "physics/optimizer.h"

@@ -6,8 +6,13 @@
 #include <ATen/core/Tensor.h>
 
 #include "infer/translation.h"
-#include "models/mobileposer_net.h"
-#include "models/rnn.h"
+
+namespace mp::models {
+// models/mobileposer_net.h, included where the network is called: these headers pass it by
+// reference, so their includers do not compile the LibTorch module API.
+class MobilePoserNet;
+struct LstmState;
+}  // namespace mp::models
 
 namespace mp::physics {
 class PhysicsOptimizer;

@@ -13,6 +13,7 @@
 #include "infer/detail/frame_math.h"
 #include "infer/detail/network_kernel.h"
 #include "infer/physics_hook.h"
+#include "models/mobileposer_net.h"
 #include "models/network_sizes.h"
 #include "physics/optimizer.h"
 
@@ -117,7 +118,7 @@ detail::FrameValues reference_window(const StreamingPipeline& pipeline, detail::
   const auto window =
       at::from_blob(const_cast<float*>(ring.imu.data()) + ring.head * 60, {1, W, 60}, at::kFloat)
           .clone();
-  auto& net = *pipeline.model().net.ptr();
+  auto& net = *pipeline.model().net;
   const auto device = pipeline.model().net->parameters().front().device();
   auto out = net.forward(window.to(device), {},
                          options.compat ? b.reference_velocity : models::LstmState{});

@@ -22,14 +22,6 @@ struct MobilePoserOutput {
   LstmState velocity_state;  // Velocity LSTM state after the last valid frame
 };
 
-// LSTM hidden size of each module; the defaults are the published network's (method.md §5.2).
-struct NetworkHiddenSizes {
-  int64_t joints = kJointsHidden;
-  int64_t pose = kPoserHidden;
-  int64_t foot_contact = kFootContactHidden;
-  int64_t velocity = kVelocityHidden;
-};
-
 class MobilePoserNetImpl : public torch::nn::Module {
  public:
   explicit MobilePoserNetImpl(const NetworkHiddenSizes& hidden = {});

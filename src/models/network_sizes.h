@@ -21,4 +21,12 @@ constexpr int64_t kPoserHidden = 256;
 constexpr int64_t kFootContactHidden = 64;
 constexpr int64_t kVelocityHidden = 256;
 
+// LSTM hidden size of each module; the defaults are the published network's (method.md §5.2).
+struct NetworkHiddenSizes {
+  int64_t joints = kJointsHidden;
+  int64_t pose = kPoserHidden;
+  int64_t foot_contact = kFootContactHidden;
+  int64_t velocity = kVelocityHidden;
+};
+
 }  // namespace mp::models

@@ -14,6 +14,7 @@
 #include "infer/inputs.h"
 #include "io/dataset_file.h"
 #include "io/npz.h"
+#include "models/mobileposer_net.h"
 #include "models/weights.h"
 #include "support/datasets.h"
 

@@ -11,6 +11,7 @@
 #include "core/error.h"
 #include "export/detail/network_graph.h"
 #include "export/test_support.h"
+#include "models/mobileposer_net.h"
 #include "models/weights.h"
 
 namespace mp::exporting {

@@ -16,6 +16,7 @@
 #include "export/test_support.h"
 #include "infer/offline.h"
 #include "infer/streaming.h"
+#include "models/mobileposer_net.h"
 #include "models/rnn.h"
 
 namespace mp::exporting {

@@ -13,6 +13,7 @@
 #include "infer/offline.h"
 #include "io/npz.h"
 #include "io/state_dict.h"
+#include "models/mobileposer_net.h"
 #include "models/post_process.h"
 #include "models/weights.h"
 #include "support/errors.h"

@@ -12,6 +12,7 @@
 #include "body/test_body.h"
 #include "core/error.h"
 #include "infer/physics_hook.h"
+#include "models/mobileposer_net.h"
 #include "models/post_process.h"
 #include "support/models.h"
 #include "support/tensors.h"
@@ -27,7 +28,7 @@ void expect_kernel_matches_module_forward(const LoadedModel& model) {
   c10::NoGradGuard no_grad;
   const auto imu = masked_imu(37);
   const auto p = predict_offline(model.net, imu, -0.9, {});
-  const auto ref = model.net.ptr()->forward(imu.unsqueeze(0));
+  const auto ref = model.net->forward(imu.unsqueeze(0));
   EXPECT_LT(max_diff(p.joints.reshape({37, 72}), ref.joints[0]), 1e-5);
   // The r6d → matrix normalisation divides by the r6d column norms (~0.1 for a random network),
   // which scales the 1e-6 rounding differences of the products up by about 10.
@@ -87,8 +88,8 @@ TEST(PredictOffline, CompatCarriesTheVelocityStateAcrossCalls) {
   ASSERT_TRUE(carried.defined());
   const auto b = predict_offline(model.net, second, -0.9, compat, &carried);
   // The original's order: the second item starts from the first one's final state (D1).
-  const auto r1 = model.net.ptr()->forward(first.unsqueeze(0));
-  const auto r2 = model.net.ptr()->forward(second.unsqueeze(0), {}, r1.velocity_state);
+  const auto r1 = model.net->forward(first.unsqueeze(0));
+  const auto r2 = model.net->forward(second.unsqueeze(0), {}, r1.velocity_state);
   EXPECT_LT(max_diff(b.velocity.reshape({14, 72}), r2.velocity[0]), 1e-5);
   EXPECT_LT(max_diff(carried.h, r2.velocity_state.h), 1e-5);
   const auto fresh = predict_offline(model.net, second, -0.9, {});

@@ -12,6 +12,7 @@
 #include "body/body_model.h"
 #include "core/error.h"
 #include "infer/physics_hook.h"
+#include "models/mobileposer_net.h"
 #include "models/post_process.h"
 #include "physics/optimizer.h"
 #include "support/models.h"
@@ -120,7 +121,7 @@ TEST(Streaming, WindowOutputIsTheNetworkOnTheWindowAtPositionPast) {
     std::vector<int64_t> rows;
     for (int64_t p = 0; p < 9; ++p) rows.push_back(std::max<int64_t>(0, k - 8 + p));
     const auto window = imu.index_select(0, at::tensor(rows)).unsqueeze(0);
-    const auto ref = model.net.ptr()->forward(window);
+    const auto ref = model.net->forward(window);
     EXPECT_LT(max_diff(out->joints.reshape({72}), ref.joints[0][6]), 1e-5);
     EXPECT_LT(max_diff(out->contact_logits, ref.contact[0][6]), 1e-5);
     EXPECT_LT(max_diff(out->pose_local, ref.pose[0][6]), 1e-5);
@@ -312,7 +313,7 @@ void expect_low_latency_matches_reference_steps(const LoadedModel& model) {
   // Causal with latency 0: the first frame equals the offline forward of that frame alone.
   state.reset();
   const auto first = step(pipeline, state, imu[0]);
-  const auto offline = model.net.ptr()->forward(imu.narrow(0, 0, 1).unsqueeze(0));
+  const auto offline = model.net->forward(imu.narrow(0, 0, 1).unsqueeze(0));
   EXPECT_LT(max_diff(first->joints.reshape({72}), offline.joints[0][0]), 1e-5);
 }
 

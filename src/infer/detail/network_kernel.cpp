@@ -11,6 +11,7 @@
 #include "core/error.h"
 #include "infer/detail/lstm_kernel.h"
 #include "infer/detail/task_pool.h"
+#include "models/mobileposer_net.h"
 #include "models/network_sizes.h"
 
 namespace mp::infer::detail {

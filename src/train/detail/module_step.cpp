@@ -4,6 +4,7 @@
 #include <torch/torch.h>
 
 #include "core/error.h"
+#include "models/mobileposer_net.h"
 
 namespace mp::train::detail {
 
