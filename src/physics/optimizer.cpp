@@ -67,6 +67,7 @@ OptimizerOptions OptimizerOptions::pip_compat() {
   o.delta_t = kPipDeltaTLiteral;
   o.floor_y = -0.87;
   o.kp_angular = 2400;
+  o.coeff_virtual = 0.1;
   o.kd_angular = 60;
   o.coeff_jvel = 1;
   o.foot_prob_pin = 0.85;
@@ -84,7 +85,7 @@ OptimizerOptions OptimizerOptions::pip_compat() {
 double OptimizerOptions::effective_delta_t() const { return delta_t ? *delta_t : 1.0 / fps; }
 double OptimizerOptions::effective_kp_angular() const {
   const double ratio = kPipDeltaT / effective_delta_t();
-  return kp_angular ? *kp_angular : 1200 * ratio * ratio;
+  return kp_angular ? *kp_angular : 2400 * ratio * ratio;
 }
 double OptimizerOptions::effective_kd_angular() const {
   return kd_angular ? *kd_angular : 60 * kPipDeltaT / effective_delta_t();

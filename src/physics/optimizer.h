@@ -40,12 +40,11 @@ constexpr double kPipDeltaT = 1.0 / 60;
 // Parameters of physics.md §4.3 (names as PIP's parameter file) and the fixes of D18. Gains left
 // empty are derived from Δt so that one frame behaves like one of PIP's frames at 60 fps:
 // kp = kp_PIP·(Δt_PIP/Δt)², kd = kd_PIP·(Δt_PIP/Δt), and kp_linear·Δt = kd_linear (unit servo
-// gain, physics.md §6.2), except the angle stiffness, which is half of that (below). At 30 fps:
-// kp_angular 300, kd_angular 30, kp_linear 900, kd_linear 30.
+// gain, physics.md §6.2). At 30 fps: kp_angular 600, kd_angular 30, kp_linear 900, kd_linear 30.
 // Three defaults differ from PIP because PIP's values made a trained model's output worse (README,
 // "Physics refinement: effect study"; measured on held-out predictions, lw_rp): the velocity rows
-// are off (coeff_jvel 0), the foot pin is off (foot_prob_pin 1, foot_prob_clamp 1e-6) and the angle
-// servo is half as stiff. pip_compat() restores PIP's values.
+// are off (coeff_jvel 0), the foot pin is off (foot_prob_pin 1, foot_prob_clamp 1e-6) and the root
+// residual forces are 10× cheaper (coeff_virtual 0.01). pip_compat() restores PIP's values.
 // PIP's literal gains at 30 fps are unstable: with kd·Δt = 2 the explicit damping flips the
 // velocity every frame (angle servo eigenvalue −3.0, linear servo −1); see optimizer.cpp.
 struct OptimizerOptions {
@@ -56,10 +55,10 @@ struct OptimizerOptions {
   // m, floor height relative to the initial root height; empty = the lowest rest-pose foot joint
   // (physics.md §6.1 recommendation); compat: PIP's −0.87.
   std::optional<double> floor_y;
-  // Angle PD (§4.8 item 1): stiffness 1/s², empty = 1200·(Δt_PIP/Δt)² (half PIP's 2400: with
-  // kd·Δt = 1 the servo is the filter q ← q + kp·Δt²·(q̂ − q); a per-frame gain of 0.33 instead of
-  // 0.67 took a trained model's jitter from −21 % to −32 % for +0.5 % MPJRE, 0.17 was too soft);
-  // damping 1/s, empty = 60·(Δt_PIP/Δt).
+  // Angle PD (§4.8 item 1): stiffness 1/s², empty = 2400·(Δt_PIP/Δt)²; damping 1/s, empty =
+  // 60·(Δt_PIP/Δt). With kd·Δt = 1 the servo is the filter q ← q + kp·Δt²·(q̂ − q), per-frame gain
+  // 0.67; on the effect model (lw_rp, offline) gain 0.5 gave −27 % jitter for +2.2 % MPJRE, 0.67
+  // −16 % for +0.7 %, and less damping (kd·Δt 0.67–0.83) overshoots (+9 % to −5 % jitter).
   std::optional<double> kp_angular;
   std::optional<double> kd_angular;
   // Joint position PD (§4.8 item 2): stiffness 1/s², empty = kd_linear/Δt; damping 1/s, empty =
@@ -71,9 +70,13 @@ struct OptimizerOptions {
   // velocities are noisier than its pose; tracking them added most of the jitter and all of the
   // pose error on a trained model (+83 % → +21 % jitter, +5.4 % → +0.5 % MPJRE at 0).
   double coeff_jvel = 0;
-  double coeff_lambda = 10;    // 1/m: contact force weight per metre above the floor
-  double coeff_virtual = 0.1;  // the 6 root residual forces
-  double coeff_tau = 0.01;     // the 69 joint torques
+  double coeff_lambda = 10;  // 1/m: contact force weight per metre above the floor
+  // The 6 root residual forces (PIP: 0.1). At 0.1 the QP bent the joints to make the network's
+  // root motion physically consistent, and that added jerk: on the effect model 0.1 gave −9 %
+  // jitter for +7.1 % MPJRE, 0.01 (and 0.003, 0.001) −44 % for +6.8 % at the old stiffness and
+  // −16 % for +0.7 % at the default one.
+  double coeff_virtual = 0.01;
+  double coeff_tau = 0.01;  // the 69 joint torques
   // Constants hard-coded in PIP's optimizer (§4.3, §4.6, §4.10).
   double friction_mu = 0.6;             // friction coefficient of the pyramid
   double support_half_side_m = 0.1;     // contact points at (x ± this, y, z ± this)

@@ -42,6 +42,7 @@ OptimizerOptions pip_per_frame() {
   o.foot_prob_pin = 0.85;
   o.foot_prob_clamp = 0.84999;
   o.kp_angular = 600;
+  o.coeff_virtual = 0.1;
   return o;
 }
 
@@ -74,18 +75,18 @@ TEST(PhysicsOptimizer, FirstFramePassesPoseThroughWithZeroTranslation) {
 
 TEST(OptimizerOptions, DefaultGainsAt30FpsKeepUnitLinearServoGain) {
   // physics.md §9 item 15: kp_linear·Δt = kd_linear; gains per-frame-equivalent to PIP at 60 fps:
-  // kd = 60·(30/60) = 30, kp_linear = 30·30 = 900; the angle stiffness is half PIP's per-frame
-  // equivalent (measured, optimizer.h): kp = 1200·(30/60)² = 300.
+  // kd = 60·(30/60) = 30, kp_linear = 30·30 = 900, kp_angular = 2400·(30/60)² = 600.
   const OptimizerOptions o;
   EXPECT_DOUBLE_EQ(o.effective_delta_t(), 1.0 / 30);
   EXPECT_NEAR(o.effective_kp_linear() * o.effective_delta_t(), o.effective_kd_linear(), 1e-12);
-  EXPECT_NEAR(o.effective_kp_angular(), 300, 1e-9);
+  EXPECT_NEAR(o.effective_kp_angular(), 600, 1e-9);
+  EXPECT_DOUBLE_EQ(o.coeff_virtual, 0.01);  // PIP: 0.1 (optimizer.h)
   EXPECT_NEAR(o.effective_kd_angular(), 30, 1e-12);
   EXPECT_NEAR(o.effective_kd_linear(), 30, 1e-12);
   EXPECT_NEAR(o.effective_kp_linear(), 900, 1e-9);
   OptimizerOptions at60;
-  at60.fps = 60;  // PIP's own rate: PIP's gains exactly, but the halved angle stiffness
-  EXPECT_NEAR(at60.effective_kp_angular(), 1200, 1e-9);
+  at60.fps = 60;  // PIP's own rate: PIP's gains exactly
+  EXPECT_NEAR(at60.effective_kp_angular(), 2400, 1e-9);
   EXPECT_NEAR(at60.effective_kd_angular(), 60, 1e-12);
   EXPECT_NEAR(at60.effective_kp_linear(), 3600, 1e-9);
   // floor_y defaults to the lowest rest foot joint: about −0.94 m on the built-in body.
@@ -404,6 +405,17 @@ TEST(PhysicsOptimizer, ReducedAndUnreducedFormulationsAgree) {
             1e-6 * (1 + p.tau.cwiseAbs().maxCoeff()));
 }
 
+// One second (30 frames) of the rest pose at the floor, both feet in contact; the last frame.
+PhysicsOutput stand_still(const OptimizerOptions& options) {
+  const PhysicsOptimizer optimizer(test_character(), options);
+  PhysicsState state(optimizer);
+  const PhysicsInput in = rest_input(8);
+  PhysicsOutput out;
+  for (int f = 0; f < 30; ++f) out = optimizer.step(state, in);
+  EXPECT_TRUE(out.info.foot_contact[0] && out.info.foot_contact[1]);
+  return out;
+}
+
 TEST(PhysicsOptimizer, StaticStandingIsCarriedByFootContacts) {
   // physics.md §9 item 14: rest pose at the floor, zero velocities, contact probabilities ≈ 1. The
   // residual root force shares the weight by cost: 8 points at the floor cost (10·0.005)²/8 per N²
@@ -411,13 +423,8 @@ TEST(PhysicsOptimizer, StaticStandingIsCarriedByFootContacts) {
   // after 1 s). The soft formulation has no exact equilibrium: with the made-up skeleton's COM near
   // the back edge of the support squares the body leans back slowly (after 1 s: 0.36° root tilt,
   // 8 mm of root travel, 16 N of friction); the tolerances below are what "close" means here.
-  const PhysicsOptimizer optimizer(test_character(), pip_per_frame());
-  PhysicsState state(optimizer);
-  const PhysicsInput in = rest_input(8);
-  PhysicsOutput out;
-  for (int f = 0; f < 30; ++f) out = optimizer.step(state, in);
+  const PhysicsOutput out = stand_still(pip_per_frame());
   const double weight = 9.81 * test_character().total_mass();
-  EXPECT_TRUE(out.info.foot_contact[0] && out.info.foot_contact[1]);
   EXPECT_EQ(out.info.contact_bodies, 2);
   EXPECT_GT(out.info.contact_force.y(), 0.94 * weight);
   EXPECT_LT(out.info.contact_force.y(), 0.99 * weight);
@@ -426,6 +433,19 @@ TEST(PhysicsOptimizer, StaticStandingIsCarriedByFootContacts) {
     EXPECT_LT(Eigen::AngleAxisd(out.pose[j]).angle(), 0.01) << "joint " << j;
   }
   EXPECT_LT(out.translation.norm(), 0.02);
+}
+
+TEST(PhysicsOptimizer, DefaultResidualWeightSharesTheWeightWithTheContacts) {
+  // With the default root residual weight 0.01 (optimizer.h) the same cost split gives the contacts
+  // 0.01² / (0.01² + (10·0.005)²/8) ≈ 0.24 of m·g; the rest is the residual, which is what lets the
+  // refinement follow a network's root motion without bending the joints to explain it.
+  const PhysicsOutput out = stand_still(OptimizerOptions());
+  const double weight = 9.81 * test_character().total_mass();
+  EXPECT_GT(out.info.contact_force.y(), 0.18 * weight);
+  EXPECT_LT(out.info.contact_force.y(), 0.30 * weight);
+  for (size_t j = 0; j < kNumSmplJoints; ++j) {
+    EXPECT_LT(Eigen::AngleAxisd(out.pose[j]).angle(), 0.01) << "joint " << j;
+  }
 }
 
 TEST(PhysicsOptimizer, DetectsContactsOfBodiesBelowTheFloor) {
