@@ -45,33 +45,24 @@ int run_program(const std::vector<std::string>& argv, const RunOptions& options)
   MP_CHECK(!argv.empty() && !argv.front().empty(), "run_program: no program given");
   const std::string& program = argv.front();
   FileActions actions;
-  const auto redirect = [&](int fd, const std::string& path) {
+  const auto redirect = [&](int fd, const std::string& path, int flags) {
     if (path.empty()) return;
     // Checked here so a bad path is reported as such, not as a failure of the program.
-    const int probe = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+    const int probe = ::open(path.c_str(), flags | O_CLOEXEC, 0644);
     if (probe < 0) {
       throw Error::bad_input("cannot run '" + program + "': " + path + ": " + std::strerror(errno));
     }
     ::close(probe);
-    posix_spawn_file_actions_addopen(actions.get(), fd, path.c_str(), O_WRONLY | O_CREAT | O_TRUNC,
-                                     0644);
+    posix_spawn_file_actions_addopen(actions.get(), fd, path.c_str(), flags, 0644);
   };
-  if (!options.stdin_path.empty()) {
-    const int probe = ::open(options.stdin_path.c_str(), O_RDONLY | O_CLOEXEC);
-    if (probe < 0) {
-      throw Error::bad_input("cannot run '" + program + "': " + options.stdin_path + ": " +
-                             std::strerror(errno));
-    }
-    ::close(probe);
-    posix_spawn_file_actions_addopen(actions.get(), STDIN_FILENO, options.stdin_path.c_str(),
-                                     O_RDONLY, 0);
-  }
-  redirect(STDOUT_FILENO, options.stdout_path);
+  const int write_flags = O_WRONLY | O_CREAT | O_TRUNC;
+  redirect(STDIN_FILENO, options.stdin_path, O_RDONLY);
+  redirect(STDOUT_FILENO, options.stdout_path, write_flags);
   if (!options.stderr_path.empty() && options.stderr_path == options.stdout_path) {
     // One file for both, in the order written (a shell's >file 2>&1), not two truncations.
     posix_spawn_file_actions_adddup2(actions.get(), STDOUT_FILENO, STDERR_FILENO);
   } else {
-    redirect(STDERR_FILENO, options.stderr_path);
+    redirect(STDERR_FILENO, options.stderr_path, write_flags);
   }
 
   std::vector<char*> args;

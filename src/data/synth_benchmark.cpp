@@ -231,15 +231,11 @@ core::BenchmarkReport benchmark_synth(const SynthBenchmarkOptions& options) {
       }
       const auto start = now();
       {
-        io::DatasetAttributes attributes;
-        attributes.fps = 30;
-        attributes.source = "amass";
-        attributes.has_translation = true;
-        attributes.sensor_set = sensors.name;
-        attributes.body_model_sha256 = model->sha256();
         io::DatasetWriterOptions writer_options;
         writer_options.compression_level = 0;
-        io::DatasetWriter writer(dir + "/stages.h5", attributes, writer_options);
+        io::DatasetWriter writer(dir + "/stages.h5",
+                                 synth_attributes(SynthOptions().fps, sensors, *model, ""),
+                                 writer_options);
         for (const auto& record : records) writer.append(record);
         writer.close();
       }

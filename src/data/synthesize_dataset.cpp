@@ -84,6 +84,19 @@ int compression_level(const std::string& compression) {
   throw Error::bad_input("synth.compression = " + compression + ": expected none, fast or small");
 }
 
+io::DatasetAttributes synth_attributes(double fps, const SensorSet& sensors,
+                                       const body::BodyModel& model,
+                                       const std::string& body_model_path) {
+  io::DatasetAttributes attributes;
+  attributes.fps = fps;
+  attributes.source = "amass";
+  attributes.has_translation = true;
+  attributes.sensor_set = sensors.name;
+  attributes.body_model_sha256 = model.sha256();
+  attributes.body_model = model.is_builtin() ? "builtin" : body_model_path;
+  return attributes;
+}
+
 std::vector<std::string> find_motion_files(const std::string& root,
                                            const std::vector<std::string>& patterns) {
   std::error_code ec;
@@ -180,7 +193,6 @@ SynthSummary synthesize_dataset(const SynthOptions& options) {
   summary.fps = options.fps;
   const auto& sensors = sensor_set(options.sensors);
   const auto model = body::BodyModel::load(options.body_model);
-  summary.body_model = model->is_builtin() ? "builtin" : options.body_model;
   sensor_vertices(*model, sensors);  // fails early if the model lacks the sites
 
   auto all_files = find_motion_files(options.amass_dir, options.patterns);
@@ -220,13 +232,8 @@ SynthSummary synthesize_dataset(const SynthOptions& options) {
         "synth: no --body-model given: using the built-in body (not SMPL; results differ from "
         "SMPL-based data)");
   }
-  io::DatasetAttributes attributes;
-  attributes.fps = options.fps;
-  attributes.source = "amass";
-  attributes.has_translation = true;
-  attributes.sensor_set = sensors.name;
-  attributes.body_model_sha256 = model->sha256();
-  attributes.body_model = summary.body_model;
+  const auto attributes = synth_attributes(options.fps, sensors, *model, options.body_model);
+  summary.body_model = attributes.body_model;
   io::DatasetWriterOptions writer_options;
   writer_options.compression_level = compression_level(options.compression);
   writer_options.resume = options.resume;
@@ -305,6 +312,13 @@ SynthSummary synthesize_dataset(const SynthOptions& options) {
   std::vector<std::vector<FileResult>> spent(static_cast<size_t>(jobs));
   const size_t window = static_cast<size_t>(2 * jobs + 2);  // bounded memory: pending results
 
+  // With the lock held: keeps the first failure and stops every worker.
+  auto fail = [&](std::exception_ptr error) {
+    if (!failure) failure = std::move(error);
+    stop = true;
+    space_cv.notify_all();
+  };
+
   // Writes ready results in order while the next one is there; one thread at a time.
   auto drain = [&](std::unique_lock<std::mutex>& lock) {
     if (writing) return;
@@ -318,8 +332,7 @@ SynthSummary synthesize_dataset(const SynthOptions& options) {
         write_result(index, result);
       } catch (...) {
         lock.lock();
-        if (!failure) failure = std::current_exception();
-        stop = true;
+        fail(std::current_exception());
         break;
       }
       lock.lock();
@@ -376,9 +389,7 @@ SynthSummary synthesize_dataset(const SynthOptions& options) {
       worker(id);
     } catch (...) {  // outside a file (compressing a chunk, bad_alloc): stops the run too
       std::lock_guard<std::mutex> lock(mutex);
-      if (!failure) failure = std::current_exception();
-      stop = true;
-      space_cv.notify_all();
+      fail(std::current_exception());
     }
   };
   {

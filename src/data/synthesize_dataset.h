@@ -11,6 +11,13 @@ namespace mp::core {
 class Config;
 }
 
+namespace mp::body {
+class BodyModel;
+}
+namespace mp::io {
+struct DatasetAttributes;
+}
+
 namespace mp::data {
 
 struct SynthOptions {
@@ -66,6 +73,13 @@ std::vector<std::string> shard_files(const std::vector<std::string>& files, int 
 // The zlib level of a SynthOptions::compression word: none 0, fast 1, small 6; kBadInput
 // "synth.compression = <word>: expected none, fast or small" otherwise.
 int compression_level(const std::string& compression);
+
+struct SensorSet;
+// The attributes of a synth output at `fps` with these sensors and body (`body_model_path`: the
+// file it was loaded from, "" for the built-in body, which is recorded as "builtin").
+io::DatasetAttributes synth_attributes(double fps, const SensorSet& sensors,
+                                       const body::BodyModel& model,
+                                       const std::string& body_model_path);
 
 // Matching files under `root`, sorted, as paths relative to root.
 std::vector<std::string> find_motion_files(const std::string& root,

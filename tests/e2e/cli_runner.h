@@ -61,18 +61,17 @@ inline std::vector<std::string> split_words(const std::string& args) {
   return words;
 }
 
-// Runs `program args...` with stdin from /dev/null and both outputs captured.
+// Runs `program args...` with stdin from /dev/null and both outputs captured in files under
+// `scratch`. merge_streams: one stream, in the order written (a shell's 2>&1), all in `out`.
 inline CommandResult run_program_captured(const std::vector<std::string>& argv,
-                                          const std::string& scratch) {
+                                          const std::string& scratch, bool merge_streams = false) {
   std::filesystem::create_directories(scratch);
-  core::RunOptions options;
-  options.stdout_path = scratch + "/.stdout";
-  options.stderr_path = scratch + "/.stderr";
-  options.stdin_path = "/dev/null";
+  const std::string out = scratch + "/.stdout";
+  const std::string err = merge_streams ? out : scratch + "/.stderr";
   CommandResult r;
-  r.exit_code = core::run_program(argv, options);
-  r.out = read_text(options.stdout_path);
-  r.err = read_text(options.stderr_path);
+  r.exit_code = core::run_program(argv, {out, err, "/dev/null"});
+  r.out = read_text(out);
+  if (!merge_streams) r.err = read_text(err);
   return r;
 }
 

@@ -210,17 +210,13 @@ class ImportE2E : public ::testing::Test {
   }
   // Output of `argv` (both streams), or "failed: <output>" when it did not exit with 0.
   static std::string run_captured(const std::vector<std::string>& argv) {
-    core::RunOptions options;
-    options.stdout_path = options.stderr_path = testing::TempDir() + "/import_e2e_python.txt";
-    options.stdin_path = "/dev/null";
-    int status = -1;
     try {
-      status = core::run_program(argv, options);
+      const auto r = run_program_captured(argv, testing::TempDir() + "/import_e2e_python",
+                                          /*merge_streams=*/true);
+      return r.exit_code == 0 ? r.out : "failed: " + r.out;
     } catch (const Error& e) {
       return std::string("failed: ") + e.what();
     }
-    auto text = read_text(options.stdout_path);
-    return status == 0 ? text : "failed: " + text;
   }
   void SetUp() override {
     ASSERT_EQ(fixtures->python_output.rfind("failed", 0), std::string::npos)

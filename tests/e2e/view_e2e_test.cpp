@@ -11,7 +11,6 @@
 #include <string>
 #include <vector>
 
-#include "core/process.h"
 #include "e2e/cli_runner.h"
 #include "eval/eval_fixture.h"
 #include "models/mobileposer_net.h"
@@ -56,13 +55,7 @@ class ViewE2E : public ::testing::Test {
     std::vector<std::string> argv = {"timeout", "300",    "node",     script,
                                      "--dir",   view_dir, "--frames", std::to_string(frames)};
     for (auto& word : split_words(extra)) argv.push_back(word);
-    core::RunOptions options;
-    options.stdout_path = options.stderr_path = dir_ + "/.browser_out";  // one stream, in order
-    options.stdin_path = "/dev/null";
-    CommandResult r;
-    r.exit_code = core::run_program(argv, options);
-    r.out = read_text(options.stdout_path);
-    return r;
+    return run_program_captured(argv, dir_ + "/browser", /*merge_streams=*/true);
   }
   static bool have_node() { return core::program_succeeds({"node", "--version"}); }
   static std::string dir_;
