@@ -67,13 +67,14 @@ double nan_mean(const std::vector<double>& values, int64_t* count) {
 }
 
 // The physics optimizer for --physics: [physics] of the config (compat: PIP's values, D18) on the
-// evaluation body's rest joints.
+// evaluation body's rest joints; offline, its whole-sequence options.
 std::unique_ptr<physics::PhysicsOptimizer> make_physics(const body::BodyModel& model,
                                                         const EvalOptions& options) {
   const core::Config empty;
   const auto physics_options = physics::OptimizerOptions::from_config(
       options.config != nullptr ? *options.config : empty, options.compat);
-  return infer::make_physics_optimizer(model, physics_options);
+  return infer::make_physics_optimizer(
+      model, options.online ? physics_options : physics_options.for_offline());
 }
 
 }  // namespace

@@ -41,7 +41,10 @@ InferSummary run_infer(const InferOptions& options) {
                      " holds one sequence, the file has " +
                      std::to_string(inputs.sequences.size()) + "; pick one with --sequence");
   std::unique_ptr<physics::PhysicsOptimizer> optimizer;
-  if (options.physics) optimizer = make_physics_optimizer(*body, options.physics_options);
+  if (options.physics) {
+    optimizer = make_physics_optimizer(
+        *body, options.online ? options.physics_options : options.physics_options.for_offline());
+  }
   const double floor_y = floor_height(*body);
 
   InferSummary summary;

@@ -86,11 +86,8 @@ void refine_with_physics(const physics::PhysicsOptimizer& optimizer, physics::Ph
   const auto logits = prediction.contact_logits.to(at::kFloat).contiguous();
   auto tran = prediction.tran.defined() ? prediction.tran.to(at::kFloat).contiguous().clone()
                                         : at::zeros({frames, 3});
-  for (int64_t t = 0; t < frames; ++t) {
-    refine_frame(optimizer, state, pose.data_ptr<float>() + t * 216,
-                 velocity.data_ptr<float>() + t * 72, logits.data_ptr<float>() + t * 2,
-                 tran.data_ptr<float>() + t * 3);
-  }
+  refine_sequence(optimizer, state, frames, pose.data_ptr<float>(), velocity.data_ptr<float>(),
+                  logits.data_ptr<float>(), tran.data_ptr<float>());
   prediction.pose_local = pose;
   prediction.joints = refined_joints(optimizer, pose);
   prediction.tran = tran;

@@ -61,7 +61,9 @@ Prediction predict_offline(const models::MobilePoserNet& net, const at::Tensor& 
 // Physics refinement of a prediction in place (method.md §9): per frame local pose, joint
 // velocities converted by physics::physics_joint_velocity (D18(a)), the contact logits. Replaces
 // pose_local, joints (FK of the refined pose, refined_joints) and tran when
-// physics_translation = physics. `state` is used as is (caller resets).
+// physics_translation = physics. `state` is used as is (caller resets) and ends at the causal
+// pass's last frame; with offline_backward_pass a copy of it runs the backward pass
+// (physics::optimize_sequence).
 void refine_with_physics(const physics::PhysicsOptimizer& optimizer, physics::PhysicsState& state,
                          Prediction& prediction);
 

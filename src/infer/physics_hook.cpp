@@ -5,6 +5,7 @@
 
 #include <array>
 #include <string>
+#include <vector>
 
 #include "body/body_model.h"
 #include "body/forward_kinematics.h"
@@ -50,8 +51,10 @@ std::unique_ptr<physics::PhysicsOptimizer> make_physics_optimizer(
   }
 }
 
-void refine_frame(const physics::PhysicsOptimizer& optimizer, physics::PhysicsState& state,
-                  float* pose, const float* velocity, const float* logits, float* tran) {
+namespace {
+
+physics::PhysicsInput physics_input(const physics::PhysicsOptimizer& optimizer, const float* pose,
+                                    const float* velocity, const float* logits) {
   physics::PhysicsInput input;
   physics::JointVelocities v_hat;
   for (int j = 0; j < 24; ++j) {
@@ -63,7 +66,11 @@ void refine_frame(const physics::PhysicsOptimizer& optimizer, physics::PhysicsSt
   // D18(a): global m/s velocities (2·v̂ with the root added) by default; compat as is.
   input.joint_velocity = physics::physics_joint_velocity(v_hat, optimizer.options());
   input.contact_logits = Eigen::Vector2d(logits[0], logits[1]);
-  const auto out = optimizer.step(state, input);
+  return input;
+}
+
+void write_output(const physics::PhysicsOptimizer& optimizer, const physics::PhysicsOutput& out,
+                  float* pose, float* tran) {
   for (int j = 0; j < 24; ++j) {
     for (int r = 0; r < 3; ++r) {
       for (int c = 0; c < 3; ++c) pose[j * 9 + r * 3 + c] = static_cast<float>(out.pose[j](r, c));
@@ -71,6 +78,28 @@ void refine_frame(const physics::PhysicsOptimizer& optimizer, physics::PhysicsSt
   }
   if (optimizer.options().physics_translation == physics::TranslationSource::kPhysics) {
     for (int k = 0; k < 3; ++k) tran[k] = static_cast<float>(out.translation[k]);
+  }
+}
+
+}  // namespace
+
+void refine_frame(const physics::PhysicsOptimizer& optimizer, physics::PhysicsState& state,
+                  float* pose, const float* velocity, const float* logits, float* tran) {
+  write_output(optimizer, optimizer.step(state, physics_input(optimizer, pose, velocity, logits)),
+               pose, tran);
+}
+
+void refine_sequence(const physics::PhysicsOptimizer& optimizer, physics::PhysicsState& state,
+                     int64_t frames, float* pose, const float* velocity, const float* logits,
+                     float* tran) {
+  std::vector<physics::PhysicsInput> inputs;
+  inputs.reserve(static_cast<size_t>(frames));
+  for (int64_t t = 0; t < frames; ++t) {
+    inputs.push_back(physics_input(optimizer, pose + t * 216, velocity + t * 72, logits + t * 2));
+  }
+  const auto outputs = physics::optimize_sequence(optimizer, state, inputs);
+  for (int64_t t = 0; t < frames; ++t) {
+    write_output(optimizer, outputs[static_cast<size_t>(t)], pose + t * 216, tran + t * 3);
   }
 }
 

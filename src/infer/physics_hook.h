@@ -4,6 +4,7 @@
 
 #include <ATen/core/Tensor.h>
 
+#include <cstdint>
 #include <memory>
 
 #include "physics/optimizer.h"
@@ -25,6 +26,13 @@ std::unique_ptr<physics::PhysicsOptimizer> make_physics_optimizer(
 // becomes the physics translation when the options keep it (D18(d)), else it is left alone.
 void refine_frame(const physics::PhysicsOptimizer& optimizer, physics::PhysicsState& state,
                   float* pose, const float* velocity, const float* logits, float* tran);
+
+// A whole sequence of `frames` such frames (buffers of frames × the sizes above) through
+// physics::optimize_sequence from `state`: the causal pass and, with offline_backward_pass, the
+// backward one.
+void refine_sequence(const physics::PhysicsOptimizer& optimizer, physics::PhysicsState& state,
+                     int64_t frames, float* pose, const float* velocity, const float* logits,
+                     float* tran);
 
 // Joint positions of refined poses [N,24,3,3] on the optimizer's rest joints (the body model's
 // mean shape, root at the origin), [N,24,3]: what `joints` reports once physics changed the pose.

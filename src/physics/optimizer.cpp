@@ -70,6 +70,7 @@ OptimizerOptions OptimizerOptions::pip_compat() {
   o.coeff_virtual = 0.1;
   o.kd_angular = 60;
   o.coeff_jvel = 1;
+  o.coeff_jvel_root.reset();
   o.foot_prob_pin = 0.85;
   o.foot_prob_clamp = 0.84999;
   o.kp_linear = 3600;
@@ -79,6 +80,8 @@ OptimizerOptions OptimizerOptions::pip_compat() {
   o.foot_contact_probability = 0.5;
   o.global_joint_velocity = false;
   o.physics_translation = TranslationSource::kFused;
+  o.offline_backward_pass = false;
+  o.offline_kp_scale = 1;
   return o;
 }
 
@@ -89,6 +92,14 @@ double OptimizerOptions::effective_kp_angular() const {
 }
 double OptimizerOptions::effective_kd_angular() const {
   return kd_angular ? *kd_angular : 60 * kPipDeltaT / effective_delta_t();
+}
+double OptimizerOptions::effective_coeff_jvel_root() const {
+  return coeff_jvel_root ? *coeff_jvel_root : coeff_jvel;
+}
+OptimizerOptions OptimizerOptions::for_offline() const {
+  OptimizerOptions o = *this;
+  if (offline_backward_pass) o.kp_angular = effective_kp_angular() * offline_kp_scale;
+  return o;
 }
 double OptimizerOptions::effective_kd_linear() const {
   return kd_linear ? *kd_linear : 60 * kPipDeltaT / effective_delta_t();
@@ -152,6 +163,7 @@ const Field kFields[] = {
     {"kp_linear", &Options::kp_linear, kNonNegative},
     {"kd_linear", &Options::kd_linear, kNonNegative},
     {"coeff_jvel", &Options::coeff_jvel, kNonNegative},
+    {"coeff_jvel_root", &Options::coeff_jvel_root, kNonNegative},
     {"coeff_lambda", &Options::coeff_lambda, kPositiveWeight},
     {"coeff_virtual", &Options::coeff_virtual, kPositiveWeight},
     {"coeff_tau", &Options::coeff_tau, kPositiveWeight},
@@ -170,6 +182,8 @@ const Field kFields[] = {
     {"max_qp_iterations", &Options::max_qp_iterations, kAtLeastOne},
     {"reset_per_sequence", &Options::reset_per_sequence, kAny},
     {"physics_translation", &Options::physics_translation, kAny},
+    {"offline_backward_pass", &Options::offline_backward_pass, kAny},
+    {"offline_kp_scale", &Options::offline_kp_scale, kPositive},
     {"global_joint_velocity", &Options::global_joint_velocity, kAny},
     {"vel_scale", &Options::vel_scale, kPositive},
 };
@@ -502,6 +516,8 @@ void PhysicsOptimizer::assemble_cost(PhysicsState& state) const {
   hess.setZero();
   hess.topLeftCorner(kNv, kNv).selfadjointView<Eigen::Lower>().rankUpdate(wm.transpose());
   const double w_jvel_sq = o.coeff_jvel * o.coeff_jvel;
+  const double w_root_sq = o.effective_coeff_jvel_root() * o.effective_coeff_jvel_root();
+  // Row 0 is joint 0's (kLinearTrackedJoints starts with the root).
   for (size_t r = 0; r < kLinearTrackedJoints.size(); ++r) {
     const std::vector<int>& dofs =
         model_.supporting_dofs(model_.joint_body(kLinearTrackedJoints[r]));
@@ -509,7 +525,7 @@ void PhysicsOptimizer::assemble_cost(PhysicsState& state) const {
     const Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, kNv> j_sub =
         pr.track_jacobian.middleRows(3 * static_cast<Eigen::Index>(r), 3)(Eigen::all, dofs);
     Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kNv, kNv> jtj;
-    jtj.noalias() = w_jvel_sq * j_sub.transpose() * j_sub;
+    jtj.noalias() = (r == 0 ? w_root_sq : w_jvel_sq) * j_sub.transpose() * j_sub;
     hess(dofs, dofs) += jtj;  // both triangles; the upper one is overwritten in condense()
   }
   hess.diagonal().segment(3, kNv - 3).array() += 1;
@@ -537,7 +553,11 @@ void PhysicsOptimizer::assemble_cost(PhysicsState& state) const {
   auto grad = pr.gradient.head(n);
   grad.noalias() = t_rows.transpose() * state.weighted_h_;
   grad.segment(3, kNv - 3) -= pr.angle_target.tail(kNv - 3);
-  grad.head(kNv).noalias() -= w_jvel_sq * (pr.track_jacobian.transpose() * pr.track_target);
+  grad.head(kNv).noalias() -=
+      w_jvel_sq * (pr.track_jacobian.bottomRows(pr.track_jacobian.rows() - 3).transpose() *
+                   pr.track_target.tail(pr.track_target.size() - 3));
+  grad.head(kNv).noalias() -=
+      w_root_sq * (pr.track_jacobian.topRows<3>().transpose() * pr.track_target.head<3>());
 }
 
 void PhysicsOptimizer::assemble_inequalities(PhysicsState& state,
@@ -756,15 +776,35 @@ PhysicsOutput PhysicsOptimizer::step(PhysicsState& state, const PhysicsInput& in
   return out;
 }
 
-std::vector<PhysicsOutput> optimize_sequence(const PhysicsOptimizer& optimizer,
+std::vector<PhysicsOutput> optimize_sequence(const PhysicsOptimizer& optimizer, PhysicsState& state,
                                              const std::vector<PhysicsInput>& frames,
                                              PhysicsStats* stats) {
-  PhysicsState state(optimizer);
   std::vector<PhysicsOutput> out;
   out.reserve(frames.size());
   for (const auto& frame : frames) out.push_back(optimizer.step(state, frame));
   if (stats) *stats = state.stats();
+  if (!optimizer.options().offline_backward_pass || frames.size() < 2 || !state.has_state()) {
+    return out;
+  }
+  PhysicsState backward = state;
+  backward.reverse_time();
+  for (size_t t = frames.size() - 1; t-- > 0;) {
+    PhysicsInput input = frames[t];
+    input.pose = out[t].pose;
+    input.joint_velocity = -input.joint_velocity;
+    out[t] = optimizer.step(backward, input);
+  }
+  const Eigen::Vector3d origin(out.front().translation.x(), 0, out.front().translation.z());
+  for (auto& frame : out) frame.translation -= origin;
+  if (stats) *stats = backward.stats();
   return out;
+}
+
+std::vector<PhysicsOutput> optimize_sequence(const PhysicsOptimizer& optimizer,
+                                             const std::vector<PhysicsInput>& frames,
+                                             PhysicsStats* stats) {
+  PhysicsState state(optimizer);
+  return optimize_sequence(optimizer, state, frames, stats);
 }
 
 }  // namespace mp::physics

@@ -41,10 +41,12 @@ constexpr double kPipDeltaT = 1.0 / 60;
 // empty are derived from Δt so that one frame behaves like one of PIP's frames at 60 fps:
 // kp = kp_PIP·(Δt_PIP/Δt)², kd = kd_PIP·(Δt_PIP/Δt), and kp_linear·Δt = kd_linear (unit servo
 // gain, physics.md §6.2). At 30 fps: kp_angular 600, kd_angular 30, kp_linear 900, kd_linear 30.
-// Three defaults differ from PIP because PIP's values made a trained model's output worse (README,
-// "Physics refinement: effect study"; measured on held-out predictions, lw_rp): the velocity rows
-// are off (coeff_jvel 0), the foot pin is off (foot_prob_pin 1, foot_prob_clamp 1e-6) and the root
-// residual forces are 10× cheaper (coeff_virtual 0.01). pip_compat() restores PIP's values.
+// Some defaults differ from PIP because PIP's values made a trained model's output worse (README,
+// "Physics refinement: effect study"; measured on held-out predictions): the joint velocity rows
+// are off but the root's (coeff_jvel 0, coeff_jvel_root 2), the foot pin is off (foot_prob_pin 1,
+// foot_prob_clamp 1e-6), the root residual forces are 10× cheaper (coeff_virtual 0.01), the
+// optimizer's root is the output translation, and offline a backward pass follows the causal one
+// (offline_backward_pass, offline_kp_scale). pip_compat() restores PIP's values.
 // PIP's literal gains at 30 fps are unstable: with kd·Δt = 2 the explicit damping flips the
 // velocity every frame (angle servo eigenvalue −3.0, linear servo −1); see optimizer.cpp.
 struct OptimizerOptions {
@@ -57,8 +59,8 @@ struct OptimizerOptions {
   std::optional<double> floor_y;
   // Angle PD (§4.8 item 1): stiffness 1/s², empty = 2400·(Δt_PIP/Δt)²; damping 1/s, empty =
   // 60·(Δt_PIP/Δt). With kd·Δt = 1 the servo is the filter q ← q + kp·Δt²·(q̂ − q), per-frame gain
-  // 0.67; on the effect model (lw_rp, offline) gain 0.5 gave −27 % jitter for +2.2 % MPJRE, 0.67
-  // −16 % for +0.7 %, and less damping (kd·Δt 0.67–0.83) overshoots (+9 % to −5 % jitter).
+  // 0.67; on an effect model (lw_rp, one causal pass) gain 0.5 gave −27 % jitter for +2.2 % MPJRE,
+  // 0.67 −16 % for +0.7 %, and less damping (kd·Δt 0.67–0.83) overshoots (+9 % to −5 % jitter).
   std::optional<double> kp_angular;
   std::optional<double> kd_angular;
   // Joint position PD (§4.8 item 2): stiffness 1/s², empty = kd_linear/Δt; damping 1/s, empty =
@@ -70,6 +72,14 @@ struct OptimizerOptions {
   // velocities are noisier than its pose; tracking them added most of the jitter and all of the
   // pose error on a trained model (+83 % → +21 % jitter, +5.4 % → +0.5 % MPJRE at 0).
   double coeff_jvel = 0;
+  // The root joint's linear PD row alone (PIP: coeff_jvel, as every row; empty = coeff_jvel). It
+  // only moves q[0:3], so it steers the physics translation along the Velocity net's root velocity
+  // without bending the pose; at 0 the translation drifts with the cheap root residual forces
+  // (effect model, offline lw_rp, physics translation: 0 → +270 % translation error against the
+  // fused one, 1–3 → −57 %). Higher weights bend the pose through the dynamics (MPJPE, lw_rp_h
+  // offline: 1 +0.6 %, 2 +0.8 %, 3 +1.0 %, lw_rp 5 +1.5 %, 10 +6.9 %) and lower foot skating
+  // online (lw_rp: 1 −21 %, 2 −27 %, 3 −40 %); 2 keeps every offline combo within +1 %.
+  std::optional<double> coeff_jvel_root = 2;
   double coeff_lambda = 10;  // 1/m: contact force weight per metre above the floor
   // The 6 root residual forces (PIP: 0.1). At 0.1 the QP bent the joints to make the network's
   // root motion physically consistent, and that added jerk: on the effect model 0.1 gave −9 %
@@ -106,7 +116,19 @@ struct OptimizerOptions {
   // frames (angle rates by finite difference, root velocity from the joint-velocity input), and
   // solving starts on the third. Compat: false.
   bool initial_velocity_from_input = false;
-  TranslationSource physics_translation = TranslationSource::kFused;
+  // The optimizer's root (q[0:3]): on the effect model 27–60 % lower translation error than the
+  // fused one, 17–40 % less foot skating, no penetration (README). Compat: fused.
+  TranslationSource physics_translation = TranslationSource::kPhysics;
+  // Offline only (whole sequences, optimize_sequence; streaming stays causal): after the causal
+  // pass a second pass runs backward in time over its output, from its final state with the
+  // velocities reversed, so the servo's lag cancels as in a forward-backward filter and the PD,
+  // contacts and QP apply in both directions. Compat: false.
+  bool offline_backward_pass = true;
+  // With the backward pass both offline passes use kp_angular × this (for_offline()). The pair has
+  // no lag, so it keeps the pose error of the causal servo at a softer stiffness: on the effect
+  // model 1 gave −21 to −26 % jitter, 0.9 −27 to −32 % for at most +0.1 % MPJRE, +1.0 % MPJPE.
+  // Compat: 1.
+  double offline_kp_scale = 0.9;
   bool global_joint_velocity = true;
   double vel_scale = 2;
 
@@ -114,9 +136,9 @@ struct OptimizerOptions {
   // kp/kd 2400/60 angular, 3600/60 linear, floor_y −0.87, no reset, root-relative velocities.
   static OptimizerOptions pip_compat();
   // Section [physics] of a config (keys = field names; optional gains, delta_t and floor_y also
-  // take "auto"; physics_translation is "fused" or "physics"). Starts from pip_compat() when
-  // physics.compat (default: the `compat` argument) is true, else from the defaults. Unknown keys
-  // and invalid values are kBadInput naming file and line.
+  // take "auto"; physics_translation is "fused", "physics" or "refined"). Starts from pip_compat()
+  // when physics.compat (default: the `compat` argument) is true, else from the defaults. Unknown
+  // keys and invalid values are kBadInput naming file and line.
   static OptimizerOptions from_config(const core::Config& config, bool compat = false);
   static const std::vector<std::string>& config_keys();  // keys accepted in [physics]
 
@@ -125,6 +147,10 @@ struct OptimizerOptions {
   double effective_kd_angular() const;
   double effective_kp_linear() const;
   double effective_kd_linear() const;
+  double effective_coeff_jvel_root() const;
+  // The options of the offline (whole-sequence) refinement: kp_angular scaled by offline_kp_scale
+  // when offline_backward_pass is on, else these. Streaming uses the options as they are.
+  OptimizerOptions for_offline() const;
   double effective_floor_y(const CharacterModel& model) const;
 
   // kBadInput "physics: <field> = <value>: <rule>".
@@ -177,6 +203,8 @@ class PhysicsState {
 
   // q = none, q̇ = 0 (physics.md §5); counters are kept.
   void reset();
+  // The same state seen in reversed time: q kept, q̇ negated (a backward pass starts from here).
+  void reverse_time() { qd_ = -qd_; }
   bool has_state() const { return has_state_; }
   const Eigen::VectorXd& q() const { return q_; }
   const Eigen::VectorXd& qd() const { return qd_; }
@@ -270,7 +298,17 @@ class PhysicsOptimizer {
   double delta_t_, floor_y_, kp_angular_, kd_angular_, kp_linear_, kd_linear_;
 };
 
-// Runs a whole sequence from a fresh state (D18(c)); one output per input.
+// Refines a whole sequence (offline) from `state` as it is; one output per input. With
+// offline_backward_pass, frames T−2 … 0 run again, backward in time, from a copy of the final state
+// with q̇ negated (PhysicsState::reverse_time): targets the causal outputs, velocities negated, the
+// same contact logits; frame T−1 is the causal state already. The translation is then shifted
+// horizontally so that frame 0 is at x = z = 0, as in the causal pass (the height is the floor's).
+// `state` ends at the causal pass's last frame (compat carries it on); `stats`, if given, counts
+// the steps of both passes.
+std::vector<PhysicsOutput> optimize_sequence(const PhysicsOptimizer& optimizer, PhysicsState& state,
+                                             const std::vector<PhysicsInput>& frames,
+                                             PhysicsStats* stats = nullptr);
+// The same from a fresh state (D18(c)).
 std::vector<PhysicsOutput> optimize_sequence(const PhysicsOptimizer& optimizer,
                                              const std::vector<PhysicsInput>& frames,
                                              PhysicsStats* stats = nullptr);

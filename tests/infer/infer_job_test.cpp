@@ -5,6 +5,7 @@
 #include <ATen/ATen.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 
 #include "core/error.h"
@@ -71,8 +72,13 @@ TEST_F(InferJob, RefinesWithPhysicsAndWritesAnAmassFile) {
   EXPECT_EQ(summary.mode, "offline, physics");
   const auto motion = data::read_amass_npz(o.out);
   EXPECT_EQ(motion.poses.sizes(), (at::IntArrayRef{24, 156}));
-  // The physics translation starts at 0 (physics.md §4.4: the first frame passes through).
-  EXPECT_EQ(motion.trans[0].abs().sum().item<double>(), 0.0);
+  // The physics translation starts at 0 horizontally (physics.md §4.4: the first frame passes
+  // through at the origin; the backward pass is shifted back to it), at the height where the floor
+  // puts it (AMASS axes: z up).
+  EXPECT_EQ(motion.trans[0][0].item<double>(), 0.0);
+  EXPECT_EQ(motion.trans[0][1].item<double>(), 0.0);
+  EXPECT_LT(std::abs(motion.trans[0][2].item<double>()), 0.05);
+  EXPECT_GT(motion.trans.abs().sum().item<double>(), 0.0);
   EXPECT_TRUE(std::isfinite(motion.poses.sum().item<double>()));
 }
 

@@ -6,10 +6,13 @@
 #include <c10/core/GradMode.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "body/body_model.h"
 #include "body/forward_kinematics.h"
 #include "body/joint_sets.h"
 #include "body/test_body.h"
+#include "core/constants.h"
 #include "core/error.h"
 #include "infer/physics_hook.h"
 #include "models/mobileposer_net.h"
@@ -111,8 +114,16 @@ TEST(PredictOffline, PhysicsRefinesThePoseAndKeepsJointsConsistentWithIt) {
   const auto rest = body::rest_shape(*body, at::Tensor()).joints;
   const auto fk = body::forward_kinematics(refined.pose_local, rest).joints;
   EXPECT_LT(max_diff(refined.joints, fk), 1e-5);
-  // The fused translation is kept by default (D18(d)).
-  EXPECT_TRUE(at::equal(refined.tran, plain.tran));
+  // The physics translation by default (D18(d)), starting at x = z = 0 as the fusion's does.
+  EXPECT_GT(max_diff(refined.tran, plain.tran), 1e-4);
+  EXPECT_EQ(refined.tran[0][0].item<double>(), 0.0);
+  EXPECT_EQ(refined.tran[0][2].item<double>(), 0.0);
+  // physics_translation = fused keeps the network's.
+  physics::OptimizerOptions fused_options;
+  fused_options.physics_translation = physics::TranslationSource::kFused;
+  const auto fused_optimizer = make_physics_optimizer(*body, fused_options);
+  options.physics.optimizer = fused_optimizer.get();
+  EXPECT_TRUE(at::equal(predict_offline(model.net, imu, -0.9, options).tran, plain.tran));
 }
 
 TEST(PredictOffline, RefinedTranslationIsTheFusionOfTheRefinedPose) {
@@ -140,6 +151,59 @@ TEST(PredictOffline, RefinedTranslationIsTheFusionOfTheRefinedPose) {
                                          refined.velocity, -0.9, TranslationOptions{});
   EXPECT_TRUE(at::equal(refined.tran, expected));
   EXPECT_GT(max_diff(refined.tran, plain.tran), 1e-4);  // not the network's fusion
+}
+
+// The left elbow (joint 18) swinging about z, 0.5·sin(2π·t/30) rad at 30 fps (1 Hz), the rest of
+// the body at rest, feet far above the floor, no velocity input.
+Prediction elbow_swing(int64_t frames) {
+  Prediction p;
+  p.pose_local = at::eye(3).expand({frames, 24, 3, 3}).contiguous();
+  for (int64_t t = 0; t < frames; ++t) {
+    const double a = 0.5 * std::sin(2 * core::kPi * static_cast<double>(t) / 30);
+    auto r = p.pose_local[t][18];
+    r[0][0] = std::cos(a);
+    r[0][1] = -std::sin(a);
+    r[1][0] = std::sin(a);
+    r[1][1] = std::cos(a);
+  }
+  p.velocity = at::zeros({frames, 24, 3});
+  p.contact_logits = at::full({frames, 2}, -8.0);
+  p.tran = at::zeros({frames, 3});
+  return p;
+}
+
+double elbow_angle(const at::Tensor& pose_local, int64_t t) {
+  const auto r = pose_local[t][18];
+  return std::atan2(r[1][0].item<double>(), r[0][0].item<double>());
+}
+
+TEST(RefineWithPhysics, OfflineBackwardPassCancelsTheServoLag) {
+  // Lag = −Σ (θ_out − θ_in)·θ̇_in: a servo that trails its target has output errors against the
+  // motion's direction. The causal PD lags; run again backward over its output the lag of the
+  // second pass is the same in the other direction and the two cancel (a forward-backward filter).
+  const auto body = body::BodyModel::builtin();
+  const int64_t frames = 90;
+  double lag[2] = {0, 0};
+  Eigen::VectorXd final_q[2];
+  for (const bool backward : {false, true}) {
+    physics::OptimizerOptions o;
+    o.floor_y = -5;
+    o.offline_backward_pass = backward;
+    const auto optimizer = make_physics_optimizer(*body, o);
+    physics::PhysicsState state(*optimizer);
+    const Prediction in = elbow_swing(frames);
+    Prediction out = elbow_swing(frames);
+    refine_with_physics(*optimizer, state, out);
+    for (int64_t t = 10; t < frames - 10; ++t) {
+      const double rate = elbow_angle(in.pose_local, t + 1) - elbow_angle(in.pose_local, t - 1);
+      lag[backward] -= (elbow_angle(out.pose_local, t) - elbow_angle(in.pose_local, t)) * rate;
+    }
+    final_q[backward] = state.q();
+  }
+  EXPECT_GT(lag[0], 0);
+  EXPECT_LT(std::abs(lag[1]), 0.1 * lag[0]) << lag[0] << " vs " << lag[1];
+  // The backward pass runs on a copy: the caller's state is the causal pass's last frame.
+  EXPECT_EQ(final_q[0], final_q[1]);
 }
 
 TEST(MakePhysicsOptimizer, RejectsABodyWithoutTheFeetTheContactModelNeeds) {

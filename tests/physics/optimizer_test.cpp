@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <set>
 #include <string>
 #include <utility>
@@ -43,6 +44,8 @@ OptimizerOptions pip_per_frame() {
   o.foot_prob_clamp = 0.84999;
   o.kp_angular = 600;
   o.coeff_virtual = 0.1;
+  o.coeff_jvel_root.reset();        // the root row weighs as the others
+  o.offline_backward_pass = false;  // PIP is causal
   return o;
 }
 
@@ -106,12 +109,27 @@ TEST(OptimizerOptions, CompatReproducesPipParameters) {
   EXPECT_FALSE(o.global_joint_velocity);
   EXPECT_EQ(o.physics_translation, TranslationSource::kFused);
   EXPECT_DOUBLE_EQ(o.coeff_jvel, 1);
+  EXPECT_FALSE(o.coeff_jvel_root.has_value());  // the root row weighs as the others
+  EXPECT_DOUBLE_EQ(o.effective_coeff_jvel_root(), 1);
+  EXPECT_FALSE(o.offline_backward_pass);  // PIP is causal
   EXPECT_DOUBLE_EQ(o.foot_prob_pin, 0.85);
   EXPECT_DOUBLE_EQ(o.foot_prob_clamp, 0.84999);
   EXPECT_DOUBLE_EQ(o.coeff_lambda, 10);
   EXPECT_DOUBLE_EQ(o.coeff_virtual, 0.1);
   EXPECT_DOUBLE_EQ(o.coeff_tau, 0.01);
   EXPECT_DOUBLE_EQ(o.friction_mu, 0.6);
+}
+
+TEST(OptimizerOptions, OfflineOptionsSoftenTheAngleServoOnlyWithTheBackwardPass) {
+  OptimizerOptions o;
+  EXPECT_DOUBLE_EQ(o.for_offline().effective_kp_angular(), 0.9 * 600);
+  EXPECT_DOUBLE_EQ(o.for_offline().effective_kd_angular(), 30);
+  o.kp_angular = 1000;
+  o.offline_kp_scale = 0.5;
+  EXPECT_DOUBLE_EQ(o.for_offline().effective_kp_angular(), 500);
+  o.offline_backward_pass = false;  // one causal pass: the streaming servo as it is
+  EXPECT_DOUBLE_EQ(o.for_offline().effective_kp_angular(), 1000);
+  EXPECT_DOUBLE_EQ(OptimizerOptions::pip_compat().for_offline().effective_kp_angular(), 2400);
 }
 
 TEST(OptimizerOptions, FootBoundMatchesPublishedValues) {
@@ -151,7 +169,8 @@ TEST(OptimizerOptions, ReadsPhysicsSectionOfConfig) {
   const auto config = core::Config::parse(
       "[physics]\nfps = 60\nkp_angular = 1000\nkd_linear = \"auto\"\nfloor_y = -0.9\ncoeff_tau = "
       "0.02\n"
-      "physics_translation = \"physics\"\nreset_per_sequence = false\nmax_qp_iterations = 50\n",
+      "physics_translation = \"physics\"\nreset_per_sequence = false\nmax_qp_iterations = 50\n"
+      "coeff_jvel_root = \"auto\"\ncoeff_jvel = 0.5\noffline_backward_pass = false\n",
       "p.toml");
   const OptimizerOptions o = OptimizerOptions::from_config(config);
   EXPECT_DOUBLE_EQ(o.fps, 60);
@@ -162,6 +181,9 @@ TEST(OptimizerOptions, ReadsPhysicsSectionOfConfig) {
   EXPECT_EQ(o.physics_translation, TranslationSource::kPhysics);
   EXPECT_FALSE(o.reset_per_sequence);
   EXPECT_EQ(o.max_qp_iterations, 50);
+  EXPECT_FALSE(o.coeff_jvel_root.has_value());
+  EXPECT_DOUBLE_EQ(o.effective_coeff_jvel_root(), 0.5);
+  EXPECT_FALSE(o.offline_backward_pass);
   // compat = true starts from PIP's values; keys still override.
   const auto compat = core::Config::parse("[physics]\ncompat = true\ncoeff_jvel = 2\n", "c.toml");
   const OptimizerOptions oc = OptimizerOptions::from_config(compat);
@@ -205,6 +227,8 @@ TEST(OptimizerOptions, ShippedConfigListsEveryKeyWithItsDefault) {
   EXPECT_DOUBLE_EQ(o.effective_kd_angular(), d.effective_kd_angular());
   EXPECT_DOUBLE_EQ(o.effective_kp_linear(), d.effective_kp_linear());
   EXPECT_DOUBLE_EQ(o.effective_kd_linear(), d.effective_kd_linear());
+  EXPECT_EQ(o.coeff_jvel_root.has_value(), d.coeff_jvel_root.has_value());
+  EXPECT_DOUBLE_EQ(o.effective_coeff_jvel_root(), d.effective_coeff_jvel_root());
   for (auto [a, b] : {std::pair{o.coeff_jvel, d.coeff_jvel},
                       {o.coeff_lambda, d.coeff_lambda},
                       {o.coeff_virtual, d.coeff_virtual},
@@ -221,6 +245,7 @@ TEST(OptimizerOptions, ShippedConfigListsEveryKeyWithItsDefault) {
                       {o.foot_bound_eps_mps, d.foot_bound_eps_mps},
                       {o.blowup_norm, d.blowup_norm},
                       {o.vel_scale, d.vel_scale},
+                      {o.offline_kp_scale, d.offline_kp_scale},
                       {o.fps, d.fps}}) {
     EXPECT_DOUBLE_EQ(a, b);
   }
@@ -229,6 +254,7 @@ TEST(OptimizerOptions, ShippedConfigListsEveryKeyWithItsDefault) {
   EXPECT_EQ(o.initial_velocity_from_input, d.initial_velocity_from_input);
   EXPECT_EQ(o.physics_translation, d.physics_translation);
   EXPECT_EQ(o.global_joint_velocity, d.global_joint_velocity);
+  EXPECT_EQ(o.offline_backward_pass, d.offline_backward_pass);
 }
 
 TEST(OptimizerOptions, ConfigErrorsNameFileAndLine) {
@@ -260,6 +286,7 @@ TEST(OptimizerOptions, EveryCheckedKeyNamesItsConfigLine) {
                                         "initial_velocity_from_input",
                                         "reset_per_sequence",
                                         "physics_translation",
+                                        "offline_backward_pass",
                                         "global_joint_velocity"};
   int checked = 0;
   for (const auto& key : OptimizerOptions::config_keys()) {
@@ -276,7 +303,7 @@ TEST(OptimizerOptions, EveryCheckedKeyNamesItsConfigLine) {
           << e.what();
     }
   }
-  EXPECT_EQ(checked, 23);
+  EXPECT_EQ(checked, 25);
   // A default broken by another key has no line of its own: the clamp by a lower pin.
   try {
     OptimizerOptions::from_config(
@@ -362,7 +389,10 @@ TEST(PhysicsOptimizer, EveryFrameQpSatisfiesKkt) {
 TEST(PhysicsOptimizer, ReducedAndUnreducedFormulationsAgree) {
   // physics.md §9 item 10: the QP in x = [q̈, λ, τ] with the equation of motion as 75 equalities
   // (§4.7–4.10) has the same q̈ and λ; the recovered τ satisfies M·q̈ + h = τ + Jcᵀ·λ.
-  const PhysicsOptimizer optimizer(test_character(), pip_per_frame());
+  // The root's row with its own weight, as by default.
+  OptimizerOptions options = pip_per_frame();
+  options.coeff_jvel_root = 3;
+  const PhysicsOptimizer optimizer(test_character(), options);
   PhysicsState state(optimizer);
   const SyntheticMotion motion = stepping_motion(12);
   for (size_t f = 0; f < motion.input.size(); ++f) optimizer.step(state, motion.input[f]);
@@ -374,13 +404,16 @@ TEST(PhysicsOptimizer, ReducedAndUnreducedFormulationsAgree) {
   const Eigen::MatrixXd& mass = state.data().mass_matrix;
   const Eigen::VectorXd& h = state.data().nonlinear_effects;
   const Eigen::MatrixXd jc = p.contact_jacobian.topRows(nc3);
-  // ½‖A·x − b‖² from its blocks: angle rows (DoFs 3–74), linear rows (weight w), D·λ, W·τ.
+  // ½‖A·x − b‖² from its blocks: angle rows (DoFs 3–74), linear rows (the root's 3 with weight
+  // coeff_jvel_root, the others coeff_jvel), D·λ, W·τ.
   Eigen::MatrixXd hess = Eigen::MatrixXd::Zero(n, n);
   Eigen::VectorXd grad = Eigen::VectorXd::Zero(n);
-  const double w2 = o.coeff_jvel * o.coeff_jvel;
-  hess.topLeftCorner(nv, nv) = w2 * p.track_jacobian.transpose() * p.track_jacobian;
+  Eigen::VectorXd w2 =
+      Eigen::VectorXd::Constant(p.track_jacobian.rows(), o.coeff_jvel * o.coeff_jvel);
+  w2.head<3>().setConstant(o.effective_coeff_jvel_root() * o.effective_coeff_jvel_root());
+  hess.topLeftCorner(nv, nv) = p.track_jacobian.transpose() * w2.asDiagonal() * p.track_jacobian;
   hess.diagonal().segment(3, nv - 3).array() += 1;
-  grad.head(nv) = -w2 * p.track_jacobian.transpose() * p.track_target;
+  grad.head(nv) = -p.track_jacobian.transpose() * w2.asDiagonal() * p.track_target;
   grad.segment(3, nv - 3) -= p.angle_target.tail(nv - 3);
   hess.diagonal().segment(nv, nc3) = p.lambda_weight.head(nc3).cwiseAbs2();
   for (int i = 0; i < nv; ++i) {
@@ -627,6 +660,85 @@ TEST(PhysicsState, ResetForgetsStateButKeepsCounters) {
   EXPECT_EQ(state.qd().norm(), 0);
   EXPECT_EQ(state.stats().frames, 5);
   EXPECT_TRUE(optimizer.step(state, motion.input[0]).info.first_frame);
+}
+
+TEST(PhysicsState, ReverseTimeNegatesVelocityAndKeepsConfiguration) {
+  const PhysicsOptimizer optimizer(test_character(), OptimizerOptions());
+  PhysicsState state(optimizer);
+  for (const auto& in : stepping_motion(6).input) optimizer.step(state, in);
+  PhysicsState reversed = state;
+  reversed.reverse_time();
+  EXPECT_EQ(reversed.q(), state.q());
+  EXPECT_EQ(reversed.qd(), -state.qd());
+  EXPECT_GT(state.qd().norm(), 0);
+  EXPECT_TRUE(reversed.has_state());
+}
+
+// 40 frames of the rest pose with the root velocity 1 m/s along +z and every other joint at 1 m/s
+// along +x (velocities no pose can have: the rows that track them have to bend the body), feet far
+// above the floor. Returns the root's z advance over the last frame and the largest joint-angle
+// deviation from the target pose.
+std::pair<double, double> track_root_velocity(double coeff_jvel, std::optional<double> root_w) {
+  OptimizerOptions o;
+  o.floor_y = -5;
+  o.coeff_jvel = coeff_jvel;
+  o.coeff_jvel_root = root_w;
+  const PhysicsOptimizer optimizer(test_character(), o);
+  std::vector<PhysicsInput> frames(40, rest_input(-8));
+  for (auto& f : frames) {
+    f.joint_velocity.rowwise() = Eigen::RowVector3d(1, 0, 0);
+    f.joint_velocity.row(0) = Eigen::RowVector3d(0, 0, 1);
+  }
+  const auto out = optimize_sequence(optimizer, frames);
+  double deviation = 0;
+  for (const auto& frame : out) {
+    for (size_t j = 0; j < kNumSmplJoints; ++j) {
+      deviation = std::max(deviation, Eigen::AngleAxisd(frame.pose[j]).angle());
+    }
+  }
+  return {out[39].translation.z() - out[38].translation.z(), deviation};
+}
+
+TEST(PhysicsOptimizer, RootVelocityRowMovesTheRootWithoutBendingThePose) {
+  // Default: the joint rows off, the root's on (coeff_jvel_root = 2): the translation follows the
+  // root velocity (1 m/s → Δt per frame) and the pose stays the target.
+  const auto [root_step, root_bend] = track_root_velocity(0, 2);
+  EXPECT_NEAR(root_step, 1.0 / 30, 2e-3);
+  EXPECT_LT(root_bend, 1e-3);
+  // Without it nothing drives the root along z.
+  const double free_step = track_root_velocity(0, 0).first;
+  EXPECT_LT(std::abs(free_step), 0.1 / 30);
+  // Every row (PIP: empty = coeff_jvel for the root too): the impossible joint velocities bend
+  // the body.
+  const double all_bend = track_root_velocity(1, std::nullopt).second;
+  EXPECT_GT(all_bend, 20 * root_bend);
+  EXPECT_GT(all_bend, 1e-2);
+}
+
+TEST(OptimizeSequence, BackwardPassRunsOnACopyAndStartsAtTheHorizontalOrigin) {
+  const SyntheticMotion motion = stepping_motion(30);
+  OptimizerOptions causal_options;
+  causal_options.offline_backward_pass = false;
+  const PhysicsOptimizer causal(test_character(), causal_options);
+  const PhysicsOptimizer two_pass(test_character(), OptimizerOptions());
+  PhysicsState causal_state(causal), state(two_pass);
+  const auto one = optimize_sequence(causal, causal_state, motion.input);
+  PhysicsStats stats;
+  const auto two = optimize_sequence(two_pass, state, motion.input, &stats);
+  ASSERT_EQ(two.size(), motion.input.size());
+  // The caller's state is the causal pass's end; the stats count 30 + 29 steps.
+  EXPECT_EQ(state.q(), causal_state.q());
+  EXPECT_EQ(state.stats().frames, 30);
+  EXPECT_EQ(stats.frames, 59);
+  // The last frame is the causal one (its translation shifted horizontally only); the others
+  // changed.
+  for (size_t j = 0; j < kNumSmplJoints; ++j) EXPECT_EQ(two.back().pose[j], one.back().pose[j]);
+  EXPECT_EQ(two.back().translation.y(), one.back().translation.y());
+  EXPECT_GT((two[10].translation - one[10].translation).norm() +
+                Eigen::AngleAxisd(two[10].pose[1].transpose() * one[10].pose[1]).angle(),
+            1e-6);
+  EXPECT_EQ(two.front().translation.x(), 0);
+  EXPECT_EQ(two.front().translation.z(), 0);
 }
 
 TEST(OptimizeSequence, StartsFromFreshStateAndTracksTranslation) {
