@@ -28,6 +28,9 @@ core::BenchmarkReport benchmark_physics(const PhysicsBenchmarkOptions& options) 
       "optimizer step, median frame", "step_ms_median", "ms", {}, "<= 0.5"};
   core::BenchmarkFigure p99{"optimizer step, p99 frame", "step_ms_p99", "ms", {}, ""};
   core::BenchmarkFigure rate{"frames per second", "frames_per_s", "frames/s", {}, ""};
+  // Offline (optimize_sequence): the causal pass and the backward one, per input frame.
+  core::BenchmarkFigure offline{
+      "offline refinement (both passes), mean per frame", "offline_ms_per_frame", "ms", {}, ""};
   for (int rep = 0; rep <= options.repetitions; ++rep) {
     PhysicsState state(optimizer);
     std::vector<double> ms;
@@ -45,11 +48,17 @@ core::BenchmarkReport benchmark_physics(const PhysicsBenchmarkOptions& options) 
     median.samples.push_back(ms[ms.size() / 2]);
     p99.samples.push_back(ms[std::min(ms.size() - 1, static_cast<size_t>(0.99 * ms.size()))]);
     rate.samples.push_back(static_cast<double>(ms.size()) / seconds);
+    const auto offline_start = std::chrono::steady_clock::now();
+    optimize_sequence(optimizer, motion.input);
+    offline.samples.push_back(
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - offline_start)
+            .count() /
+        static_cast<double>(motion.input.size()));
   }
   core::BenchmarkReport report;
   report.title = "bench physics";
   report.machine = core::machine_description() + " (the optimizer itself is single-threaded)";
-  report.figures = {median, p99, rate};
+  report.figures = {median, p99, rate, offline};
   report.notes = "input: " + std::to_string(options.frames) +
                  " frames of a generated stepping-in-place motion with pose noise 0.03 rad and "
                  "velocity noise 0.1 m/s "

@@ -1,5 +1,6 @@
 // `mobileposer bench physics`: per-frame optimizer time (median, p99) on a generated stepping
-// motion with noisy inputs, one thread. Target: ≤ 0.5 ms median.
+// motion with noisy inputs, one thread, and the offline two-pass refinement's cost per frame.
+// Target: ≤ 0.5 ms median step.
 #pragma once
 
 #include "core/benchmark.h"
