@@ -47,7 +47,7 @@ StreamReplaySummary replay_stream(const StreamReplayOptions& options,
 
   const auto& imu = inputs.sequences.front().imu;
   const int64_t T = imu.size(0);
-  const int64_t pad = options.low_latency ? 0 : streaming.future;
+  const int64_t pad = pipeline.flush_calls();
   StreamReplaySummary summary;
   summary.source = inputs.source;
   summary.combo = inputs.combo;

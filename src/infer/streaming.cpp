@@ -5,7 +5,9 @@
 #include <c10/core/GradMode.h>
 
 #include <algorithm>
+#include <array>
 #include <cstring>
+#include <deque>
 #include <string>
 
 #include "core/error.h"
@@ -28,6 +30,15 @@ struct StreamBuffers {
   models::LstmState reference_velocity;  // straightforward path
   OnlineTranslationState translation;
   std::optional<physics::PhysicsState> physics;
+  // Fixed-lag smoother (online_lag_frames): the last lag + 1 frames after the causal pass, oldest
+  // first: their network values, causal pose and physics translation.
+  struct Lagged {
+    int64_t frame_index;
+    FrameValues values;
+    std::array<float, 216> pose;
+    std::array<float, 3> tran;
+  };
+  std::deque<Lagged> lagged;
 };
 
 }  // namespace detail
@@ -41,6 +52,10 @@ void StreamingOptions::validate() const {
   MP_CHECK_INPUT(!(compat && low_latency),
                  "streaming: compat and low_latency cannot be combined (the original has no "
                  "low-latency mode)");
+  MP_CHECK_INPUT(!(compat && physics.optimizer != nullptr &&
+                   physics.optimizer->options().online_lag_frames > 0),
+                 "streaming: compat and physics.online_lag_frames > 0 cannot be combined (the "
+                 "original emits every call)");
   translation.validate();
 }
 
@@ -64,10 +79,22 @@ int StreamingPipeline::window_frames() const {
 
 int StreamingPipeline::output_position() const { return options_.low_latency ? 0 : options_.past; }
 
-int StreamingPipeline::latency_frames() const { return window_frames() - 1 - output_position(); }
+int StreamingPipeline::physics_lag_frames() const {
+  return options_.physics.optimizer != nullptr
+             ? options_.physics.optimizer->options().online_lag_frames
+             : 0;
+}
+
+int StreamingPipeline::flush_calls() const {
+  return (options_.low_latency ? 0 : options_.future) + physics_lag_frames();
+}
+
+int StreamingPipeline::latency_frames() const {
+  return window_frames() - 1 - output_position() + physics_lag_frames();
+}
 
 int StreamingPipeline::warmup_calls() const {
-  return options_.low_latency || options_.compat ? 0 : options_.future;
+  return (options_.low_latency || options_.compat ? 0 : options_.future) + physics_lag_frames();
 }
 
 StreamState::StreamState(const StreamingPipeline& pipeline)
@@ -106,6 +133,7 @@ void StreamState::reset() {
   b.reference_velocity = {};
   b.translation.reset();
   if (b.physics) b.physics->reset();
+  b.lagged.clear();
 }
 
 namespace {
@@ -161,8 +189,9 @@ std::optional<FrameOutput> step(const StreamingPipeline& pipeline, StreamState& 
     values = detail::forward_low_latency(*pipeline.kernel(), *b.low_latency, x);
   } else {
     detail::push_frame(*pipeline.kernel(), *b.window, x);
-    if (k < pipeline.warmup_calls()) return std::nullopt;
-    frame_index = std::max<int64_t>(0, k - pipeline.latency_frames());
+    if (k < pipeline.warmup_calls() - pipeline.physics_lag_frames()) return std::nullopt;
+    frame_index =
+        std::max<int64_t>(0, k - (pipeline.latency_frames() - pipeline.physics_lag_frames()));
     if (options.optimized) {
       values = detail::forward_window(*pipeline.kernel(), *b.window, pipeline.output_position(),
                                       options.compat, b.velocity);
@@ -171,13 +200,8 @@ std::optional<FrameOutput> step(const StreamingPipeline& pipeline, StreamState& 
     }
   }
 
-  FrameOutput out;
-  out.frame_index = frame_index;
-  out.pose_local = at::empty({24, 3, 3}, at::kFloat);
-  detail::post_process_frame(values.pose_r6d.data(), out.pose_local.data_ptr<float>());
-  out.joints = at::from_blob(values.joints.data(), {24, 3}, at::kFloat).clone();
-  out.contact_logits = at::from_blob(values.contact.data(), {2}, at::kFloat).clone();
-  out.root_velocity = at::from_blob(values.velocity.data(), {3}, at::kFloat).clone();
+  std::array<float, 216> pose;
+  detail::post_process_frame(values.pose_r6d.data(), pose.data());
   // §9: the optimizer refines the emitted frame. The translation is the online fusion (§8) of
   // the network's joints (fused) or of the refined ones (refined), or the optimizer's own
   // (physics, D18(d)).
@@ -186,10 +210,39 @@ std::optional<FrameOutput> step(const StreamingPipeline& pipeline, StreamState& 
   std::array<float, 3> physics_tran{};
   if (b.physics) {
     const auto& optimizer = *options.physics.optimizer;
-    refine_frame(optimizer, *b.physics, out.pose_local.data_ptr<float>(), values.velocity.data(),
-                 values.contact.data(), physics_tran.data());
-    out.joints = refined_joints(optimizer, out.pose_local.unsqueeze(0))[0].contiguous();
+    refine_frame(optimizer, *b.physics, pose.data(), values.velocity.data(), values.contact.data(),
+                 physics_tran.data());
+    if (const int lag = pipeline.physics_lag_frames(); lag > 0) {
+      // The fixed-lag smoother: the offline backward pass (physics::optimize_sequence) over the
+      // last `lag` frames from a copy of the causal state, targets their causal poses; the oldest
+      // frame is emitted.
+      b.lagged.push_back({frame_index, values, pose, physics_tran});
+      if (static_cast<int>(b.lagged.size()) <= lag) return std::nullopt;
+      if (static_cast<int>(b.lagged.size()) > lag + 1) b.lagged.pop_front();
+      physics::PhysicsState backward = *b.physics;
+      backward.reverse_time();
+      for (int i = lag - 1; i >= 0; --i) {
+        const auto& held = b.lagged[static_cast<size_t>(i)];
+        pose = held.pose;
+        physics_tran = held.tran;
+        std::array<float, 72> reversed;
+        for (size_t j = 0; j < reversed.size(); ++j) reversed[j] = -held.values.velocity[j];
+        refine_frame(optimizer, backward, pose.data(), reversed.data(), held.values.contact.data(),
+                     physics_tran.data());
+      }
+      frame_index = b.lagged.front().frame_index;
+      values = b.lagged.front().values;
+    }
   }
+  FrameOutput out;
+  out.frame_index = frame_index;
+  out.pose_local = at::from_blob(pose.data(), {24, 3, 3}, at::kFloat).clone();
+  out.joints =
+      b.physics
+          ? refined_joints(*options.physics.optimizer, out.pose_local.unsqueeze(0))[0].contiguous()
+          : at::from_blob(values.joints.data(), {24, 3}, at::kFloat).clone();
+  out.contact_logits = at::from_blob(values.contact.data(), {2}, at::kFloat).clone();
+  out.root_velocity = at::from_blob(values.velocity.data(), {3}, at::kFloat).clone();
   if (source == physics::TranslationSource::kPhysics) {
     out.tran = at::tensor({physics_tran[0], physics_tran[1], physics_tran[2]});
   } else {
@@ -211,7 +264,7 @@ std::vector<FrameOutput> run_stream(const StreamingPipeline& pipeline, StreamSta
   const int64_t T = imu.size(0);
   MP_CHECK_INPUT(T >= 1, "imu: expected at least one frame, found 0");
   const auto& options = pipeline.options();
-  const int64_t pad = options.low_latency ? 0 : options.future;
+  const int64_t pad = pipeline.flush_calls();
   int64_t drop = options.compat ? options.future : 0;
   const auto frames = imu.to(at::kCPU, at::kFloat).contiguous();
   std::vector<FrameOutput> outputs;

@@ -52,6 +52,7 @@ struct StreamingOptions {
 struct FrameOutput {
   // Input frame this output describes (0-based since the last reset). Default window mode:
   // call k emits frame k − future. compat: max(0, k − 4) (window position 40). Low latency: k.
+  // With physics.online_lag_frames = L, L frames earlier still.
   int64_t frame_index = 0;
   at::Tensor pose_local;      // [24,3,3] local rotations, joint 0 = global root (§5.5); refined
                               // by physics when enabled
@@ -71,12 +72,19 @@ class StreamingPipeline {
   StreamingPipeline(const StreamingPipeline&) = delete;
   StreamingPipeline& operator=(const StreamingPipeline&) = delete;
 
-  // Frames between an input and its output: future (default), 4 (compat), 0 (low latency).
+  // Frames between an input and its output: future (default), 4 (compat), 0 (low latency), plus
+  // the physics smoother's lag.
   int latency_frames() const;
   // Frames in the window: past + 1 + future (default), past + future (compat), 1 (low latency).
   int window_frames() const;
-  // Calls after a reset that emit nothing: future (default), 0 (compat, low latency).
+  // Calls after a reset that emit nothing: future (default), 0 (compat, low latency), plus the
+  // physics smoother's lag.
   int warmup_calls() const;
+  // physics.online_lag_frames of the physics hook (0 without physics).
+  int physics_lag_frames() const;
+  // Copies of the last frame a replay appends so that every input frame is emitted: future (low
+  // latency: 0) plus the physics smoother's lag (run_stream, stream replay).
+  int flush_calls() const;
   // Window position of the emitted frame: past (default), 40 (compat), 0 (low latency).
   int output_position() const;
 

@@ -82,6 +82,7 @@ OptimizerOptions OptimizerOptions::pip_compat() {
   o.physics_translation = TranslationSource::kFused;
   o.offline_backward_pass = false;
   o.offline_kp_scale = 1;
+  o.online_lag_frames = 0;
   return o;
 }
 
@@ -140,6 +141,8 @@ const Rule kBelowPin{"must be in (0, foot_prob_pin)", [](double v, const Optimiz
                        return v > 0 && v < o.foot_prob_pin;
                      }};
 const Rule kAtLeastOne{"must be >= 1", [](double v, const OptimizerOptions&) { return v >= 1; }};
+const Rule kLag{"must be in [0, 30] frames",
+                [](double v, const OptimizerOptions&) { return v >= 0 && v <= 30; }};
 const Rule kAny{nullptr, nullptr};
 
 using Options = OptimizerOptions;
@@ -184,6 +187,7 @@ const Field kFields[] = {
     {"physics_translation", &Options::physics_translation, kAny},
     {"offline_backward_pass", &Options::offline_backward_pass, kAny},
     {"offline_kp_scale", &Options::offline_kp_scale, kPositive},
+    {"online_lag_frames", &Options::online_lag_frames, kLag},
     {"global_joint_velocity", &Options::global_joint_velocity, kAny},
     {"vel_scale", &Options::vel_scale, kPositive},
 };

@@ -45,8 +45,9 @@ constexpr double kPipDeltaT = 1.0 / 60;
 // "Physics refinement: effect study"; measured on held-out predictions): the joint velocity rows
 // are off but the root's (coeff_jvel 0, coeff_jvel_root 2), the foot pin is off (foot_prob_pin 1,
 // foot_prob_clamp 1e-6), the root residual forces are 10× cheaper (coeff_virtual 0.01), the
-// optimizer's root is the output translation, and offline a backward pass follows the causal one
-// (offline_backward_pass, offline_kp_scale). pip_compat() restores PIP's values.
+// optimizer's root is the output translation, and a backward pass follows the causal one, offline
+// over the whole sequence (offline_backward_pass, offline_kp_scale), online over the last frames
+// (online_lag_frames). pip_compat() restores PIP's values.
 // PIP's literal gains at 30 fps are unstable: with kd·Δt = 2 the explicit damping flips the
 // velocity every frame (angle servo eigenvalue −3.0, linear servo −1); see optimizer.cpp.
 struct OptimizerOptions {
@@ -129,6 +130,13 @@ struct OptimizerOptions {
   // model 1 gave −21 to −26 % jitter, 0.9 −27 to −32 % for at most +0.1 % MPJRE, +1.0 % MPJPE.
   // Compat: 1.
   double offline_kp_scale = 0.9;
+  // Streaming only: a fixed-lag smoother. Each call runs the backward pass from a copy of the
+  // causal state over the last online_lag_frames frames and emits the oldest of them, so the
+  // output comes that many frames later (StreamingPipeline::latency_frames) and each frame costs
+  // 1 + online_lag_frames steps. Effect model, online lw_rp (jitter / MPJRE): 0 (causal) −16.5 /
+  // +3.6 %, 1 −23.0 / +0.6 %, 2 −27.5 / −0.2 %, 3 −29.0 / −0.5 %, 5 −29.4 / −0.5 % (rp: 2
+  // −24.4 %, 3 −26.0 %). In [0, 30]; 0: no added latency. Compat: 0.
+  int online_lag_frames = 3;
   bool global_joint_velocity = true;
   double vel_scale = 2;
 

@@ -138,7 +138,9 @@ TEST_F(InferE2E, ReadsAnImuRecordingAndStreamsIt) {
   EXPECT_NE(r.out.find("call 0: warm-up"), std::string::npos) << r.out;
   // combo from the filled slots
   EXPECT_NE(r.out.find("(lw_rp, window, physics)"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("25 calls, 20 frames out, latency 5 frames; per call median"),
+  // Latency: the window's 5 frames and the physics smoother's 3 (online_lag_frames); the replay
+  // appends as many calls so that all 20 frames come out.
+  EXPECT_NE(r.out.find("28 calls, 20 frames out, latency 8 frames; per call median"),
             std::string::npos)
       << r.out;
   EXPECT_EQ(io::NpzReader(dir_ + "/stream.npz").float_tensor("pose_local").size(0), 20);

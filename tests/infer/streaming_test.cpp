@@ -203,6 +203,57 @@ TEST(Streaming, RefinedTranslationIsTheOnlineFusionOfTheRefinedJoints) {
   }
 }
 
+TEST(Streaming, PhysicsLagSmootherEmitsLaterAndSeesThatFarAhead) {
+  // physics.online_lag_frames = 3 (default): the output comes 3 frames after the window's, and
+  // the backward pass over those frames lets frame k depend on inputs up to k + 2 + 3.
+  const auto model = seeded_model();
+  const auto body = body::BodyModel::builtin();
+  const auto smoother = make_physics_optimizer(*body, physics::OptimizerOptions());
+  physics::OptimizerOptions causal_options;
+  causal_options.online_lag_frames = 0;
+  const auto causal = make_physics_optimizer(*body, causal_options);
+  auto options = small_window(6, 2);
+  options.physics.optimizer = smoother.get();
+  const StreamingPipeline pipeline(model, -0.9, options);
+  EXPECT_EQ(pipeline.physics_lag_frames(), 3);
+  EXPECT_EQ(pipeline.latency_frames(), 5);
+  EXPECT_EQ(pipeline.warmup_calls(), 5);
+  const auto imu = masked_imu(16);
+  {
+    StreamState state(pipeline);
+    for (int64_t k = 0; k < 5; ++k) EXPECT_FALSE(step(pipeline, state, imu[k]).has_value());
+    const auto first = step(pipeline, state, imu[5]);
+    ASSERT_TRUE(first.has_value());
+    EXPECT_EQ(first->frame_index, 0);
+  }
+  auto changed = imu.clone();
+  const int64_t m = 10;
+  changed[m] += 1.0;
+  StreamState a(pipeline), b(pipeline);
+  const auto x = run_stream(pipeline, a, imu), y = run_stream(pipeline, b, changed);
+  ASSERT_EQ(x.size(), 16u);
+  for (int64_t k = 0; k < 16; ++k) {
+    EXPECT_EQ(x[k].frame_index, k);
+    const double d = max_diff(x[k].pose_local, y[k].pose_local) + max_diff(x[k].tran, y[k].tran);
+    if (k + 5 < m) {
+      EXPECT_EQ(d, 0.0) << "frame " << k << " saw frame " << m;
+    } else {
+      EXPECT_GT(d, 0.0) << "frame " << k;
+    }
+  }
+  // Without the lag the same frames come out causal: other poses, the window's latency.
+  options.physics.optimizer = causal.get();
+  const StreamingPipeline causal_pipeline(model, -0.9, options);
+  EXPECT_EQ(causal_pipeline.latency_frames(), 2);
+  StreamState c(causal_pipeline);
+  const auto z = run_stream(causal_pipeline, c, imu);
+  EXPECT_GT(max_diff(z[8].pose_local, x[8].pose_local), 1e-6);
+  // compat emits every call, which a lag cannot.
+  options.physics.optimizer = smoother.get();
+  options.compat = true;
+  EXPECT_THROW(StreamingPipeline(model, -0.9, options), Error);
+}
+
 TEST(Streaming, CompatEmitsEveryCallAndMatchesItsFullForward) {
   const auto model = seeded_model();
   auto options = small_window(6, 3);  // compat window = past + future = 9, output at 6

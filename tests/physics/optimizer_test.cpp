@@ -46,6 +46,7 @@ OptimizerOptions pip_per_frame() {
   o.coeff_virtual = 0.1;
   o.coeff_jvel_root.reset();        // the root row weighs as the others
   o.offline_backward_pass = false;  // PIP is causal
+  o.online_lag_frames = 0;
   return o;
 }
 
@@ -112,6 +113,7 @@ TEST(OptimizerOptions, CompatReproducesPipParameters) {
   EXPECT_FALSE(o.coeff_jvel_root.has_value());  // the root row weighs as the others
   EXPECT_DOUBLE_EQ(o.effective_coeff_jvel_root(), 1);
   EXPECT_FALSE(o.offline_backward_pass);  // PIP is causal
+  EXPECT_EQ(o.online_lag_frames, 0);
   EXPECT_DOUBLE_EQ(o.foot_prob_pin, 0.85);
   EXPECT_DOUBLE_EQ(o.foot_prob_clamp, 0.84999);
   EXPECT_DOUBLE_EQ(o.coeff_lambda, 10);
@@ -255,6 +257,7 @@ TEST(OptimizerOptions, ShippedConfigListsEveryKeyWithItsDefault) {
   EXPECT_EQ(o.physics_translation, d.physics_translation);
   EXPECT_EQ(o.global_joint_velocity, d.global_joint_velocity);
   EXPECT_EQ(o.offline_backward_pass, d.offline_backward_pass);
+  EXPECT_EQ(o.online_lag_frames, d.online_lag_frames);
 }
 
 TEST(OptimizerOptions, ConfigErrorsNameFileAndLine) {
@@ -303,7 +306,7 @@ TEST(OptimizerOptions, EveryCheckedKeyNamesItsConfigLine) {
           << e.what();
     }
   }
-  EXPECT_EQ(checked, 25);
+  EXPECT_EQ(checked, 26);
   // A default broken by another key has no line of its own: the clamp by a lower pin.
   try {
     OptimizerOptions::from_config(
