@@ -39,6 +39,7 @@ struct StreamBuffers {
     std::array<float, 3> tran;
   };
   std::deque<Lagged> lagged;
+  std::optional<physics::PhysicsState> backward;  // the smoother's pass, its buffers kept
 };
 
 }  // namespace detail
@@ -105,7 +106,10 @@ StreamState::StreamState(const StreamingPipeline& pipeline)
   } else {
     buffers_->window.emplace(*pipeline.kernel(), pipeline.window_frames());
   }
-  if (options.physics.optimizer != nullptr) buffers_->physics.emplace(*options.physics.optimizer);
+  if (options.physics.optimizer != nullptr) {
+    buffers_->physics.emplace(*options.physics.optimizer);
+    if (pipeline.physics_lag_frames() > 0) buffers_->backward.emplace(*options.physics.optimizer);
+  }
   if (options.compat) {
     // D4: the original starts from the zero-pose feet, and its reset never restores them.
     buffers_->translation.has_last_feet = true;
@@ -219,7 +223,8 @@ std::optional<FrameOutput> step(const StreamingPipeline& pipeline, StreamState& 
       b.lagged.push_back({frame_index, values, pose, physics_tran});
       if (static_cast<int>(b.lagged.size()) <= lag) return std::nullopt;
       if (static_cast<int>(b.lagged.size()) > lag + 1) b.lagged.pop_front();
-      physics::PhysicsState backward = *b.physics;
+      physics::PhysicsState& backward = *b.backward;
+      backward.continue_from(*b.physics);
       backward.reverse_time();
       for (int i = lag - 1; i >= 0; --i) {
         const auto& held = b.lagged[static_cast<size_t>(i)];

@@ -3,6 +3,9 @@
 
 #include <algorithm>
 #include <chrono>
+#include <deque>
+#include <string>
+#include <vector>
 
 #include "core/error.h"
 #include "core/runtime.h"
@@ -31,6 +34,15 @@ core::BenchmarkReport benchmark_physics(const PhysicsBenchmarkOptions& options) 
   // Offline (optimize_sequence): the causal pass and the backward one, per input frame.
   core::BenchmarkFigure offline{
       "offline refinement (both passes), mean per frame", "offline_ms_per_frame", "ms", {}, ""};
+  // Streaming with the fixed-lag smoother (infer/streaming.cpp): per frame the causal step and a
+  // backward pass over the last online_lag_frames frames from a copy of the state.
+  const int lag = optimizer.options().online_lag_frames;
+  core::BenchmarkFigure online{
+      "online with the fixed-lag smoother (1 + " + std::to_string(lag) + " steps), median frame",
+      "online_ms_median",
+      "ms",
+      {},
+      "<= 0.5"};
   for (int rep = 0; rep <= options.repetitions; ++rep) {
     PhysicsState state(optimizer);
     std::vector<double> ms;
@@ -54,11 +66,33 @@ core::BenchmarkReport benchmark_physics(const PhysicsBenchmarkOptions& options) 
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - offline_start)
             .count() /
         static_cast<double>(motion.input.size()));
+    PhysicsState causal(optimizer), backward(optimizer);
+    std::deque<PhysicsInput> held;  // the last lag + 1 frames, their causal poses as targets
+    std::vector<double> online_ms;
+    for (const auto& input : motion.input) {
+      const auto t0 = std::chrono::steady_clock::now();
+      held.push_back(input);
+      held.back().pose = optimizer.step(causal, input).pose;
+      if (static_cast<int>(held.size()) > lag + 1) held.pop_front();
+      if (lag > 0 && static_cast<int>(held.size()) == lag + 1) {
+        backward.continue_from(causal);
+        backward.reverse_time();
+        for (int i = lag - 1; i >= 0; --i) {
+          PhysicsInput reversed = held[static_cast<size_t>(i)];
+          reversed.joint_velocity = -reversed.joint_velocity;
+          optimizer.step(backward, reversed);
+        }
+      }
+      online_ms.push_back(
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    }
+    std::sort(online_ms.begin(), online_ms.end());
+    online.samples.push_back(online_ms[online_ms.size() / 2]);
   }
   core::BenchmarkReport report;
   report.title = "bench physics";
   report.machine = core::machine_description() + " (the optimizer itself is single-threaded)";
-  report.figures = {median, p99, rate, offline};
+  report.figures = {median, p99, rate, offline, online};
   report.notes = "input: " + std::to_string(options.frames) +
                  " frames of a generated stepping-in-place motion with pose noise 0.03 rad and "
                  "velocity noise 0.1 m/s "

@@ -370,6 +370,14 @@ PhysicsState::PhysicsState(const PhysicsOptimizer& optimizer)
   p.tau.setZero(kNv);
 }
 
+void PhysicsState::continue_from(const PhysicsState& other) {
+  has_state_ = other.has_state_;
+  frames_since_reset_ = other.frames_since_reset_;
+  q_ = other.q_;
+  qd_ = other.qd_;
+  stats_ = other.stats_;
+}
+
 void PhysicsState::reset() {
   has_state_ = false;
   frames_since_reset_ = 0;

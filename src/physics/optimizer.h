@@ -213,6 +213,10 @@ class PhysicsState {
   void reset();
   // The same state seen in reversed time: q kept, q̇ negated (a backward pass starts from here).
   void reverse_time() { qd_ = -qd_; }
+  // Takes `other`'s motion (q, q̇, frames since reset, counters) and keeps this state's own
+  // per-frame buffers, which step() rebuilds from the motion every frame: for the next step the
+  // same as a copy, without copying those buffers (the streaming smoother does it every frame).
+  void continue_from(const PhysicsState& other);
   bool has_state() const { return has_state_; }
   const Eigen::VectorXd& q() const { return q_; }
   const Eigen::VectorXd& qd() const { return qd_; }

@@ -677,6 +677,26 @@ TEST(PhysicsState, ReverseTimeNegatesVelocityAndKeepsConfiguration) {
   EXPECT_TRUE(reversed.has_state());
 }
 
+TEST(PhysicsState, ContinueFromStepsAsACopyWould) {
+  // The streaming smoother reuses one state's buffers: taking another state's motion must give
+  // the same next frames as a copy of it, whatever that state held before.
+  const PhysicsOptimizer optimizer(test_character(), OptimizerOptions());
+  const SyntheticMotion motion = stepping_motion(12);
+  PhysicsState source(optimizer), reused(optimizer);
+  for (size_t f = 0; f < 6; ++f) optimizer.step(source, motion.input[f]);
+  for (size_t f = 6; f < 12; ++f) optimizer.step(reused, motion.input[f]);  // other contents
+  PhysicsState copy = source;
+  reused.continue_from(source);
+  EXPECT_EQ(reused.stats().frames, 6);
+  for (size_t f = 6; f < 12; ++f) {
+    const PhysicsOutput a = optimizer.step(copy, motion.input[f]);
+    const PhysicsOutput b = optimizer.step(reused, motion.input[f]);
+    EXPECT_EQ(a.translation, b.translation) << "frame " << f;
+    for (size_t j = 0; j < kNumSmplJoints; ++j) EXPECT_EQ(a.pose[j], b.pose[j]) << "frame " << f;
+  }
+  EXPECT_EQ(copy.qd(), reused.qd());
+}
+
 // 40 frames of the rest pose with the root velocity 1 m/s along +z and every other joint at 1 m/s
 // along +x (velocities no pose can have: the rows that track them have to bend the body), feet far
 // above the floor. Returns the root's z advance over the last frame and the largest joint-angle
