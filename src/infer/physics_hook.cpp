@@ -83,10 +83,11 @@ void write_output(const physics::PhysicsOptimizer& optimizer, const physics::Phy
 
 }  // namespace
 
-void refine_frame(const physics::PhysicsOptimizer& optimizer, physics::PhysicsState& state,
+bool refine_frame(const physics::PhysicsOptimizer& optimizer, physics::FixedLagSmoother& smoother,
                   float* pose, const float* velocity, const float* logits, float* tran) {
-  write_output(optimizer, optimizer.step(state, physics_input(optimizer, pose, velocity, logits)),
-               pose, tran);
+  const auto out = smoother.step(physics_input(optimizer, pose, velocity, logits));
+  if (out) write_output(optimizer, *out, pose, tran);
+  return out.has_value();
 }
 
 void refine_sequence(const physics::PhysicsOptimizer& optimizer, physics::PhysicsState& state,

@@ -21,13 +21,15 @@ std::unique_ptr<physics::PhysicsOptimizer> make_physics_optimizer(
     const body::BodyModel& model, const physics::OptimizerOptions& options);
 
 // One network frame through the optimizer (method.md §9), on the float buffers the pipelines
-// hold. pose [24·9] local rotations (row-major, joint 0 global) is replaced by the refined pose.
-// velocity [24·3] is the Velocity output (network units), logits [2] the contact logits. tran [3]
-// becomes the physics translation when the options keep it (D18(d)), else it is left alone.
-void refine_frame(const physics::PhysicsOptimizer& optimizer, physics::PhysicsState& state,
+// hold, via the stream's smoother (online_lag_frames). pose [24·9] local rotations (row-major,
+// joint 0 global), velocity [24·3] the Velocity output (network units), logits [2] the contact
+// logits. When the smoother emits (true; with lag L the frame L calls ago), pose becomes that
+// frame's refined pose and tran [3] its physics translation when the options keep it (D18(d)),
+// else tran is left alone; false: nothing emitted yet, buffers untouched.
+bool refine_frame(const physics::PhysicsOptimizer& optimizer, physics::FixedLagSmoother& smoother,
                   float* pose, const float* velocity, const float* logits, float* tran);
 
-// A whole sequence of `frames` such frames (buffers of frames × the sizes above) through
+// A whole sequence of `frames` frames (buffers of frames × the sizes above) through
 // physics::optimize_sequence from `state`: the causal pass and, with offline_backward_pass, the
 // backward one.
 void refine_sequence(const physics::PhysicsOptimizer& optimizer, physics::PhysicsState& state,

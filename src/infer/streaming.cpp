@@ -9,6 +9,8 @@
 #include <cstring>
 #include <deque>
 #include <string>
+#include <tuple>
+#include <utility>
 
 #include "core/error.h"
 #include "core/tensor_check.h"
@@ -29,17 +31,9 @@ struct StreamBuffers {
   VelocityState velocity;                // kernel path
   models::LstmState reference_velocity;  // straightforward path
   OnlineTranslationState translation;
-  std::optional<physics::PhysicsState> physics;
-  // Fixed-lag smoother (online_lag_frames): the last lag + 1 frames after the causal pass, oldest
-  // first: their network values, causal pose and physics translation.
-  struct Lagged {
-    int64_t frame_index;
-    FrameValues values;
-    std::array<float, 216> pose;
-    std::array<float, 3> tran;
-  };
-  std::deque<Lagged> lagged;
-  std::optional<physics::PhysicsState> backward;  // the smoother's pass, its buffers kept
+  std::optional<physics::FixedLagSmoother> physics;
+  // The frames the smoother holds (online_lag_frames), oldest first: index and network values.
+  std::deque<std::pair<int64_t, FrameValues>> lagged;
 };
 
 }  // namespace detail
@@ -90,12 +84,20 @@ int StreamingPipeline::flush_calls() const {
   return (options_.low_latency ? 0 : options_.future) + physics_lag_frames();
 }
 
+int StreamingPipeline::network_latency_frames() const {
+  return window_frames() - 1 - output_position();
+}
+
 int StreamingPipeline::latency_frames() const {
-  return window_frames() - 1 - output_position() + physics_lag_frames();
+  return network_latency_frames() + physics_lag_frames();
+}
+
+int StreamingPipeline::network_warmup_calls() const {
+  return options_.low_latency || options_.compat ? 0 : options_.future;
 }
 
 int StreamingPipeline::warmup_calls() const {
-  return (options_.low_latency || options_.compat ? 0 : options_.future) + physics_lag_frames();
+  return network_warmup_calls() + physics_lag_frames();
 }
 
 StreamState::StreamState(const StreamingPipeline& pipeline)
@@ -106,10 +108,7 @@ StreamState::StreamState(const StreamingPipeline& pipeline)
   } else {
     buffers_->window.emplace(*pipeline.kernel(), pipeline.window_frames());
   }
-  if (options.physics.optimizer != nullptr) {
-    buffers_->physics.emplace(*options.physics.optimizer);
-    if (pipeline.physics_lag_frames() > 0) buffers_->backward.emplace(*options.physics.optimizer);
-  }
+  if (options.physics.optimizer != nullptr) buffers_->physics.emplace(*options.physics.optimizer);
   if (options.compat) {
     // D4: the original starts from the zero-pose feet, and its reset never restores them.
     buffers_->translation.has_last_feet = true;
@@ -137,7 +136,7 @@ void StreamState::reset() {
   b.reference_velocity = {};
   b.translation.reset();
   if (b.physics) b.physics->reset();
-  b.lagged.clear();
+  b.lagged.clear();  // the smoother's held frames went with its reset
 }
 
 namespace {
@@ -193,9 +192,8 @@ std::optional<FrameOutput> step(const StreamingPipeline& pipeline, StreamState& 
     values = detail::forward_low_latency(*pipeline.kernel(), *b.low_latency, x);
   } else {
     detail::push_frame(*pipeline.kernel(), *b.window, x);
-    if (k < pipeline.warmup_calls() - pipeline.physics_lag_frames()) return std::nullopt;
-    frame_index =
-        std::max<int64_t>(0, k - (pipeline.latency_frames() - pipeline.physics_lag_frames()));
+    if (k < pipeline.network_warmup_calls()) return std::nullopt;
+    frame_index = std::max<int64_t>(0, k - pipeline.network_latency_frames());
     if (options.optimized) {
       values = detail::forward_window(*pipeline.kernel(), *b.window, pipeline.output_position(),
                                       options.compat, b.velocity);
@@ -213,31 +211,14 @@ std::optional<FrameOutput> step(const StreamingPipeline& pipeline, StreamState& 
                                 : physics::TranslationSource::kFused;
   std::array<float, 3> physics_tran{};
   if (b.physics) {
-    const auto& optimizer = *options.physics.optimizer;
-    refine_frame(optimizer, *b.physics, pose.data(), values.velocity.data(), values.contact.data(),
-                 physics_tran.data());
-    if (const int lag = pipeline.physics_lag_frames(); lag > 0) {
-      // The fixed-lag smoother: the offline backward pass (physics::optimize_sequence) over the
-      // last `lag` frames from a copy of the causal state, targets their causal poses; the oldest
-      // frame is emitted.
-      b.lagged.push_back({frame_index, values, pose, physics_tran});
-      if (static_cast<int>(b.lagged.size()) <= lag) return std::nullopt;
-      if (static_cast<int>(b.lagged.size()) > lag + 1) b.lagged.pop_front();
-      physics::PhysicsState& backward = *b.backward;
-      backward.continue_from(*b.physics);
-      backward.reverse_time();
-      for (int i = lag - 1; i >= 0; --i) {
-        const auto& held = b.lagged[static_cast<size_t>(i)];
-        pose = held.pose;
-        physics_tran = held.tran;
-        std::array<float, 72> reversed;
-        for (size_t j = 0; j < reversed.size(); ++j) reversed[j] = -held.values.velocity[j];
-        refine_frame(optimizer, backward, pose.data(), reversed.data(), held.values.contact.data(),
-                     physics_tran.data());
-      }
-      frame_index = b.lagged.front().frame_index;
-      values = b.lagged.front().values;
+    // With the fixed-lag smoother the emitted frame is the one online_lag_frames calls ago.
+    b.lagged.emplace_back(frame_index, values);
+    if (!refine_frame(*options.physics.optimizer, *b.physics, pose.data(), values.velocity.data(),
+                      values.contact.data(), physics_tran.data())) {
+      return std::nullopt;
     }
+    std::tie(frame_index, values) = b.lagged.front();
+    b.lagged.pop_front();
   }
   FrameOutput out;
   out.frame_index = frame_index;

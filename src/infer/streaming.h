@@ -80,7 +80,10 @@ class StreamingPipeline {
   // Calls after a reset that emit nothing: future (default), 0 (compat, low latency), plus the
   // physics smoother's lag.
   int warmup_calls() const;
+  // The networks' part of the two above (window mode's look-ahead), and the physics smoother's:
   // physics.online_lag_frames of the physics hook (0 without physics).
+  int network_latency_frames() const;
+  int network_warmup_calls() const;
   int physics_lag_frames() const;
   // Copies of the last frame a replay appends so that every input frame is emitted: future (low
   // latency: 0) plus the physics smoother's lag (run_stream, stream replay).

@@ -3,7 +3,6 @@
 
 #include <algorithm>
 #include <chrono>
-#include <deque>
 #include <string>
 #include <vector>
 
@@ -34,8 +33,8 @@ core::BenchmarkReport benchmark_physics(const PhysicsBenchmarkOptions& options) 
   // Offline (optimize_sequence): the causal pass and the backward one, per input frame.
   core::BenchmarkFigure offline{
       "offline refinement (both passes), mean per frame", "offline_ms_per_frame", "ms", {}, ""};
-  // Streaming with the fixed-lag smoother (infer/streaming.cpp): per frame the causal step and a
-  // backward pass over the last online_lag_frames frames from a copy of the state.
+  // Streaming (FixedLagSmoother): per frame the causal step and the backward pass over the last
+  // online_lag_frames frames.
   const int lag = optimizer.options().online_lag_frames;
   core::BenchmarkFigure online{
       "online with the fixed-lag smoother (1 + " + std::to_string(lag) + " steps), median frame",
@@ -66,23 +65,11 @@ core::BenchmarkReport benchmark_physics(const PhysicsBenchmarkOptions& options) 
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - offline_start)
             .count() /
         static_cast<double>(motion.input.size()));
-    PhysicsState causal(optimizer), backward(optimizer);
-    std::deque<PhysicsInput> held;  // the last lag + 1 frames, their causal poses as targets
+    FixedLagSmoother smoother(optimizer);
     std::vector<double> online_ms;
     for (const auto& input : motion.input) {
       const auto t0 = std::chrono::steady_clock::now();
-      held.push_back(input);
-      held.back().pose = optimizer.step(causal, input).pose;
-      if (static_cast<int>(held.size()) > lag + 1) held.pop_front();
-      if (lag > 0 && static_cast<int>(held.size()) == lag + 1) {
-        backward.continue_from(causal);
-        backward.reverse_time();
-        for (int i = lag - 1; i >= 0; --i) {
-          PhysicsInput reversed = held[static_cast<size_t>(i)];
-          reversed.joint_velocity = -reversed.joint_velocity;
-          optimizer.step(backward, reversed);
-        }
-      }
+      smoother.step(input);
       online_ms.push_back(
           std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
     }

@@ -788,6 +788,37 @@ PhysicsOutput PhysicsOptimizer::step(PhysicsState& state, const PhysicsInput& in
   return out;
 }
 
+PhysicsInput reversed_input(const PhysicsInput& input, const Pose& causal_pose) {
+  PhysicsInput reversed = input;
+  reversed.pose = causal_pose;
+  reversed.joint_velocity = -input.joint_velocity;
+  return reversed;
+}
+
+FixedLagSmoother::FixedLagSmoother(const PhysicsOptimizer& optimizer)
+    : optimizer_(&optimizer),
+      lag_(optimizer.options().online_lag_frames),
+      causal_(optimizer),
+      backward_(optimizer) {}
+
+std::optional<PhysicsOutput> FixedLagSmoother::step(const PhysicsInput& input) {
+  PhysicsOutput out = optimizer_->step(causal_, input);
+  if (lag_ == 0) return out;
+  held_.push_back(reversed_input(input, out.pose));
+  if (static_cast<int>(held_.size()) <= lag_) return std::nullopt;
+  if (static_cast<int>(held_.size()) > lag_ + 1) held_.pop_front();
+  backward_.continue_from(causal_);
+  backward_.reverse_time();
+  for (int i = lag_ - 1; i >= 0; --i)
+    out = optimizer_->step(backward_, held_[static_cast<size_t>(i)]);
+  return out;
+}
+
+void FixedLagSmoother::reset() {
+  causal_.reset();
+  held_.clear();
+}
+
 std::vector<PhysicsOutput> optimize_sequence(const PhysicsOptimizer& optimizer, PhysicsState& state,
                                              const std::vector<PhysicsInput>& frames,
                                              PhysicsStats* stats) {
@@ -801,10 +832,7 @@ std::vector<PhysicsOutput> optimize_sequence(const PhysicsOptimizer& optimizer, 
   PhysicsState backward = state;
   backward.reverse_time();
   for (size_t t = frames.size() - 1; t-- > 0;) {
-    PhysicsInput input = frames[t];
-    input.pose = out[t].pose;
-    input.joint_velocity = -input.joint_velocity;
-    out[t] = optimizer.step(backward, input);
+    out[t] = optimizer.step(backward, reversed_input(frames[t], out[t].pose));
   }
   const Eigen::Vector3d origin(out.front().translation.x(), 0, out.front().translation.z());
   for (auto& frame : out) frame.translation -= origin;

@@ -7,6 +7,7 @@
 #include <Eigen/Core>
 #include <array>
 #include <cstdint>
+#include <deque>
 #include <optional>
 #include <string>
 #include <vector>
@@ -308,6 +309,31 @@ class PhysicsOptimizer {
   CharacterModel model_;
   OptimizerOptions options_;
   double delta_t_, floor_y_, kp_angular_, kd_angular_, kp_linear_, kd_linear_;
+};
+
+// The input of a backward-in-time step over a frame whose causal pass gave `causal_pose`: that
+// pose as the target, the velocities negated, the same contact logits (optimize_sequence,
+// FixedLagSmoother).
+PhysicsInput reversed_input(const PhysicsInput& input, const Pose& causal_pose);
+
+// The backward pass for streams (OptimizerOptions::online_lag_frames = L). Each step() advances
+// the causal state by one frame; once L frames are held it runs the backward pass over them from
+// the causal state (continue_from, reverse_time; the backward state keeps its buffers) and
+// returns the output of the frame L calls ago. L = 0: the causal output of this frame.
+class FixedLagSmoother {
+ public:
+  explicit FixedLagSmoother(const PhysicsOptimizer& optimizer);
+
+  std::optional<PhysicsOutput> step(const PhysicsInput& input);
+  // The causal state's reset (physics.md §5) and no held frames.
+  void reset();
+  int lag() const { return lag_; }
+
+ private:
+  const PhysicsOptimizer* optimizer_;
+  int lag_;
+  PhysicsState causal_, backward_;
+  std::deque<PhysicsInput> held_;  // the last lag + 1 frames as reversed_input of their outputs
 };
 
 // Refines a whole sequence (offline) from `state` as it is; one output per input. With

@@ -764,6 +764,42 @@ TEST(OptimizeSequence, BackwardPassRunsOnACopyAndStartsAtTheHorizontalOrigin) {
   EXPECT_EQ(two.front().translation.z(), 0);
 }
 
+TEST(FixedLagSmoother, IsTheOfflineBackwardPassOverItsLastFrames) {
+  // With lag L = T − 1, the last of T calls runs the backward pass over the whole sequence, the
+  // same as optimize_sequence: frame 0's pose is the offline one (its translation before the
+  // offline horizontal shift). The first L calls emit nothing; lag 0 is the causal step.
+  const SyntheticMotion motion = stepping_motion(10);
+  OptimizerOptions o;
+  o.online_lag_frames = 9;
+  const PhysicsOptimizer optimizer(test_character(), o);
+  FixedLagSmoother smoother(optimizer);
+  EXPECT_EQ(smoother.lag(), 9);
+  std::optional<PhysicsOutput> emitted;
+  for (size_t f = 0; f < 10; ++f) {
+    emitted = smoother.step(motion.input[f]);
+    EXPECT_EQ(emitted.has_value(), f == 9) << "call " << f;
+  }
+  ASSERT_TRUE(emitted.has_value());
+  const auto offline = optimize_sequence(optimizer, motion.input);
+  for (size_t j = 0; j < kNumSmplJoints; ++j) EXPECT_EQ(emitted->pose[j], offline[0].pose[j]);
+  EXPECT_EQ(emitted->translation.y(), offline[0].translation.y());
+  // A reset starts over: nothing is emitted for another L calls.
+  smoother.reset();
+  EXPECT_FALSE(smoother.step(motion.input[0]).has_value());
+
+  OptimizerOptions causal_options;
+  causal_options.online_lag_frames = 0;
+  const PhysicsOptimizer causal(test_character(), causal_options);
+  FixedLagSmoother at_once(causal);
+  PhysicsState state(causal);
+  for (size_t f = 0; f < 10; ++f) {
+    const auto a = at_once.step(motion.input[f]);
+    ASSERT_TRUE(a.has_value());
+    const PhysicsOutput b = causal.step(state, motion.input[f]);
+    EXPECT_EQ(a->translation, b.translation) << "frame " << f;
+  }
+}
+
 TEST(OptimizeSequence, StartsFromFreshStateAndTracksTranslation) {
   // A pure root translation at 1 m/s along +z with feet off the floor (raised floor far below):
   // the physics translation follows the root velocity servo (physics.md §4.13 output is q[0:3]),
