@@ -93,6 +93,17 @@ TEST_F(EvalE2E, BadInputExitsWithTwoAndWritesNothing) {
   EXPECT_NE(r.err.find(dir_ + "/bad.h5"), std::string::npos) << r.err;
   EXPECT_EQ(r.out, "");
   EXPECT_FALSE(fs::exists(dir_ + "/out"));
+  // A physics option out of range: one line naming the key and its range.
+  r = run_cli("eval --weights " + dir_ + "/model.pth --data " + dir_ + "/test.h5 --out " + dir_ +
+                  "/out --combos lw_rp --physics --no-mesh --no-progress"
+                  " --set physics.online_lag_frames=40",
+              dir_);
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("error: --set physics.online_lag_frames=40: physics.online_lag_frames = "
+                       "40: must be in [0, 30] frames\n"),
+            std::string::npos)
+      << r.err;
+  EXPECT_FALSE(fs::exists(dir_ + "/out"));
 }
 
 }  // namespace
