@@ -4,7 +4,7 @@
 #include <ATen/ATen.h>
 #include <gtest/gtest.h>
 
-#include "body/test_body.h"
+#include "body/body_fixtures.h"
 #include "core/error.h"
 #include "io/npz.h"
 #include "support/errors.h"
@@ -13,20 +13,20 @@ namespace mp::body {
 namespace {
 
 std::string error_of(BodyModelArrays arrays) {
-  return testing_support::bad_input_message([&] { BodyModel model(std::move(arrays)); });
+  return mp::testing::bad_input_message([&] { BodyModel model(std::move(arrays)); });
 }
 
 TEST(BodyModel, RejectsWrongShapesNamingTheArray) {
-  auto a = testing_body::make_test_body_arrays();
+  auto a = testing::make_test_body_arrays();
   a.weights = at::zeros({48, 23});
   EXPECT_EQ(error_of(a), "test-body: weights: expected shape [48,24], found [48,23]");
-  a = testing_body::make_test_body_arrays();
+  a = testing::make_test_body_arrays();
   a.shapedirs = at::zeros({48, 3, 4});
   EXPECT_EQ(error_of(a), "test-body: shapedirs: expected at least 10 shape components, found 4");
-  a = testing_body::make_test_body_arrays();
+  a = testing::make_test_body_arrays();
   a.parents[4] = 7;
   EXPECT_NE(error_of(a).find("kintree_table: parent of joint 4 is 7"), std::string::npos);
-  a = testing_body::make_test_body_arrays();
+  a = testing::make_test_body_arrays();
   a.sensor_sites["head"] = 999;
   EXPECT_NE(error_of(a).find("sensor site 'head': vertex 999 out of range"), std::string::npos);
 }
@@ -43,8 +43,8 @@ TEST(BodyModel, SmplSizedModelsGetTheMethodsSensorVertices) {
 }
 
 TEST(BodyModel, NpzRoundTripKeepsArraysAndSites) {
-  const auto model = testing_body::make_test_body();
-  const std::string path = testing::TempDir() + "/test_body.npz";
+  const auto model = testing::make_test_body();
+  const std::string path = ::testing::TempDir() + "/test_body.npz";
   save_npz(*model, path);
   const auto loaded = BodyModel::load_npz(path);
   EXPECT_TRUE(at::equal(loaded->v_template(), model->v_template()));
@@ -56,7 +56,7 @@ TEST(BodyModel, NpzRoundTripKeepsArraysAndSites) {
 }
 
 TEST(BodyModel, LoadNpzNamesMissingArrays) {
-  const std::string path = testing::TempDir() + "/missing_file_xyz.npz";
+  const std::string path = ::testing::TempDir() + "/missing_file_xyz.npz";
   EXPECT_THROW(BodyModel::load_npz(path), Error);
 }
 
@@ -69,8 +69,8 @@ namespace {
 // AMASS's SMPL+H model.npz: 52 joints; the first 24 rows of the regressor are used and finger
 // weights are folded into their SMPL-24 ancestor (the wrist), so skinning stays a partition of 1.
 TEST(BodyModel, ReadsSmplhLayoutUsingTheFirst24Joints) {
-  const auto base = testing_body::make_test_body_arrays();
-  const std::string path = testing::TempDir() + "/smplh_model.npz";
+  const auto base = testing::make_test_body_arrays();
+  const std::string path = ::testing::TempDir() + "/smplh_model.npz";
   {
     io::NpzWriter npz(path);
     npz.add("v_template", base.v_template);
@@ -165,8 +165,8 @@ void write_smpl_layout(const std::string& path, const BodyModelArrays& base, int
 
 // The SMPL pickle's f and kintree_table are uint32 (root parent 2^32-1); np.savez keeps that.
 TEST(BodyModel, LoadsSmplLayoutWithUnsignedFacesAndKintree) {
-  const auto base = testing_body::make_test_body_arrays();
-  const std::string path = testing::TempDir() + "/smpl_uint32.npz";
+  const auto base = testing::make_test_body_arrays();
+  const std::string path = ::testing::TempDir() + "/smpl_uint32.npz";
   write_smpl_layout(path, base, 4, 4294967295u, {0, 1, 2, 1, 3, 47});
   const auto model = BodyModel::load_npz(path);
   EXPECT_EQ(model->faces().scalar_type(), at::kLong);
@@ -175,7 +175,7 @@ TEST(BodyModel, LoadsSmplLayoutWithUnsignedFacesAndKintree) {
   EXPECT_EQ(model->parents(), smpl_parents());
   EXPECT_TRUE(at::allclose(model->v_template(), base.v_template));
   // uint64 stores the root's parent as 2^64-1, which int64 cannot hold; it is never used.
-  const std::string wide = testing::TempDir() + "/smpl_uint64.npz";
+  const std::string wide = ::testing::TempDir() + "/smpl_uint64.npz";
   write_smpl_layout(wide, base, 8, 18446744073709551615u, {0, 1, 2, 1, 3, 47});
   EXPECT_EQ(BodyModel::load_npz(wide)->parents(), smpl_parents());
   // A face index past the vertices is named, with the file.

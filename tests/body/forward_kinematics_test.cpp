@@ -6,8 +6,8 @@
 
 #include <cmath>
 
+#include "body/body_fixtures.h"
 #include "body/lbs.h"
-#include "body/test_body.h"
 #include "core/constants.h"
 #include "core/rotations.h"
 
@@ -23,7 +23,7 @@ at::Tensor rot_z(double angle) {
 }
 
 TEST(ForwardKinematics, IdentityPoseGivesRestJointsPlusTranslation) {
-  const auto rest = testing_body::test_rest_joints() - testing_body::test_rest_joints()[0];
+  const auto rest = testing::test_rest_joints() - testing::test_rest_joints()[0];
   const auto tran = at::tensor({1.f, 2.f, 3.f, -1.f, 0.f, 0.5f}).reshape({2, 3});
   const auto fk = forward_kinematics(identity_pose(2), rest, tran);
   EXPECT_TRUE(at::allclose(fk.joints[1], rest + tran[1], 1e-6, 1e-6));
@@ -31,7 +31,7 @@ TEST(ForwardKinematics, IdentityPoseGivesRestJointsPlusTranslation) {
 }
 
 TEST(ForwardKinematics, HipRotationMovesItsChainOnly) {
-  const auto rest = testing_body::test_rest_joints() - testing_body::test_rest_joints()[0];
+  const auto rest = testing::test_rest_joints() - testing::test_rest_joints()[0];
   auto pose = identity_pose(1);
   pose[0][1].copy_(rot_z(core::kPi / 2));  // left hip +90° about z: (x, y) -> (-y, x)
   const auto fk = forward_kinematics(pose, rest);
@@ -46,7 +46,7 @@ TEST(ForwardKinematics, HipRotationMovesItsChainOnly) {
 }
 
 TEST(ForwardKinematics, RootRotationRotatesEverythingAboutTheRoot) {
-  const auto rest = testing_body::test_rest_joints() - testing_body::test_rest_joints()[0];
+  const auto rest = testing::test_rest_joints() - testing::test_rest_joints()[0];
   auto pose = identity_pose(1);
   pose[0][0].copy_(rot_z(core::kPi));
   const auto fk = forward_kinematics(pose, rest);
@@ -65,7 +65,7 @@ TEST(GlobalLocal, RoundTripsRandomPoses) {
 }
 
 TEST(Lbs, RigidVerticesFollowTheirJoint) {
-  const auto model = testing_body::make_test_body();
+  const auto model = testing::make_test_body();
   auto pose = identity_pose(1);
   pose[0][1].copy_(rot_z(core::kPi / 2));
   const auto tran = at::tensor({0.f, 1.f, 0.f}).reshape({1, 3});
@@ -79,7 +79,7 @@ TEST(Lbs, RigidVerticesFollowTheirJoint) {
 }
 
 TEST(Lbs, BlendedWeightsAverageTheTransforms) {
-  const auto rest = testing_body::test_rest_joints() - testing_body::test_rest_joints()[0];
+  const auto rest = testing::test_rest_joints() - testing::test_rest_joints()[0];
   auto pose = identity_pose(1);
   pose[0][1].copy_(rot_z(core::kPi / 2));
   const auto fk = forward_kinematics(pose, rest);
@@ -93,13 +93,12 @@ TEST(Lbs, BlendedWeightsAverageTheTransforms) {
 }
 
 TEST(RestShape, UsesStoredJointsWithoutBetasAndRegressorWithBetas) {
-  auto arrays = testing_body::make_test_body_arrays();
+  auto arrays = testing::make_test_body_arrays();
   arrays.rest_joints = arrays.rest_joints + 0.001f;  // stored J differs slightly from the regressor
   const BodyModel model(arrays);
   const auto mean = rest_shape(model, at::Tensor());
-  EXPECT_TRUE(at::allclose(mean.joints,
-                           testing_body::test_rest_joints() - testing_body::test_rest_joints()[0],
-                           1e-6, 1e-6));
+  EXPECT_TRUE(at::allclose(
+      mean.joints, testing::test_rest_joints() - testing::test_rest_joints()[0], 1e-6, 1e-6));
   EXPECT_TRUE(at::equal(mean.joints[0], at::zeros({3})));
   auto betas = at::zeros({10});
   betas[0] = 1.f;

@@ -4,7 +4,6 @@
 // cites material outside the repository. The pages themselves: docs/README.md.
 #include <gtest/gtest.h>
 
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -14,13 +13,12 @@
 #include <string>
 #include <vector>
 
+#include "support/files.h"
+
 namespace {
 namespace fs = std::filesystem;
 
-fs::path source_root() {
-  const char* env = std::getenv("MP_SOURCE_DIR");
-  return fs::path(env ? env : MP_SOURCE_DIR_FALLBACK);
-}
+fs::path source_root() { return mp::testing::source_dir(); }
 
 std::string read_file(const fs::path& path) {
   std::ifstream in(path);

@@ -14,7 +14,7 @@
 namespace mp::core {
 namespace {
 
-using testing_support::bad_input_message;
+using mp::testing::bad_input_message;
 
 TEST(JsonText, WritesNonFiniteNumbersAsNullAndKeepsOrder) {
   Json j;

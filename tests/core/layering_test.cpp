@@ -2,13 +2,14 @@
 // not draw, or on X/detail/ used outside X (docs/style.md §1).
 #include <gtest/gtest.h>
 
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <regex>
 #include <set>
 #include <string>
+
+#include "support/files.h"
 
 namespace {
 namespace fs = std::filesystem;
@@ -51,8 +52,7 @@ std::set<std::string> reachable(const std::string& lib) {
 }
 
 TEST(Layering, IncludesFollowTheDesignArrows) {
-  const char* env = std::getenv("MP_SOURCE_DIR");
-  const fs::path src = fs::path(env ? env : MP_SOURCE_DIR_FALLBACK) / "src";
+  const fs::path src = fs::path(mp::testing::source_dir()) / "src";
   ASSERT_TRUE(fs::is_directory(src)) << src;
   const std::regex include_re(R"re(^\s*#\s*include\s+"([a-z_]+)/([^"]+)")re");
   int files = 0;

@@ -42,7 +42,7 @@ std::string write_dip_like_h5(const std::string& path) {
 }
 
 TEST(ExportPt, WritesTheOriginalsDipRecordThatImportsBack) {
-  const std::string dir = testing_support::fresh_test_dir("import_pt");
+  const std::string dir = mp::testing::fresh_test_dir("import_pt");
   const auto h5 = write_dip_like_h5(dir + "/dip.h5");
   const auto summary = export_pt({h5, dir + "/dip_test.pt", "", ""});
   EXPECT_EQ(summary.record, "dip");

@@ -29,7 +29,7 @@ io::TensorLists record(bool with_contact) {
 }
 
 TEST(OpenDataset, CompletesPtRecordsWithFkJointsAndDerivedContacts) {
-  const std::string dir = testing_support::fresh_test_dir("open_dataset");
+  const std::string dir = mp::testing::fresh_test_dir("open_dataset");
   const auto lists = record(false);
   io::save_tensor_lists(dir + "/tc.pt", lists);
   const io::DatasetReader reader = open_dataset(dir + "/tc.pt", {});

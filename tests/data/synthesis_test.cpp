@@ -6,8 +6,8 @@
 
 #include <cmath>
 
+#include "body/body_fixtures.h"
 #include "body/forward_kinematics.h"
-#include "body/test_body.h"
 #include "core/rotations.h"
 
 namespace mp::data {
@@ -75,7 +75,7 @@ TEST(FootContactLabels, ThresholdsFootDisplacementPerFrame) {
 }
 
 TEST(SynthesizeSequence, OrientationsAreJointGlobalRotationsAndJointsAreRootCentred) {
-  const auto model = testing_body::make_test_body();
+  const auto model = body::testing::make_test_body();
   SmplSequence seq;
   const int64_t n = 20;
   at::manual_seed(5);
@@ -101,7 +101,7 @@ TEST(SynthesizeSequence, OrientationsAreJointGlobalRotationsAndJointsAreRootCent
 TEST(SynthesizeSequence, SensorOnRigidBoneMatchesHandComputedAcceleration) {
   // Root translating with constant acceleration (0, 0, 2) m/s² and no rotation: every sensor sees
   // exactly that acceleration on frames 1..N-2.
-  const auto model = testing_body::make_test_body();
+  const auto model = body::testing::make_test_body();
   SmplSequence seq;
   const int64_t n = 30;
   seq.local_rot = at::eye(3).expand({n, 24, 3, 3}).contiguous();

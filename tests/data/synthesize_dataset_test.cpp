@@ -26,7 +26,7 @@ namespace fs = std::filesystem;
 class SynthesizeDataset : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = testing_support::fresh_test_dir("synthesize_dataset");
+    dir_ = mp::testing::fresh_test_dir("synthesize_dataset");
     fs::create_directories(dir_ + "/amass/SetA");
     write_clip(dir_ + "/amass/SetA/a_poses.npz", 60, 60);
     write_clip(dir_ + "/amass/SetA/b_poses.npz", 60, 60);

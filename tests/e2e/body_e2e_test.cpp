@@ -5,15 +5,16 @@
 
 #include <filesystem>
 
-#include "e2e/cli_runner.h"
 #include "io/dataset_file.h"
+#include "support/cli.h"
 
 namespace mp::e2e {
 namespace {
 namespace fs = std::filesystem;
+using mp::testing::run_cli;
 
 TEST(BodyE2E, ExportedBuiltinBodySynthesizesIdentically) {
-  const std::string dir = testing::TempDir() + "/body_e2e";
+  const std::string dir = ::testing::TempDir() + "/body_e2e";
   fs::remove_all(dir);
   fs::create_directories(dir);
   auto r = run_cli("body --export " + dir + "/builtin.npz", dir);
@@ -42,7 +43,7 @@ TEST(BodyE2E, ExportedBuiltinBodySynthesizesIdentically) {
 }
 
 TEST(BodyE2E, MissingModelFileIsBadInput) {
-  const std::string dir = testing::TempDir() + "/body_e2e_bad";
+  const std::string dir = ::testing::TempDir() + "/body_e2e_bad";
   fs::create_directories(dir);
   const auto r = run_cli("body --body-model " + dir + "/nope.npz", dir);
   EXPECT_EQ(r.exit_code, 2);

@@ -4,24 +4,23 @@
 #include <ATen/ATen.h>
 #include <gtest/gtest.h>
 
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 
 #include "body/body_model.h"
 #include "core/process.h"
-#include "e2e/cli_runner.h"
+#include "support/cli.h"
+#include "support/files.h"
 
 namespace mp::e2e {
 namespace {
 namespace fs = std::filesystem;
+using mp::testing::read_text;
+using mp::testing::run_cli;
 
 bool have_numpy() { return core::program_succeeds({"/usr/bin/python3", "-c", "import numpy"}); }
 
-std::string converter() {
-  const char* source = std::getenv("MP_SOURCE_DIR");
-  return std::string(source ? source : MP_SOURCE_DIR_FALLBACK) + "/scripts/convert_pickle.py";
-}
+std::string converter() { return mp::testing::source_dir() + "/scripts/convert_pickle.py"; }
 
 // Writes a pickle whose classes live in fake chumpy / scipy modules, as the SMPL release does.
 const char* kMakePickle = R"PY(
@@ -61,7 +60,7 @@ np.save(sys.argv[1] + '.jreg.npy', dense)
 
 TEST(ConvertPickle, SmplPickleBecomesALoadableBodyModel) {
   if (!have_numpy()) GTEST_SKIP() << "/usr/bin/python3 with numpy is not available";
-  const std::string dir = testing::TempDir() + "/convert_pickle";
+  const std::string dir = ::testing::TempDir() + "/convert_pickle";
   fs::create_directories(dir);
   const std::string script = dir + "/make.py", pkl = dir + "/basicmodel_m.pkl",
                     npz = dir + "/smpl.npz";
@@ -86,7 +85,7 @@ TEST(ConvertPickle, SmplPickleBecomesALoadableBodyModel) {
 
 TEST(ConvertPickle, RejectsNonModelPicklesWithOneLine) {
   if (!have_numpy()) GTEST_SKIP() << "/usr/bin/python3 with numpy is not available";
-  const std::string dir = testing::TempDir() + "/convert_pickle_bad";
+  const std::string dir = ::testing::TempDir() + "/convert_pickle_bad";
   fs::create_directories(dir);
   std::ofstream(dir + "/junk.pkl") << "definitely not a pickle";
   const std::string out = dir + "/out.txt";

@@ -2,17 +2,19 @@
 // library: every stage runs and leaves its files, and the report covers the demo's combos.
 #include <gtest/gtest.h>
 
-#include <cstdlib>
 #include <filesystem>
 
-#include "e2e/cli_runner.h"
+#include "support/cli.h"
+#include "support/files.h"
 
 namespace mp::e2e {
 namespace {
 namespace fs = std::filesystem;
+using mp::testing::read_text;
+using mp::testing::run_cli;
 
 TEST(DemoE2E, RunsEveryStageAndWritesItsFiles) {
-  const std::string dir = testing::TempDir() + "/demo_e2e";
+  const std::string dir = ::testing::TempDir() + "/demo_e2e";
   fs::remove_all(dir);
   const auto r = run_cli("demo --out " + dir + "/out --duration-scale 0.12 --set train.epochs=1 " +
                              "--set data.window=30 --threads 1 --no-progress",
@@ -30,8 +32,7 @@ TEST(DemoE2E, RunsEveryStageAndWritesItsFiles) {
   EXPECT_NE(r.err.find("demo: 6/6 done"), std::string::npos) << r.err;
   // The pictures: the HTML report (with its viewer of the worst items) and the viewer of the
   // held-out predictions, opened from the file:// paths the demo ends with.
-  const char* source = std::getenv("MP_SOURCE_DIR");
-  if (source && fs::exists(std::string(source) + "/web/node_modules/three/build/three.module.js")) {
+  if (fs::exists(mp::testing::source_dir() + "/web/node_modules/three/build/three.module.js")) {
     for (const char* page : {"eval/report.html", "eval/view/index.html", "view/index.html"}) {
       EXPECT_TRUE(fs::exists(dir + "/out/" + page)) << page;
       const auto url = "file://" + fs::canonical(dir + "/out/" + page).string();

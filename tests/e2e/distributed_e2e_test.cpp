@@ -26,16 +26,19 @@
 #include "core/rotations.h"
 #include "data/amass.h"
 #include "data/training_data.h"
-#include "e2e/cli_runner.h"
 #include "io/dataset_file.h"
 #include "io/state_dict.h"
+#include "support/cli.h"
 #include "support/files.h"
 
 namespace mp::e2e {
 namespace {
 namespace fs = std::filesystem;
+using mp::testing::binary;
+using mp::testing::read_text;
+using mp::testing::run_cli;
 using Clock = std::chrono::steady_clock;
-using testing_support::fresh_test_dir;
+using mp::testing::fresh_test_dir;
 
 // Sequences whose lengths are multiples of the 10-frame window, so every window is full and
 // each loss is a mean over windows (losses.h): then the gradient of a batch is the

@@ -9,24 +9,25 @@
 #include <vector>
 
 #include "core/json.h"
-#include "e2e/cli_runner.h"
-#include "eval/eval_fixture.h"
 #include "models/mobileposer_net.h"
 #include "models/weights.h"
+#include "support/cli.h"
+#include "support/datasets.h"
 #include "support/files.h"
 
 namespace mp::e2e {
 namespace {
 namespace fs = std::filesystem;
+using mp::testing::run_cli;
 
 class EvalE2E : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = testing_support::fresh_test_dir("eval_e2e");
+    dir_ = mp::testing::fresh_test_dir("eval_e2e");
     at::manual_seed(3);
     models::MobilePoserNet net;
     models::save_weights(*net, dir_ + "/model.pth");
-    eval_testing::write_tiny_dataset(dir_ + "/test.h5", {{40, 1}, {36, 2}});
+    mp::testing::write_tiny_dataset(dir_ + "/test.h5", {{40, 1}, {36, 2}});
   }
   std::string dir_;
 };

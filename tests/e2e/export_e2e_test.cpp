@@ -7,18 +7,20 @@
 #include <filesystem>
 #include <fstream>
 
-#include "e2e/cli_runner.h"
 #include "models/mobileposer_net.h"
 #include "models/weights.h"
+#include "support/cli.h"
 
 namespace mp::e2e {
 namespace {
 namespace fs = std::filesystem;
+using mp::testing::CommandResult;
+using mp::testing::run_cli;
 
 class ExportE2E : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = testing::TempDir() + "/export_e2e";
+    dir_ = ::testing::TempDir() + "/export_e2e";
     fs::remove_all(dir_);
     fs::create_directories(dir_);
     at::manual_seed(1);

@@ -21,13 +21,15 @@
 #include "data/import_imuposer.h"
 #include "data/sensor_set.h"
 #include "data/synthesis.h"
-#include "e2e/cli_runner.h"
 #include "io/dataset_file.h"
 #include "io/npz.h"
+#include "support/cli.h"
 
 namespace mp::e2e {
 namespace {
 namespace fs = std::filesystem;
+using mp::testing::run_cli;
+using mp::testing::run_program_captured;
 
 using Arrays = std::map<std::string, at::Tensor>;
 
@@ -192,7 +194,7 @@ class ImportE2E : public ::testing::Test {
   static void SetUpTestSuite() {
     fixtures = new Fixtures;
     auto& f = *fixtures;
-    f.dir = testing::TempDir() + "/import_e2e";
+    f.dir = ::testing::TempDir() + "/import_e2e";
     fs::remove_all(f.dir);
     make_dip(f);
     make_totalcapture(f);
@@ -211,7 +213,7 @@ class ImportE2E : public ::testing::Test {
   // Output of `argv` (both streams), or "failed: <output>" when it did not exit with 0.
   static std::string run_captured(const std::vector<std::string>& argv) {
     try {
-      const auto r = run_program_captured(argv, testing::TempDir() + "/import_e2e_python",
+      const auto r = run_program_captured(argv, ::testing::TempDir() + "/import_e2e_python",
                                           /*merge_streams=*/true);
       return r.exit_code == 0 ? r.out : "failed: " + r.out;
     } catch (const Error& e) {

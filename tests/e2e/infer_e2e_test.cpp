@@ -11,24 +11,25 @@
 #include <fstream>
 #include <sstream>
 
-#include "e2e/cli_runner.h"
 #include "io/dataset_file.h"
 #include "io/npz.h"
 #include "io/state_dict.h"
 #include "models/mobileposer_net.h"
 #include "models/weights.h"
+#include "support/cli.h"
 #include "support/datasets.h"
 
 namespace mp::e2e {
 namespace {
 namespace fs = std::filesystem;
+using mp::testing::run_cli;
 
-using testing_support::random_imu_record;
+using mp::testing::random_imu_record;
 
 class InferE2E : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = testing::TempDir() + "/infer_e2e";
+    dir_ = ::testing::TempDir() + "/infer_e2e";
     fs::remove_all(dir_);
     fs::create_directories(dir_);
     at::manual_seed(1);

@@ -6,15 +6,16 @@
 #include <filesystem>
 
 #include "data/synthesize_dataset.h"
-#include "e2e/cli_runner.h"
 #include "io/dataset_file.h"
+#include "support/cli.h"
 
 namespace mp::e2e {
 namespace {
 namespace fs = std::filesystem;
+using mp::testing::run_cli;
 
 TEST(MotionsE2E, WritesClipsInTheAmassLayoutAtSeveralRates) {
-  const std::string dir = testing::TempDir() + "/motions_e2e";
+  const std::string dir = ::testing::TempDir() + "/motions_e2e";
   fs::remove_all(dir);
   const auto r = run_cli("motions --out " + dir + "/amass --duration-scale 0.1 --seed 3", dir);
   ASSERT_EQ(r.exit_code, 0) << r.err;
@@ -33,7 +34,7 @@ TEST(MotionsE2E, WritesClipsInTheAmassLayoutAtSeveralRates) {
 }
 
 TEST(MotionsE2E, RejectsBadOptions) {
-  const std::string dir = testing::TempDir() + "/motions_e2e_bad";
+  const std::string dir = ::testing::TempDir() + "/motions_e2e_bad";
   fs::create_directories(dir);
   auto r = run_cli("motions --out " + dir + "/x --duration-scale -1", dir);
   EXPECT_EQ(r.exit_code, 2);

@@ -6,7 +6,6 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -14,27 +13,28 @@
 
 #include "core/json.h"
 #include "core/rotations.h"
-#include "e2e/cli_runner.h"
-#include "eval/eval_fixture.h"
 #include "io/npz.h"
 #include "io/pt_dataset.h"
 #include "models/mobileposer_net.h"
 #include "models/weights.h"
+#include "support/cli.h"
+#include "support/datasets.h"
 #include "support/files.h"
 #include "support/python.h"
 
 namespace mp::e2e {
 namespace {
 namespace fs = std::filesystem;
+using mp::testing::run_cli;
 
 class PtE2E : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = testing_support::fresh_test_dir("pt_e2e");
+    dir_ = mp::testing::fresh_test_dir("pt_e2e");
     at::manual_seed(3);
     models::MobilePoserNet net;
     models::save_weights(*net, dir_ + "/model.pth");
-    eval_testing::write_tiny_dataset(dir_ + "/test.h5", {{40, 1}, {36, 2}});
+    mp::testing::write_tiny_dataset(dir_ + "/test.h5", {{40, 1}, {36, 2}});
   }
   // The original's AMASS record as process.py writes it, from our own writer.
   std::string write_amass_pt(const std::string& name) {
@@ -142,13 +142,11 @@ TEST_F(PtE2E, ExportDataRoundTripsThroughImportPt) {
 
 TEST_F(PtE2E, TrainReadsPt) {
   const auto pt = write_amass_pt("train.pt");
-  const char* env = std::getenv("MP_SOURCE_DIR");
-  const std::string source = env != nullptr ? env : MP_SOURCE_DIR_FALLBACK;
-  const auto r =
-      run_cli("train --config " + source + "/configs/quick.toml --data " + pt + " --out " + dir_ +
-                  "/run --module foot_contact --device cpu "
-                  "--threads 1 --no-progress --set train.epochs=1 --set data.window=10",
-              dir_);
+  const auto r = run_cli("train --config " + mp::testing::source_dir() +
+                             "/configs/quick.toml --data " + pt + " --out " + dir_ +
+                             "/run --module foot_contact --device cpu "
+                             "--threads 1 --no-progress --set train.epochs=1 --set data.window=10",
+                         dir_);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("wrote " + dir_ + "/run/foot_contact/best-1.pth"), std::string::npos)
       << r.out;
@@ -224,7 +222,7 @@ assert t['acc'][0].shape == (40, 5, 3) and t['ori'][1].shape == (36, 5, 3, 3)
 )PY";
 
 TEST_F(PtE2E, PythonTorchLoadReadsExportData) {
-  const std::string python = testing_support::python_with("torch");
+  const std::string python = mp::testing::python_with("torch");
   if (python.empty())
     GTEST_SKIP() << "python3 with torch is not installed (apt-get install python3-torch)";
   auto r = run_cli("export-data " + dir_ + "/test.h5 --out " + dir_ + "/CMU.pt", dir_);
@@ -234,8 +232,8 @@ TEST_F(PtE2E, PythonTorchLoadReadsExportData) {
       dir_);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   std::ofstream(dir_ + "/check.py") << kCheckScript;
-  EXPECT_EQ(testing_support::run_python(python, dir_ + "/check.py",
-                                        {dir_ + "/CMU.pt", dir_ + "/imuposer_test.pt"}),
+  EXPECT_EQ(mp::testing::run_python(python, dir_ + "/check.py",
+                                    {dir_ + "/CMU.pt", dir_ + "/imuposer_test.pt"}),
             0);
 }
 

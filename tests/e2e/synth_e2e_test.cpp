@@ -10,18 +10,19 @@
 
 #include "core/constants.h"
 #include "data/amass.h"
-#include "e2e/cli_runner.h"
 #include "io/dataset_file.h"
+#include "support/cli.h"
 #include "support/files.h"
 
 namespace mp::e2e {
 namespace {
 namespace fs = std::filesystem;
+using mp::testing::run_cli;
 
 class SynthE2E : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = testing_support::fresh_test_dir("synth_e2e");
+    dir_ = mp::testing::fresh_test_dir("synth_e2e");
     fs::create_directories(dir_ + "/amass/SetA/subject1");
     fs::create_directories(dir_ + "/amass/TotalCapture/s1");
     write_clip(dir_ + "/amass/SetA/subject1/walk_poses.npz", 120, 240);
@@ -172,7 +173,7 @@ namespace mp::e2e {
 namespace {
 
 TEST_F(SynthE2E, ReadsItsConfigAndRejectsUnknownKeys) {
-  const std::string config = std::string(MP_SOURCE_DIR_FALLBACK) + "/configs/synth.toml";
+  const std::string config = mp::testing::source_dir() + "/configs/synth.toml";
   auto r = run_cli("synth --config " + config + " --amass " + dir_ + "/amass --out " + dir_ +
                        "/cfg.h5 --no-progress",
                    dir_);

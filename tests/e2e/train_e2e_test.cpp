@@ -6,7 +6,6 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 
@@ -15,24 +14,22 @@
 #include "core/config.h"
 #include "core/json.h"
 #include "core/rotations.h"
-#include "e2e/cli_runner.h"
 #include "io/dataset_file.h"
 #include "io/state_dict.h"
+#include "support/cli.h"
 #include "support/files.h"
 
 namespace mp::e2e {
 namespace {
 namespace fs = std::filesystem;
+using mp::testing::run_cli;
 
-std::string source_dir() {
-  if (const char* dir = std::getenv("MP_SOURCE_DIR")) return dir;
-  return fs::path(__FILE__).parent_path().parent_path().parent_path().string();  // tests/e2e/x.cpp
-}
+using mp::testing::source_dir;
 
 class TrainE2E : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = testing_support::fresh_test_dir("train_e2e");
+    dir_ = mp::testing::fresh_test_dir("train_e2e");
     write_dataset(dir_ + "/tiny.h5", 3, 40);
   }
 

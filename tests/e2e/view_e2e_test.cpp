@@ -6,24 +6,26 @@
 #include <ATen/ATen.h>
 #include <gtest/gtest.h>
 
-#include <cstdlib>
 #include <filesystem>
 #include <string>
 #include <vector>
 
-#include "e2e/cli_runner.h"
-#include "eval/eval_fixture.h"
 #include "models/mobileposer_net.h"
 #include "models/weights.h"
+#include "support/cli.h"
+#include "support/datasets.h"
+#include "support/files.h"
 
 namespace mp::e2e {
 namespace {
 namespace fs = std::filesystem;
+using mp::testing::CommandResult;
+using mp::testing::read_text;
+using mp::testing::run_cli;
+using mp::testing::run_program_captured;
+using mp::testing::split_words;
 
-std::string source_dir() {
-  const char* env = std::getenv("MP_SOURCE_DIR");
-  return env != nullptr ? env : MP_SOURCE_DIR_FALLBACK;
-}
+using mp::testing::source_dir;
 
 int count_lines(const std::string& s) {
   int n = 0;
@@ -34,15 +36,15 @@ int count_lines(const std::string& s) {
 class ViewE2E : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = testing::TempDir() + "/view_e2e";
+    dir_ = ::testing::TempDir() + "/view_e2e";
     fs::remove_all(dir_);
     fs::create_directories(dir_);
     at::manual_seed(5);
     models::MobilePoserNet net;
     models::save_weights(*net, dir_ + "/model.pth");
-    eval_testing::write_tiny_dataset(dir_ + "/test.h5", {{40, 1}, {36, 2}});
-    eval_testing::write_tiny_dataset(dir_ + "/other.h5", {{40, 1}, {30, 2}});
-    eval_testing::write_tiny_dataset(dir_ + "/three.h5", {{40, 1}, {36, 2}, {20, 3}});
+    mp::testing::write_tiny_dataset(dir_ + "/test.h5", {{40, 1}, {36, 2}});
+    mp::testing::write_tiny_dataset(dir_ + "/other.h5", {{40, 1}, {30, 2}});
+    mp::testing::write_tiny_dataset(dir_ + "/three.h5", {{40, 1}, {36, 2}, {20, 3}});
     const auto r = run_cli("infer --weights " + dir_ + "/model.pth --data " + dir_ +
                                "/test.h5 --combo lw_rp --out " + dir_ + "/pred.npz --no-progress",
                            dir_);

@@ -12,8 +12,8 @@
 
 #include "core/config.h"
 #include "core/error.h"
-#include "eval/eval_fixture.h"
 #include "infer/model.h"
+#include "support/datasets.h"
 
 namespace mp::eval {
 namespace {
@@ -50,7 +50,7 @@ class Evaluate : public ::testing::Test {
 
 TEST_F(Evaluate, RunsEverySequenceUnderEveryComboInOrder) {
   const std::string path = dir_ + "/data.h5";
-  eval_testing::write_tiny_dataset(path, {{40, 1}, {35, 2}});
+  mp::testing::write_tiny_dataset(path, {{40, 1}, {35, 2}});
   const auto r = evaluate(model_, path, two_combos());
   ASSERT_EQ(r.items.size(), 4u);
   // seq0 lw_rp, seq0 rp, seq1 lw_rp, seq1 rp (docs/method.md §10.1).
@@ -84,10 +84,10 @@ TEST_F(Evaluate, RunsEverySequenceUnderEveryComboInOrder) {
 
 TEST_F(Evaluate, SkipsNonFiniteItemsWithReasons) {
   const std::string path = dir_ + "/data.h5";
-  eval_testing::TinySequence good{40, 1}, bad_gt{40, 2}, bad_wrist{40, 3};
+  mp::testing::TinySequence good{40, 1}, bad_gt{40, 2}, bad_wrist{40, 3};
   bad_gt.nan_gt_pose = true;
   bad_wrist.nan_left_wrist = true;
-  eval_testing::write_tiny_dataset(path, {good, bad_gt, bad_wrist});
+  mp::testing::write_tiny_dataset(path, {good, bad_gt, bad_wrist});
   const auto r = evaluate(model_, path, two_combos());
   // seq1: both combos skipped (GT); seq2: lw_rp skipped (NaN left wrist), rp uses no wrist.
   ASSERT_EQ(r.skipped.size(), 3u);
@@ -108,9 +108,9 @@ TEST_F(Evaluate, SkipsNonFiniteItemsWithReasons) {
 
 TEST_F(Evaluate, FailsClearlyWhenNothingCanBeEvaluated) {
   const std::string path = dir_ + "/data.h5";
-  eval_testing::TinySequence bad{40, 1};
+  mp::testing::TinySequence bad{40, 1};
   bad.nan_gt_pose = true;
-  eval_testing::write_tiny_dataset(path, {bad});
+  mp::testing::write_tiny_dataset(path, {bad});
   try {
     evaluate(model_, path, two_combos());
     FAIL() << "expected an error";
@@ -135,7 +135,7 @@ TEST_F(Evaluate, RejectsFoldersAndMissingFiles) {
 
 TEST_F(Evaluate, ReportsTranslationMetricsAsNotApplicableWithoutTranslation) {
   const std::string path = dir_ + "/data.h5";
-  eval_testing::write_tiny_dataset(path, {{40, 1}}, /*has_translation=*/false);
+  mp::testing::write_tiny_dataset(path, {{40, 1}}, /*has_translation=*/false);
   const auto r = evaluate(model_, path, two_combos());
   EXPECT_FALSE(r.has_translation);
   EXPECT_FALSE(r.not_applicable.empty());
@@ -156,7 +156,7 @@ TEST_F(Evaluate, CompatCarriesTheVelocityStateAcrossItems) {
   // Two identical sequences: with the default zero state per item both give the same
   // translation error; compat (D1) starts the second from the first's final state.
   const std::string path = dir_ + "/data.h5";
-  eval_testing::write_tiny_dataset(path, {{40, 5}, {40, 5}});
+  mp::testing::write_tiny_dataset(path, {{40, 5}, {40, 5}});
   auto options = two_combos();
   options.combos = {"lw_rp"};
   options.vertices = false;
@@ -174,7 +174,7 @@ TEST_F(Evaluate, CompatCarriesTheVelocityStateAcrossItems) {
 
 TEST_F(Evaluate, OnlineGivesOneOutputPerFrame) {
   const std::string path = dir_ + "/data.h5";
-  eval_testing::write_tiny_dataset(path, {{30, 1}});
+  mp::testing::write_tiny_dataset(path, {{30, 1}});
   auto options = two_combos();
   options.combos = {"rp"};
   options.online = true;

@@ -8,8 +8,8 @@
 #include <cmath>
 #include <string>
 
+#include "body/body_fixtures.h"
 #include "body/forward_kinematics.h"
-#include "body/test_body.h"
 #include "core/constants.h"
 #include "core/error.h"
 #include "core/rotations.h"
@@ -165,7 +165,7 @@ TEST(FootPlausibility, SkatingCountsContactPairsAndPenetrationTheLowestFoot) {
 
 class EvaluateItem : public ::testing::Test {
  protected:
-  std::shared_ptr<const body::BodyModel> body_ = testing_body::make_test_body();
+  std::shared_ptr<const body::BodyModel> body_ = body::testing::make_test_body();
 };
 
 TEST_F(EvaluateItem, RotatedKneeGivesKnownAngleAndPositionErrors) {

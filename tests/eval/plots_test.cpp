@@ -6,13 +6,13 @@
 
 #include <string>
 
-#include "eval/report_fixture.h"
+#include "eval/eval_fixtures.h"
 
 namespace mp::eval {
 namespace {
 
-using report_testing::count;
-using report_testing::make_report;
+using testing::count;
+using testing::make_report;
 
 TEST(ReportSvg, DrawsBarsAndLines) {
   const auto r = make_report(true);

@@ -11,13 +11,13 @@
 #include <vector>
 
 #include "core/json.h"
-#include "eval/report_fixture.h"
+#include "eval/eval_fixtures.h"
 
 namespace mp::eval {
 namespace {
 
-using report_testing::count;
-using report_testing::make_report;
+using testing::count;
+using testing::make_report;
 
 namespace fs = std::filesystem;
 

@@ -9,7 +9,7 @@
 #include <fstream>
 
 #include "core/error.h"
-#include "export/test_support.h"
+#include "export/export_fixtures.h"
 #include "infer/infer_job.h"
 #include "infer/inputs.h"
 #include "io/dataset_file.h"
@@ -21,8 +21,8 @@
 namespace mp::exporting {
 namespace {
 namespace fs = std::filesystem;
-using testing_support::max_diff;
-using testing_support::named;
+using testing::max_diff;
+using testing::named;
 
 class ExportJob : public ::testing::Test {
  protected:
@@ -30,7 +30,7 @@ class ExportJob : public ::testing::Test {
     dir_ = ::testing::TempDir() + "/export_job";
     fs::remove_all(dir_);
     fs::create_directories(dir_);
-    const auto model = testing_support::seeded_model(5);
+    const auto model = testing::seeded_model(5);
     models::save_weights(*model.net, dir_ + "/model.pth");
     std::ofstream(dir_ + "/not_a_model.pth") << "hello\n";
   }
@@ -39,7 +39,7 @@ class ExportJob : public ::testing::Test {
     ExportOptions o;
     o.weights = dir_ + "/model.pth";
     o.out = dir_ + "/" + out;
-    o.onnx_runtime_script = testing_support::run_onnx_script();
+    o.onnx_runtime_script = testing::run_onnx_script();
     o.check_frames = 20;
     return o;
   }
@@ -82,10 +82,9 @@ TEST_F(ExportJob, WritesTheModelAndReportsTheCheck) {
 }
 
 TEST_F(ExportJob, GivesTheNumbersInferWritesForADataset) {
-  const OnnxRuntime runtime(testing_support::run_onnx_script());
+  const OnnxRuntime runtime(testing::run_onnx_script());
   MP_REQUIRE_ONNX_RUNTIME(runtime);
-  mp::testing_support::write_dataset(dir_ + "/test.h5",
-                                     mp::testing_support::random_imu_record("a.npz", 25, 2));
+  mp::testing::write_dataset(dir_ + "/test.h5", mp::testing::random_imu_record("a.npz", 25, 2));
   infer::InferOptions infer_options;
   infer_options.weights = dir_ + "/model.pth";
   infer_options.input.data = dir_ + "/test.h5";

@@ -10,14 +10,14 @@
 
 #include "core/error.h"
 #include "export/detail/network_graph.h"
-#include "export/test_support.h"
+#include "export/export_fixtures.h"
 #include "models/mobileposer_net.h"
 #include "models/weights.h"
 
 namespace mp::exporting {
 namespace {
 
-using testing_support::seeded_model;
+using testing::seeded_model;
 
 std::vector<std::string> names(const std::vector<TensorInfo>& infos) {
   std::vector<std::string> out;

@@ -10,10 +10,10 @@
 #include <fstream>
 
 #include "export/detail/network_graph.h"
+#include "export/export_fixtures.h"
 #include "export/export_job.h"
 #include "export/onnx_model.h"
 #include "export/onnx_runtime.h"
-#include "export/test_support.h"
 #include "infer/offline.h"
 #include "infer/streaming.h"
 #include "models/mobileposer_net.h"
@@ -22,9 +22,9 @@
 namespace mp::exporting {
 namespace {
 namespace fs = std::filesystem;
-using testing_support::masked_imu;
-using testing_support::max_diff;
-using testing_support::named;
+using testing::masked_imu;
+using testing::max_diff;
+using testing::named;
 
 void write(const std::string& path, const std::string& bytes) {
   std::ofstream(path, std::ios::binary)
@@ -37,7 +37,7 @@ class OnnxRuntimeCheck : public ::testing::Test {
     dir_ = ::testing::TempDir() + "/onnx_runtime_check";
     fs::remove_all(dir_);
     fs::create_directories(dir_);
-    model_ = testing_support::seeded_model();
+    model_ = testing::seeded_model();
   }
   static void TearDownTestSuite() { model_ = {}; }
 
@@ -54,7 +54,7 @@ class OnnxRuntimeCheck : public ::testing::Test {
     return run_exported(runtime_, path, model.net, mode, imu);
   }
 
-  const OnnxRuntime runtime_{testing_support::run_onnx_script()};
+  const OnnxRuntime runtime_{testing::run_onnx_script()};
   static std::string dir_;
   static infer::LoadedModel model_;
 };
@@ -143,7 +143,7 @@ TEST_F(OnnxRuntimeCheck, HalfWeightsStayWithinTheirTolerance) {
   // A trained Poser outputs r6d columns of about unit length; a randomly initialised one about
   // 0.05, where Gram–Schmidt magnifies any rounding twentyfold. The identity r6d added to its
   // output bias gives the random net a trained net's conditioning (the other outputs unchanged).
-  const auto model = testing_support::seeded_model();
+  const auto model = testing::seeded_model();
   {
     c10::NoGradGuard no_grad;
     model.net->pose->pose->linear2->bias.add_(

@@ -13,7 +13,7 @@
 namespace mp::infer {
 namespace {
 
-std::string temp(const std::string& name) { return testing::TempDir() + "/infer_csv_" + name; }
+std::string temp(const std::string& name) { return ::testing::TempDir() + "/infer_csv_" + name; }
 
 std::string header() {
   std::string h;
@@ -29,7 +29,7 @@ std::string row(double t) {
 }
 
 std::string error_of(const std::string& path) {
-  return testing_support::bad_input_message([&] { read_imu_csv(path); });
+  return mp::testing::bad_input_message([&] { read_imu_csv(path); });
 }
 
 TEST(ReadImuCsv, ReadsPresentSlotsAndZeroesAbsentOnes) {

@@ -17,7 +17,7 @@
 namespace mp::infer::detail {
 namespace {
 
-using testing_support::max_diff;
+using mp::testing::max_diff;
 
 // Each vector path (portable, AVX2, AVX-512) runs the same checks; paths the CPU lacks are
 // skipped, so a CPU with AVX-512 checks all three.

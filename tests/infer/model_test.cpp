@@ -21,9 +21,9 @@
 namespace mp::infer {
 namespace {
 
-std::string temp(const std::string& name) { return testing::TempDir() + "/infer_model_" + name; }
+std::string temp(const std::string& name) { return ::testing::TempDir() + "/infer_model_" + name; }
 
-using testing_support::bad_input_message;
+using mp::testing::bad_input_message;
 
 TEST(LoadModel, ReadsSaveWeightsFilesAndTheSidecar) {
   at::manual_seed(3);

@@ -8,10 +8,10 @@
 
 #include <cmath>
 
+#include "body/body_fixtures.h"
 #include "body/body_model.h"
 #include "body/forward_kinematics.h"
 #include "body/joint_sets.h"
-#include "body/test_body.h"
 #include "core/constants.h"
 #include "core/error.h"
 #include "infer/physics_hook.h"
@@ -23,9 +23,9 @@
 namespace mp::infer {
 namespace {
 
-using testing_support::masked_imu;
-using testing_support::max_diff;
-using testing_support::seeded_model;
+using mp::testing::masked_imu;
+using mp::testing::max_diff;
+using mp::testing::seeded_model;
 
 void expect_kernel_matches_module_forward(const LoadedModel& model) {
   c10::NoGradGuard no_grad;
@@ -48,7 +48,7 @@ TEST(PredictOffline, MatchesTheModuleForwardToFloatRounding) {
 
 TEST(PredictOffline, KernelHandlesModulesOfDifferentHiddenSizes) {
   // Each module's buffers must use its own hidden size (the published net has three 256s).
-  expect_kernel_matches_module_forward(seeded_model(7, testing_support::distinct_hidden_sizes()));
+  expect_kernel_matches_module_forward(seeded_model(7, mp::testing::distinct_hidden_sizes()));
 }
 
 TEST(PredictOffline, ReturnsDocumentedShapesAndPostProcessedPose) {
@@ -218,18 +218,18 @@ TEST(MakePhysicsOptimizer, RejectsABodyWithoutTheFeetTheContactModelNeeds) {
     }
   };
   // A valid tree (parents first) whose joint 10 hangs off the knee: no left foot under the ankle.
-  auto arrays = testing_body::make_test_body_arrays();
+  auto arrays = body::testing::make_test_body_arrays();
   arrays.name = "nofeet.npz";
   arrays.parents[10] = 4;
   expect_bad(arrays, "nofeet.npz: kintree_table: joint 10: ");
   // The SMPL tree, but the right foot's rest joint above its knee.
-  arrays = testing_body::make_test_body_arrays();
+  arrays = body::testing::make_test_body_arrays();
   arrays.name = "highfoot.npz";
   arrays.rest_joints = arrays.rest_joints.clone();
   arrays.rest_joints[11][1] = 0.5f;
   expect_bad(arrays, "highfoot.npz: rest joints: joint 11 (foot)");
   EXPECT_NO_THROW(
-      make_physics_optimizer(*testing_body::make_test_body(), physics::OptimizerOptions()));
+      make_physics_optimizer(*body::testing::make_test_body(), physics::OptimizerOptions()));
 }
 
 TEST(PredictOffline, RejectsABadImuShape) {

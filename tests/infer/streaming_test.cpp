@@ -21,9 +21,9 @@
 namespace mp::infer {
 namespace {
 
-using testing_support::masked_imu;
-using testing_support::max_diff;
-using testing_support::seeded_model;
+using mp::testing::masked_imu;
+using mp::testing::max_diff;
+using mp::testing::seeded_model;
 
 void expect_close(const FrameOutput& a, const FrameOutput& b, double tol) {
   EXPECT_EQ(a.frame_index, b.frame_index);
@@ -83,7 +83,7 @@ TEST(Streaming, OptimizedWindowEqualsTheFullForwardOfEveryWindow) {
 TEST(Streaming, OptimizedWindowHandlesModulesOfDifferentHiddenSizes) {
   // Each module's buffers must use its own hidden size (the published net has three 256s).
   expect_optimized_window_matches_full_forward(
-      seeded_model(7, testing_support::distinct_hidden_sizes()));
+      seeded_model(7, mp::testing::distinct_hidden_sizes()));
 }
 
 TEST(Streaming, OptimizedDefaultWindowEqualsTheFullForward) {
@@ -373,8 +373,7 @@ TEST(Streaming, LowLatencyCarriesForwardStatesAndRestartsReverseDirections) {
 }
 
 TEST(Streaming, LowLatencyHandlesModulesOfDifferentHiddenSizes) {
-  expect_low_latency_matches_reference_steps(
-      seeded_model(7, testing_support::distinct_hidden_sizes()));
+  expect_low_latency_matches_reference_steps(seeded_model(7, mp::testing::distinct_hidden_sizes()));
 }
 
 TEST(Streaming, RejectsAFrameOfTheWrongSize) {

@@ -19,20 +19,18 @@
 #include <string>
 #include <vector>
 
-#include "e2e/cli_runner.h"
 #include "io/npz.h"
+#include "support/cli.h"
+#include "support/files.h"
 
 namespace mp::install {
 namespace {
 namespace fs = std::filesystem;
-using e2e::CommandResult;
-using e2e::read_text;
-using e2e::run_program_captured;
+using mp::testing::CommandResult;
+using mp::testing::read_text;
+using mp::testing::run_program_captured;
 
-std::string source_dir() {
-  const char* env = std::getenv("MP_SOURCE_DIR");
-  return env ? env : MP_SOURCE_DIR_FALLBACK;
-}
+using mp::testing::source_dir;
 
 // Hides `dir` behind an empty tmpfs for this process and its children. Needs CAP_SYS_ADMIN.
 std::string hide(const std::string& dir) {
@@ -87,10 +85,10 @@ class InstalledPrefix : public ::testing::Test {
   static const std::string& demo() {
     static const std::string out = [] {
       const std::string dir = root_ + "/work/demo";
-      const auto r = run({"demo", "--out", dir, "--duration-scale", "0.12", "--set",
-                          "train.epochs=1", "--set", "data.window=30", "--threads", "1",
-                          "--no-progress"},
-                         "demo");
+      const auto r =
+          run({"demo", "--out", dir, "--duration-scale", "0.12", "--set", "train.epochs=1", "--set",
+               "data.window=30", "--threads", "1", "--no-progress"},
+              "demo");
       EXPECT_EQ(r.exit_code, 0) << r.err;
       demo_stdout_ = r.out;
       return dir;
@@ -179,13 +177,12 @@ TEST_F(InstalledPrefix, ViewsAndReportsFromAnotherFolder) {
 TEST_F(InstalledPrefix, EmbeddedStreamEqualsStreamCommand) {
   const auto& dir = demo();
   const std::string build = root_ + "/embed-build";
-  const auto configured =
-      run_program_captured({MP_CMAKE_COMMAND, "-S", root_ + "/embed-src", "-B", build,
-                            "-DCMAKE_PREFIX_PATH=" + prefix_},
-                           root_ + "/logs/embed-configure");
+  const auto configured = run_program_captured(
+      {MP_CMAKE_COMMAND, "-S", root_ + "/embed-src", "-B", build, "-DCMAKE_PREFIX_PATH=" + prefix_},
+      root_ + "/logs/embed-configure");
   ASSERT_EQ(configured.exit_code, 0) << configured.out << configured.err;
-  const auto built = run_program_captured({MP_CMAKE_COMMAND, "--build", build},
-                                          root_ + "/logs/embed-build");
+  const auto built =
+      run_program_captured({MP_CMAKE_COMMAND, "--build", build}, root_ + "/logs/embed-build");
   ASSERT_EQ(built.exit_code, 0) << built.out << built.err;
 
   const std::string weights = dir + "/run/model.pth", data = dir + "/test.h5";
@@ -209,10 +206,10 @@ TEST_F(InstalledPrefix, EmbeddedStreamEqualsStreamCommand) {
   EXPECT_GT(a.tensor("tran").size(0), 10);
 
   // Bad input reaches the app as mp::Error with the file named, exit 2 in this program.
-  const auto bad = run_program_captured(
-      {build + "/embed_stream", weights, root_ + "/work/missing.h5", "0", "lw_rp",
-       root_ + "/work/bad.npz"},
-      root_ + "/logs/embed-bad");
+  const auto bad =
+      run_program_captured({build + "/embed_stream", weights, root_ + "/work/missing.h5", "0",
+                            "lw_rp", root_ + "/work/bad.npz"},
+                           root_ + "/logs/embed-bad");
   EXPECT_EQ(bad.exit_code, 2);
   EXPECT_NE(bad.err.find("missing.h5"), std::string::npos) << bad.err;
   EXPECT_FALSE(fs::exists(root_ + "/work/bad.npz"));

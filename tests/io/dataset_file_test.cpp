@@ -44,7 +44,7 @@ DatasetAttributes attributes() {
 }
 
 TEST(DatasetFile, RoundTripsSequencesAndAttributes) {
-  const std::string path = testing::TempDir() + "/dataset_roundtrip.h5";
+  const std::string path = ::testing::TempDir() + "/dataset_roundtrip.h5";
   {
     DatasetWriter writer(path, attributes());
     writer.append(make_record("a/one.npz", 7, 1.f));
@@ -72,7 +72,7 @@ TEST(DatasetFile, RoundTripsSequencesAndAttributes) {
 }
 
 TEST(DatasetFile, WriterWithoutCloseLeavesNothing) {
-  const std::string path = testing::TempDir() + "/dataset_abandoned.h5";
+  const std::string path = ::testing::TempDir() + "/dataset_abandoned.h5";
   {
     DatasetWriter writer(path, attributes());
     writer.append(make_record("x", 4, 1.f));
@@ -82,7 +82,7 @@ TEST(DatasetFile, WriterWithoutCloseLeavesNothing) {
 }
 
 TEST(DatasetFile, RejectsMisShapedRecordNamingSequenceAndField) {
-  const std::string path = testing::TempDir() + "/dataset_bad.h5";
+  const std::string path = ::testing::TempDir() + "/dataset_bad.h5";
   DatasetWriter writer(path, attributes());
   auto record = make_record("seq7", 4, 1.f);
   record.ori = at::zeros({4, 5, 9});
@@ -95,7 +95,7 @@ TEST(DatasetFile, RejectsMisShapedRecordNamingSequenceAndField) {
 }
 
 TEST(DatasetFile, ResumeContinuesAndKeepsFinishedSequences) {
-  const std::string path = testing::TempDir() + "/dataset_resume.h5";
+  const std::string path = ::testing::TempDir() + "/dataset_resume.h5";
   fs::remove(path);
   fs::remove(path + ".tmp");
   DatasetWriterOptions options;
@@ -121,7 +121,7 @@ TEST(DatasetFile, ResumeContinuesAndKeepsFinishedSequences) {
 }
 
 TEST(DatasetFile, ReaderRejectsNonDatasetFiles) {
-  const std::string path = testing::TempDir() + "/not_a_dataset.h5";
+  const std::string path = ::testing::TempDir() + "/not_a_dataset.h5";
   std::ofstream(path) << "hello";
   try {
     DatasetReader reader(path);
@@ -129,7 +129,7 @@ TEST(DatasetFile, ReaderRejectsNonDatasetFiles) {
   } catch (const Error& e) {
     EXPECT_EQ(std::string(e.what()), path + ": not an HDF5 file");
   }
-  EXPECT_THROW(DatasetReader(testing::TempDir() + "/missing.h5"), Error);
+  EXPECT_THROW(DatasetReader(::testing::TempDir() + "/missing.h5"), Error);
 }
 
 }  // namespace
@@ -168,7 +168,7 @@ TEST(DatasetFile, WritesChunksCompressedOnOtherThreadsAtEveryLevel) {
   for (int level : {0, 1, 6}) {
     SCOPED_TRACE(level);
     const std::string path =
-        testing::TempDir() + "/dataset_chunks_" + std::to_string(level) + ".h5";
+        ::testing::TempDir() + "/dataset_chunks_" + std::to_string(level) + ".h5";
     DatasetWriterOptions options;
     options.compression_level = level;
     options.chunk_frames = 4;
@@ -187,7 +187,7 @@ TEST(DatasetFile, WritesChunksCompressedOnOtherThreadsAtEveryLevel) {
     }
     expect_records(DatasetReader(path), records);
   }
-  EXPECT_THROW(DatasetWriter(testing::TempDir() + "/x.h5", attributes(),
+  EXPECT_THROW(DatasetWriter(::testing::TempDir() + "/x.h5", attributes(),
                              [] {
                                DatasetWriterOptions o;
                                o.compression_level = 10;
@@ -197,7 +197,7 @@ TEST(DatasetFile, WritesChunksCompressedOnOtherThreadsAtEveryLevel) {
 }
 
 TEST(DatasetFile, ResumeRewritesThePartialChunk) {
-  const std::string path = testing::TempDir() + "/dataset_resume_chunks.h5";
+  const std::string path = ::testing::TempDir() + "/dataset_resume_chunks.h5";
   fs::remove(path);
   fs::remove(path + ".tmp");
   const auto records = several_records();
@@ -412,21 +412,21 @@ TEST(DatasetFile, ReadsFixedAndVariableLengthStringsAndConvertsNumericTypes) {
   }();
   for (size_t c = 0; c < cases.size(); ++c) {
     SCOPED_TRACE(c);
-    const std::string path = testing::TempDir() + "/foreign_" + std::to_string(c) + ".h5";
+    const std::string path = ::testing::TempDir() + "/foreign_" + std::to_string(c) + ".h5";
     write_foreign_file(path, cases[c].first);
     expect_foreign_contents(DatasetReader(path), cases[c].second);
   }
 }
 
 std::string reader_error(const std::string& path) {
-  return testing_support::bad_input_message([&] {
+  return mp::testing::bad_input_message([&] {
     DatasetReader reader(path);
     for (int64_t s = 0; s < reader.num_sequences(); ++s) reader.read_sequence(s);
   });
 }
 
 TEST(DatasetFile, NamesFileDatasetAndWhatIsWrongForBadInput) {
-  const std::string path = testing::TempDir() + "/foreign_bad.h5";
+  const std::string path = ::testing::TempDir() + "/foreign_bad.h5";
   ForeignFile spec;
   spec.names_as_int = true;
   write_foreign_file(path, spec);
@@ -449,7 +449,7 @@ TEST(DatasetFile, NamesFileDatasetAndWhatIsWrongForBadInput) {
 
 // Our own compressed file with one chunk's deflate stream damaged, and the same file cut short.
 TEST(DatasetFile, NamesCorruptChunksAndTruncatedFiles) {
-  const std::string path = testing::TempDir() + "/dataset_corrupt.h5";
+  const std::string path = ::testing::TempDir() + "/dataset_corrupt.h5";
   DatasetWriterOptions options;
   options.chunk_frames = 4;
   {
@@ -498,21 +498,21 @@ namespace {
 
 // python3 with h5py and numpy (Debian python3-h5py), or "" when there is none.
 const std::string& h5py_python() {
-  static const std::string python = testing_support::python_with("h5py, numpy");
+  static const std::string python = mp::testing::python_with("h5py, numpy");
   return python;
 }
 
 int run_python(const std::string& name, const std::string& script, const std::string& argument) {
-  const std::string script_path = testing::TempDir() + "/" + name;
+  const std::string script_path = ::testing::TempDir() + "/" + name;
   std::ofstream(script_path) << script;
-  return testing_support::run_python(h5py_python(), script_path, {argument});
+  return mp::testing::run_python(h5py_python(), script_path, {argument});
 }
 
 // What a user writes with h5py from numpy arrays: float64 frames, int64 contact, bool present,
 // names as S strings (fixed-length) or as str (variable-length UTF-8), attributes as str/bytes.
 TEST(DatasetInterop, ReadsFilesWrittenByH5py) {
   if (h5py_python().empty()) GTEST_SKIP() << "python3 with h5py not found";
-  const std::string dir = testing::TempDir();
+  const std::string dir = ::testing::TempDir();
   ASSERT_EQ(run_python("h5py_write.py", R"(
 import sys, h5py, numpy as np
 n = 7
@@ -563,7 +563,7 @@ for form in ('fixed', 'variable'):
 // Our chunks, compressed off the HDF5 pipeline, are an ordinary shuffle + deflate dataset.
 TEST(DatasetInterop, H5pyReadsOurDirectlyWrittenChunks) {
   if (h5py_python().empty()) GTEST_SKIP() << "python3 with h5py not found";
-  const std::string path = testing::TempDir() + "/ours_for_h5py.h5";
+  const std::string path = ::testing::TempDir() + "/ours_for_h5py.h5";
   DatasetWriterOptions options;
   options.chunk_frames = 4;
   {

@@ -46,7 +46,7 @@ NpyArray parse(const std::vector<uint8_t>& bytes) {
 
 // The kBadInput message of parsing `bytes`, or "" if it parses.
 std::string parse_error(const std::vector<uint8_t>& bytes) {
-  return testing_support::bad_input_message([&] { parse(bytes); });
+  return mp::testing::bad_input_message([&] { parse(bytes); });
 }
 
 const char kF8Pair[] = "{'descr': '<f8', 'fortran_order': False, 'shape': (2,), }\n";
@@ -352,7 +352,7 @@ TEST(ParseNpy, ReadsEveryFloatDtypeInEveryByteOrder) {
 
 TEST(ParseNpy, ConvertsToTheCallersDtypeWithRangeChecks) {
   const auto error_of = [](const NpyArray& a, at::ScalarType type) {
-    return testing_support::bad_input_message([&] { a.to_tensor(type); });
+    return mp::testing::bad_input_message([&] { a.to_tensor(type); });
   };
   // SMPL faces as uint32: fit int64, not int32 once a value passes 2^31-1.
   const NpyArray faces =
@@ -445,15 +445,15 @@ TEST(EncodeNpyStrings, WritesUnicodeAndBytesArrays) {
 }
 
 TEST(NpyFile, WritesAtomicallyAndReadsBack) {
-  const std::string path = testing::TempDir() + "/npy_file_roundtrip.npy";
+  const std::string path = ::testing::TempDir() + "/npy_file_roundtrip.npy";
   const at::Tensor t = at::arange(12, at::kInt).reshape({3, 4});
   write_npy_file(path, t);
   EXPECT_FALSE(std::filesystem::exists(path + ".tmp"));
   const NpyArray a = read_npy_file(path);
   EXPECT_EQ(a.where, path);
   EXPECT_TRUE(at::equal(a.to_tensor(), t));
-  EXPECT_THROW(read_npy_file(testing::TempDir() + "/no_such_file.npy"), Error);
-  EXPECT_THROW(write_npy_file(testing::TempDir() + "/no_such_dir/x.npy", t), Error);
+  EXPECT_THROW(read_npy_file(::testing::TempDir() + "/no_such_file.npy"), Error);
+  EXPECT_THROW(write_npy_file(::testing::TempDir() + "/no_such_dir/x.npy", t), Error);
 }
 
 }  // namespace

@@ -23,7 +23,7 @@ namespace mp::io {
 namespace {
 namespace fs = std::filesystem;
 
-std::string temp_path(const std::string& name) { return testing::TempDir() + "/" + name; }
+std::string temp_path(const std::string& name) { return ::testing::TempDir() + "/" + name; }
 
 std::vector<uint8_t> read_bytes(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
@@ -36,7 +36,7 @@ void write_bytes(const std::string& path, const std::vector<uint8_t>& bytes) {
              static_cast<std::streamsize>(bytes.size()));
 }
 
-using testing_support::bad_input_message;
+using mp::testing::bad_input_message;
 
 uint32_t crc32(const std::vector<uint8_t>& data) {  // zip's CRC-32, polynomial 0xEDB88320
   uint32_t crc = 0xFFFFFFFF;
@@ -227,14 +227,14 @@ TEST(ZipReader, ReadsZip64ExtraFieldInLocalHeaderOnly) {
 // python3 with numpy (Debian python3-numpy), or "" when there is none. The first python3 on
 // PATH may be another installation without numpy, so the system one is tried too.
 const std::string& numpy_python() {
-  static const std::string python = testing_support::python_with("numpy");
+  static const std::string python = mp::testing::python_with("numpy");
   return python;
 }
 
 int run_python(const std::string& python, const std::string& name, const std::string& script) {
   const std::string script_path = temp_path(name);
   std::ofstream(script_path) << script;
-  return testing_support::run_python(python, script_path, {testing::TempDir()});
+  return mp::testing::run_python(python, script_path, {::testing::TempDir()});
 }
 
 TEST(NpzInterop, ReadsFilesWrittenByNumpy) {

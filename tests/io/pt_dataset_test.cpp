@@ -22,7 +22,7 @@
 namespace mp::io {
 namespace {
 
-using testing_support::bad_input_message;
+using mp::testing::bad_input_message;
 
 at::Tensor rotations(int64_t n, int64_t k, uint64_t seed) {
   at::manual_seed(seed);
@@ -67,9 +67,9 @@ TensorLists lists_of(const std::vector<Sequence>& seqs, const std::vector<std::s
 const std::vector<std::string> kAmassKeys = {"joint", "pose", "shape",  "tran",
                                              "acc",   "ori",  "contact"};
 
-class PtDataset : public testing::Test {
+class PtDataset : public ::testing::Test {
  protected:
-  void SetUp() override { dir_ = testing_support::fresh_test_dir("pt_dataset"); }
+  void SetUp() override { dir_ = mp::testing::fresh_test_dir("pt_dataset"); }
   std::string write(const std::string& name, const TensorLists& lists) {
     const std::string path = dir_ + "/" + name;
     save_tensor_lists(path, lists);
@@ -296,18 +296,18 @@ assert torch.equal(d['a'][1], torch.tensor([0, 1, 2], dtype=torch.uint8))
 )PY";
 
 std::string python_with_torch() {
-  static const std::string interpreter = testing_support::python_with("torch, numpy");
+  static const std::string interpreter = mp::testing::python_with("torch, numpy");
   return interpreter;
 }
 
-class PtPython : public testing::Test {
+class PtPython : public ::testing::Test {
  protected:
   void SetUp() override {
     if (python_with_torch().empty())
       GTEST_SKIP() << "python3 with torch is not installed (apt-get install python3-torch)";
-    dir_ = testing_support::fresh_test_dir("pt_python");
+    dir_ = mp::testing::fresh_test_dir("pt_python");
     std::ofstream(dir_ + "/write.py") << kWriteScript;
-    ASSERT_EQ(testing_support::run_python(python_with_torch(), dir_ + "/write.py", {dir_}), 0);
+    ASSERT_EQ(mp::testing::run_python(python_with_torch(), dir_ + "/write.py", {dir_}), 0);
   }
   at::Tensor ref(const NpzReader& npz, const std::string& file, const std::string& key, int i) {
     return npz.tensor(file + "__" + key + "__" + std::to_string(i));
@@ -357,8 +357,8 @@ TEST_F(PtPython, PythonLoadsOurFile) {
                     {{"b", {at::arange(6, at::kDouble).reshape({2, 3})}},
                      {"a", {at::ones({4}, at::kInt), at::arange(3, at::kByte)}}});
   std::ofstream(dir_ + "/load.py") << kLoadScript;
-  EXPECT_EQ(
-      testing_support::run_python(python_with_torch(), dir_ + "/load.py", {dir_ + "/ours.pt"}), 0);
+  EXPECT_EQ(mp::testing::run_python(python_with_torch(), dir_ + "/load.py", {dir_ + "/ours.pt"}),
+            0);
 }
 
 }  // namespace

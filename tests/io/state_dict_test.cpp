@@ -25,7 +25,7 @@ namespace {
 using NamedTensors = std::vector<std::pair<std::string, at::Tensor>>;
 
 std::string temp_path(const std::string& name) {
-  return testing::TempDir() + "/state_dict_" + name;
+  return ::testing::TempDir() + "/state_dict_" + name;
 }
 
 std::vector<uint8_t> read_bytes(const std::string& path) {
@@ -40,7 +40,7 @@ void write_bytes(const std::string& path, const std::vector<uint8_t>& bytes) {
 }
 
 std::string error_of(const std::string& path) {
-  return testing_support::bad_input_message([&] { load_state_dict(path); });
+  return mp::testing::bad_input_message([&] { load_state_dict(path); });
 }
 
 TEST(StateDict, RoundTripsKeysOrderDtypesAndValues) {
@@ -323,7 +323,7 @@ TEST(StateDict, CorruptBytesOnlyEverThrowMpError) {
 // --- Interoperability with Python's torch (python3-torch), skipped when it is not installed.
 
 std::string python_with_torch() {
-  static const std::string interpreter = testing_support::python_with("torch");
+  static const std::string interpreter = mp::testing::python_with("torch");
   return interpreter;
 }
 
@@ -382,11 +382,11 @@ const std::vector<std::string> kNetKeys = {"linear1.weight",           "linear1.
                                            "rnn.bias_ih_l1_reverse",   "rnn.bias_hh_l1_reverse",
                                            "linear2.weight",           "linear2.bias"};
 
-class PythonInterop : public testing::Test {
+class PythonInterop : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     if (python_with_torch().empty()) return;
-    folder_ = testing::TempDir() + "/state_dict_python";
+    folder_ = ::testing::TempDir() + "/state_dict_python";
     std::filesystem::create_directories(folder_);
     script_ = folder_ + "/interop.py";
     std::ofstream(script_) << kPythonScript;
@@ -399,7 +399,7 @@ class PythonInterop : public testing::Test {
     ASSERT_TRUE(written_) << "the Python fixture script failed";
   }
   static int run(const std::string& mode) {
-    return testing_support::run_python(python_with_torch(), script_, {mode, folder_});
+    return mp::testing::run_python(python_with_torch(), script_, {mode, folder_});
   }
 
   static std::string folder_, script_;

@@ -14,9 +14,9 @@
 #include "live/packet.h"
 #include "support/models.h"
 
-namespace mp::live::testing_fixtures {
+namespace mp::live::testing {
 
-using mp::testing_support::seeded_model;
+using mp::testing::seeded_model;
 
 // acc [T,5,3] m/s² and ori [T,5,3,3] (rotations about tilted axes), smooth at 30 fps so that
 // resampling from other rates changes little.
@@ -71,4 +71,4 @@ inline std::string packet_text(Device device, double t,
   return format_packet(p);
 }
 
-}  // namespace mp::live::testing_fixtures
+}  // namespace mp::live::testing

@@ -23,7 +23,6 @@
 #include "core/error.h"
 #include "core/json.h"
 #include "core/process.h"
-#include "e2e/cli_runner.h"
 #include "infer/stream_replay.h"
 #include "io/dataset_file.h"
 #include "io/npz.h"
@@ -35,6 +34,7 @@
 #include "live/sockets.h"
 #include "models/mobileposer_net.h"
 #include "models/weights.h"
+#include "support/cli.h"
 #include "support/datasets.h"
 #include "support/tensors.h"
 
@@ -44,23 +44,23 @@ namespace fs = std::filesystem;
 
 constexpr int64_t kFrames = 40;
 
-using testing_support::max_diff;
+using mp::testing::max_diff;
 
 class LiveLoopback : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = testing::TempDir() + "/live_loopback";
+    dir_ = ::testing::TempDir() + "/live_loopback";
     fs::remove_all(dir_);
     fs::create_directories(dir_);
     at::manual_seed(3);
     models::MobilePoserNet net;
     models::save_weights(*net, dir_ + "/model.pth");
-    const auto seq = testing_fixtures::smooth_sequence(kFrames);
-    testing_support::write_dataset(
+    const auto seq = testing::smooth_sequence(kFrames);
+    mp::testing::write_dataset(
         dir_ + "/test.h5",
-        testing_support::imu_record("smooth.npz",
-                                    at::tensor(seq.acc, at::kFloat).reshape({kFrames, 5, 3}),
-                                    at::tensor(seq.ori, at::kFloat).reshape({kFrames, 5, 3, 3})));
+        mp::testing::imu_record("smooth.npz",
+                                at::tensor(seq.acc, at::kFloat).reshape({kFrames, 5, 3}),
+                                at::tensor(seq.ori, at::kFloat).reshape({kFrames, 5, 3, 3})));
     // `stream`'s predictions for the same sequence and combo.
     infer::StreamReplayOptions stream;
     stream.weights = dir_ + "/model.pth";
@@ -83,7 +83,7 @@ TEST_F(LiveLoopback, ReplayIntoLiveReproducesStreamOnThe30HzGrid) {
   for (int attempt = 0; attempt < 5; ++attempt) {
     const int port = std::uniform_int_distribution<int>(20000, 60000)(random);
     const std::string to = "127.0.0.1:" + std::to_string(port);
-    const std::string bin = e2e::binary();
+    const std::string bin = mp::testing::binary();
     const std::string script =
         "cd " + dir_ +
         " && rm -f live.err live.rc && mkdir -p out\n"
@@ -100,15 +100,16 @@ TEST_F(LiveLoopback, ReplayIntoLiveReproducesStreamOnThe30HzGrid) {
         "wait\n";
     { std::ofstream(dir_ + "/loopback.sh") << script; }
     ASSERT_EQ(core::run_program({"bash", dir_ + "/loopback.sh"}), 0);
-    const auto err = e2e::read_text(dir_ + "/live.err");
+    const auto err = mp::testing::read_text(dir_ + "/live.err");
     if (err.find("already in use") != std::string::npos) continue;
-    ASSERT_EQ(e2e::read_text(dir_ + "/live.rc"), "0\n") << err;
+    ASSERT_EQ(mp::testing::read_text(dir_ + "/live.rc"), "0\n") << err;
     break;
   }
-  const auto out = e2e::read_text(dir_ + "/live.out");
+  const auto out = mp::testing::read_text(dir_ + "/live.out");
   EXPECT_NE(out.find("wrote out/pred.npz (" + std::to_string(kFrames) + " frames)"),
             std::string::npos)
-      << out << e2e::read_text(dir_ + "/live.err") << e2e::read_text(dir_ + "/replay.out");
+      << out << mp::testing::read_text(dir_ + "/live.err")
+      << mp::testing::read_text(dir_ + "/replay.out");
   EXPECT_NE(out.find("wrote out/calibration.json"), std::string::npos) << out;
   EXPECT_NE(out.find("ignored: malformed 0"), std::string::npos) << out;
   EXPECT_TRUE(fs::exists(dir_ + "/out/packets.csv"));
@@ -276,13 +277,13 @@ TEST_F(LiveLoopback, SensorLoggerZipExportRunsOfflineLikeStream) {
   const auto zip = write_export(SlConventionMode::kStandardised, dir_, "export.zip");
   fs::create_directories(dir_ + "/zip");
   // The real CLI: infer --recording (calibration from the recording's first seconds).
-  const std::string bin = e2e::binary();
+  const std::string bin = mp::testing::binary();
   ASSERT_EQ(core::run_program({bin, "infer", "--weights", dir_ + "/model.pth", "--recording", zip,
                                "--calibrate-seconds", "0.5", "--out", dir_ + "/zip/pred.npz"},
                               {dir_ + "/infer.out", dir_ + "/infer.err"}),
             0)
-      << e2e::read_text(dir_ + "/infer.err");
-  const auto out = e2e::read_text(dir_ + "/infer.out");
+      << mp::testing::read_text(dir_ + "/infer.err");
+  const auto out = mp::testing::read_text(dir_ + "/infer.out");
   EXPECT_NE(out.find("conventions: phone (deviceId recording) → right_phone: Android axes"),
             std::string::npos)
       << out;
@@ -294,7 +295,7 @@ TEST_F(LiveLoopback, SensorLoggerZipExportRunsOfflineLikeStream) {
                                dir_ + "/zip/calibration.json", "--out", dir_ + "/zip/again.npz"},
                               {"/dev/null", dir_ + "/infer2.err"}),
             0)
-      << e2e::read_text(dir_ + "/infer2.err");
+      << mp::testing::read_text(dir_ + "/infer2.err");
   EXPECT_TRUE(fs::exists(dir_ + "/zip/again.npz"));
   // Not an export: one line naming the file, exit 2.
   { std::ofstream(dir_ + "/bad.zip") << "not a zip"; }
@@ -302,7 +303,7 @@ TEST_F(LiveLoopback, SensorLoggerZipExportRunsOfflineLikeStream) {
                                dir_ + "/bad.zip", "--out", dir_ + "/bad.npz"},
                               {"/dev/null", dir_ + "/bad.err"}),
             2);
-  EXPECT_NE(e2e::read_text(dir_ + "/bad.err").find(dir_ + "/bad.zip"), std::string::npos);
+  EXPECT_NE(mp::testing::read_text(dir_ + "/bad.err").find(dir_ + "/bad.zip"), std::string::npos);
   EXPECT_FALSE(fs::exists(dir_ + "/bad.npz"));
 }
 
@@ -440,9 +441,9 @@ TEST(UdpReceiver, APortInUseIsBadInputNamingThePort) {
 TEST_F(LiveLoopback, CliPortInUseIsOneLineAndExit2) {
   UdpReceiver holder({"127.0.0.1", 0, 0}, "--listen");
   const int port = holder.ports().front();
-  const auto r = e2e::run_cli("live --weights " + dir_ + "/model.pth --listen 127.0.0.1:" +
-                                  std::to_string(port) + " --duration 1",
-                              dir_ + "/busy");
+  const auto r = mp::testing::run_cli("live --weights " + dir_ + "/model.pth --listen 127.0.0.1:" +
+                                          std::to_string(port) + " --duration 1",
+                                      dir_ + "/busy");
   EXPECT_EQ(r.exit_code, 2) << r.err;
   EXPECT_NE(r.err.find("error: --listen 127.0.0.1:" + std::to_string(port) + ": port " +
                        std::to_string(port) + " is already in use"),

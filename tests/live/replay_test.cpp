@@ -13,7 +13,7 @@ namespace mp::live {
 namespace {
 
 TEST(DatasetPackets, SendsEachDeviceAtItsRateAndClock) {
-  const auto seq = testing_fixtures::smooth_sequence(31);  // 1 s of motion
+  const auto seq = testing::smooth_sequence(31);  // 1 s of motion
   ReplayOptions o;
   o.data = "x";
   o.calibrate_seconds = 1;
@@ -40,7 +40,7 @@ TEST(DatasetPackets, SendsEachDeviceAtItsRateAndClock) {
 }
 
 TEST(DatasetPackets, HoldsThePhoneInTheSmplFrameDuringStepOne) {
-  const auto seq = testing_fixtures::smooth_sequence(5);
+  const auto seq = testing::smooth_sequence(5);
   ReplayOptions o;
   o.data = "x";
   o.combo = "rp";

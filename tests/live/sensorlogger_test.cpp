@@ -30,7 +30,7 @@ namespace {
 constexpr double kHeading = 0.9;  // rad: the app's reference frame turned about its vertical
 
 std::vector<RecordedPacket> session_packets(double rate_hz = 30) {
-  const auto seq = testing_fixtures::smooth_sequence(20);
+  const auto seq = testing::smooth_sequence(20);
   ReplayOptions o;
   o.data = "unused.h5";
   o.calibrate_seconds = 0.5;

@@ -15,12 +15,12 @@
 namespace mp::live {
 namespace {
 
-using testing_support::max_diff;
+using mp::testing::max_diff;
 
-using testing_fixtures::masked_imu;
-using testing_fixtures::packet_text;
-using testing_fixtures::seeded_model;
-using testing_fixtures::smooth_sequence;
+using testing::masked_imu;
+using testing::packet_text;
+using testing::seeded_model;
+using testing::smooth_sequence;
 
 constexpr int64_t kFrames = 30;
 
@@ -36,7 +36,7 @@ class LiveSessionTest : public ::testing::Test {
   static void SetUpTestSuite() {
     model_ = new infer::LoadedModel(seeded_model());
     pipeline_ = new infer::StreamingPipeline(*model_, -0.9, {});
-    sequence_ = new testing_fixtures::SmoothSequence(smooth_sequence(kFrames));
+    sequence_ = new testing::SmoothSequence(smooth_sequence(kFrames));
   }
   static void TearDownTestSuite() {
     delete pipeline_;
@@ -91,11 +91,11 @@ class LiveSessionTest : public ::testing::Test {
 
   static infer::LoadedModel* model_;
   static infer::StreamingPipeline* pipeline_;
-  static testing_fixtures::SmoothSequence* sequence_;
+  static testing::SmoothSequence* sequence_;
 };
 infer::LoadedModel* LiveSessionTest::model_ = nullptr;
 infer::StreamingPipeline* LiveSessionTest::pipeline_ = nullptr;
-testing_fixtures::SmoothSequence* LiveSessionTest::sequence_ = nullptr;
+testing::SmoothSequence* LiveSessionTest::sequence_ = nullptr;
 
 double diff(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
   return (a - b).cwiseAbs().maxCoeff();

@@ -10,7 +10,7 @@
 #include "core/random.h"
 #include "physics/dynamics.h"
 #include "physics/euler.h"
-#include "physics/test_character.h"
+#include "physics/physics_fixtures.h"
 
 namespace mp::physics {
 namespace {

@@ -6,8 +6,8 @@
 
 #include <cstdio>
 
+#include "physics/physics_fixtures.h"
 #include "physics/synthetic_motion.h"
-#include "physics/test_character.h"
 
 namespace mp::physics {
 namespace {

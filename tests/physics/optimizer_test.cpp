@@ -17,8 +17,9 @@
 #include "core/config.h"
 #include "core/constants.h"
 #include "core/error.h"
+#include "physics/physics_fixtures.h"
 #include "physics/synthetic_motion.h"
-#include "physics/test_character.h"
+#include "support/files.h"
 
 namespace mp::physics {
 namespace {
@@ -217,7 +218,7 @@ TEST(OptimizerOptions, ReadsEachTranslationSourceAndNamesTheChoicesOfAWrongOne) 
 }
 
 TEST(OptimizerOptions, ShippedConfigListsEveryKeyWithItsDefault) {
-  const auto config = core::Config::load_file(std::string(MP_SOURCE_DIR) + "/configs/physics.toml");
+  const auto config = core::Config::load_file(mp::testing::source_dir() + "/configs/physics.toml");
   for (const auto& key : OptimizerOptions::config_keys()) {
     EXPECT_EQ(config.entries().count("physics." + key), 1u) << key;
   }

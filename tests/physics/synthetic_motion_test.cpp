@@ -7,7 +7,7 @@
 
 #include "body/builtin_skeleton.h"
 #include "core/error.h"
-#include "physics/test_character.h"
+#include "physics/physics_fixtures.h"
 
 namespace mp::physics {
 namespace {

@@ -8,7 +8,7 @@
 
 #include "core/error.h"
 
-namespace mp::testing_support {
+namespace mp::testing {
 
 // The message of the mp::Error that `f` must throw; the error must be kBadInput. Either failing
 // fails the calling test ("" when nothing was thrown).
@@ -23,4 +23,4 @@ inline std::string bad_input_message(const std::function<void()>& f) {
   return "";
 }
 
-}  // namespace mp::testing_support
+}  // namespace mp::testing

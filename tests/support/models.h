@@ -8,7 +8,7 @@
 
 #include "infer/model.h"
 
-namespace mp::testing_support {
+namespace mp::testing {
 
 // A random network in eval mode, the same for the same seed.
 inline infer::LoadedModel seeded_model(uint64_t seed = 7,
@@ -40,4 +40,4 @@ inline at::Tensor masked_imu(int64_t frames, uint64_t seed = 11) {
   return at::cat({acc.reshape({frames, 15}), ori.reshape({frames, 45})}, 1).contiguous();
 }
 
-}  // namespace mp::testing_support
+}  // namespace mp::testing

@@ -7,7 +7,7 @@
 
 #include "core/process.h"
 
-namespace mp::testing_support {
+namespace mp::testing {
 
 // The first of python3 on PATH and /usr/bin/python3 that imports `modules` ("numpy, h5py"), or ""
 // when neither does: the first python3 on PATH may be another installation without them.
@@ -26,4 +26,4 @@ inline int run_python(const std::string& python, const std::string& script,
   return core::run_program(argv);
 }
 
-}  // namespace mp::testing_support
+}  // namespace mp::testing

@@ -1,6 +1,7 @@
 // Training options: the method's defaults (§6.1–6.5), TOML precedence and errors, the shipped
 // configs.
 #include "train/train_options.h"
+#include "support/files.h"
 
 #include <gtest/gtest.h>
 
@@ -14,7 +15,7 @@
 namespace mp::train {
 namespace {
 
-using testing_support::bad_input_message;
+using mp::testing::bad_input_message;
 
 TEST(TrainOptions, DefaultsAreTheMethods) {
   const TrainOptions o;
@@ -240,7 +241,7 @@ TEST(TrainOptions, ReadsDropoutAndRejectsItOutsideUnitInterval) {
 }
 
 std::string config_path(const std::string& name) {
-  return std::string(MP_SOURCE_DIR) + "/configs/" + name;
+  return mp::testing::source_dir() + "/configs/" + name;
 }
 
 TEST(ShippedConfigs, LoadAndValidate) {

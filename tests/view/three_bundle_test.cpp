@@ -1,11 +1,11 @@
 // The ES-module -> classic-script join of three.js: on a fake build of the same layout, run in
 // node; on the pinned three.js when web/node_modules is installed; unknown layouts rejected.
 #include "view/detail/three_bundle.h"
+#include "support/files.h"
 
 #include <gtest/gtest.h>
 
 #include <cstdio>
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -13,29 +13,26 @@
 
 #include "core/error.h"
 #include "core/process.h"
-#include "view/view_testing.h"
+#include "view/view_fixtures.h"
 
 namespace mp::view {
 namespace {
 
 namespace fs = std::filesystem;
 
-std::string source_dir() {
-  const char* env = std::getenv("MP_SOURCE_DIR");
-  return env != nullptr ? env : MP_SOURCE_DIR_FALLBACK;
-}
+using mp::testing::source_dir;
 
 bool have_node() { return core::program_succeeds({"node", "--version"}); }
 
 // Runs `script` (a classic script) in node with a bare `window` and prints `expression`.
 std::string run_in_node(const std::string& script, const std::string& expression) {
-  const std::string dir = testing::TempDir() + "/three_bundle";
+  const std::string dir = ::testing::TempDir() + "/three_bundle";
   fs::create_directories(dir);
-  view_testing::write_text(dir + "/three.js", script);
-  view_testing::write_text(dir + "/run.js",
-                           "global.window = {};\nrequire('vm').runInThisContext(require('fs')."
-                           "readFileSync(process.argv[2], 'utf8'));\nconsole.log(" +
-                               expression + ");\n");
+  testing::write_text(dir + "/three.js", script);
+  testing::write_text(dir + "/run.js",
+                      "global.window = {};\nrequire('vm').runInThisContext(require('fs')."
+                      "readFileSync(process.argv[2], 'utf8'));\nconsole.log(" +
+                          expression + ");\n");
   const int status = core::run_program({"node", dir + "/run.js", dir + "/three.js"},
                                        {dir + "/out.txt", dir + "/out.txt"});
   std::ifstream in(dir + "/out.txt");
@@ -45,8 +42,7 @@ std::string run_in_node(const std::string& script, const std::string& expression
 }
 
 TEST(ThreeClassicScript, DefinesEveryExportOfTheFakeBuild) {
-  const auto script =
-      detail::three_classic_script(view_testing::kFakeCore, view_testing::kFakeModule);
+  const auto script = detail::three_classic_script(testing::kFakeCore, testing::kFakeModule);
   EXPECT_EQ(script.find("\nexport {"), std::string::npos);
   EXPECT_EQ(script.find("\nimport {"), std::string::npos);
   EXPECT_NE(script.find("@license fake"), std::string::npos);  // the licence header stays
@@ -59,11 +55,11 @@ TEST(ThreeClassicScript, DefinesEveryExportOfTheFakeBuild) {
 }
 
 TEST(ThreeClassicScript, RejectsALayoutItDoesNotKnow) {
-  const std::string extra = std::string(view_testing::kFakeModule) + "export default 3;\n";
-  EXPECT_THROW(detail::three_classic_script(view_testing::kFakeCore, extra), Error);
-  EXPECT_THROW(detail::three_classic_script("const a = 1;\n", view_testing::kFakeModule), Error);
+  const std::string extra = std::string(testing::kFakeModule) + "export default 3;\n";
+  EXPECT_THROW(detail::three_classic_script(testing::kFakeCore, extra), Error);
+  EXPECT_THROW(detail::three_classic_script("const a = 1;\n", testing::kFakeModule), Error);
   try {
-    detail::three_classic_script(view_testing::kFakeCore, "export { a };\n");
+    detail::three_classic_script(testing::kFakeCore, "export { a };\n");
     FAIL() << "expected an error";
   } catch (const Error& e) {
     EXPECT_EQ(e.kind(), Error::Kind::kInternal);

@@ -17,7 +17,7 @@
 #include "body/forward_kinematics.h"
 #include "core/error.h"
 #include "core/json.h"
-#include "view/view_testing.h"
+#include "view/view_fixtures.h"
 
 namespace mp::view {
 namespace {
@@ -92,11 +92,11 @@ DataScript parse_data_script(const std::string& text) {
 class ViewerTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = testing::TempDir() + "/viewer_" +
+    dir_ = ::testing::TempDir() + "/viewer_" +
            ::testing::UnitTest::GetInstance()->current_test_info()->name();
     fs::remove_all(dir_);
     fs::create_directories(dir_);
-    options_.web_dir = view_testing::make_fake_web(dir_ + "/web");
+    options_.web_dir = testing::make_fake_web(dir_ + "/web");
     options_.fps = 30;
   }
   std::string dir_;
@@ -105,8 +105,7 @@ class ViewerTest : public ::testing::Test {
 
 TEST_F(ViewerTest, WritesPageScriptsAndFloat32Data) {
   const auto model = body::BodyModel::builtin();
-  const std::vector<ViewerItem> items = {view_testing::random_item(10, 1),
-                                         view_testing::random_item(6, 2)};
+  const std::vector<ViewerItem> items = {testing::random_item(10, 1), testing::random_item(6, 2)};
   const auto summary = write_viewer(items, *model, options_, dir_ + "/view");
   EXPECT_EQ(summary.items, 2);
   EXPECT_EQ(summary.frames, 16);
@@ -154,7 +153,7 @@ TEST_F(ViewerTest, WritesPageScriptsAndFloat32Data) {
 
 TEST_F(ViewerTest, FrameErrorsAreZeroForThePoseItselfAndMeasureDrift) {
   const auto model = body::BodyModel::builtin();
-  auto item = view_testing::random_item(5, 3);
+  auto item = testing::random_item(5, 3);
   item.pose_pred = item.pose_true;
   item.tran_pred = item.tran_true + 7.0;  // a constant offset is not an error
   auto e = frame_errors(*model, item);
@@ -168,13 +167,12 @@ TEST_F(ViewerTest, FrameErrorsAreZeroForThePoseItselfAndMeasureDrift) {
 
 TEST_F(ViewerTest, ReplacesAnEarlierViewerButNoOtherFolder) {
   const auto model = body::BodyModel::builtin();
-  const std::vector<ViewerItem> items = {view_testing::random_item(4, 1)};
+  const std::vector<ViewerItem> items = {testing::random_item(4, 1)};
   write_viewer(items, *model, options_, dir_ + "/view");
-  const auto again =
-      write_viewer({view_testing::random_item(7, 2)}, *model, options_, dir_ + "/view");
+  const auto again = write_viewer({testing::random_item(7, 2)}, *model, options_, dir_ + "/view");
   EXPECT_EQ(again.frames, 7);
   fs::create_directories(dir_ + "/mine");
-  view_testing::write_text(dir_ + "/mine/notes.txt", "keep");
+  testing::write_text(dir_ + "/mine/notes.txt", "keep");
   EXPECT_THROW(write_viewer(items, *model, options_, dir_ + "/mine"), Error);
   EXPECT_EQ(read(dir_ + "/mine/notes.txt"), "keep");
   EXPECT_FALSE(fs::exists(dir_ + "/mine.tmp"));
@@ -182,7 +180,7 @@ TEST_F(ViewerTest, ReplacesAnEarlierViewerButNoOtherFolder) {
 
 TEST_F(ViewerTest, RejectsMismatchedArraysBeforeWritingAnything) {
   const auto model = body::BodyModel::builtin();
-  auto item = view_testing::random_item(6, 1);
+  auto item = testing::random_item(6, 1);
   item.pose_pred = item.pose_pred.narrow(0, 0, 5);
   try {
     write_viewer({item}, *model, options_, dir_ + "/view");
@@ -199,7 +197,7 @@ TEST_F(ViewerTest, RejectsMismatchedArraysBeforeWritingAnything) {
 TEST_F(ViewerTest, WritesTheMeshOnceWhenAsked) {
   const auto model = body::BodyModel::builtin();
   options_.mesh = true;
-  write_viewer({view_testing::random_item(3, 1)}, *model, options_, dir_ + "/view");
+  write_viewer({testing::random_item(3, 1)}, *model, options_, dir_ + "/view");
   const auto mesh = parse_data_script(read(dir_ + "/view/data/mesh.js"));
   EXPECT_EQ(mesh.header["vertices"], model->num_vertices());
   const auto faces = mesh.array("faces");
@@ -212,10 +210,10 @@ TEST_F(ViewerTest, WritesTheMeshOnceWhenAsked) {
 }
 
 TEST(CheckWebAssets, NamesTheMissingFileAndHowToGetIt) {
-  const std::string dir = testing::TempDir() + "/web_assets_missing";
+  const std::string dir = ::testing::TempDir() + "/web_assets_missing";
   fs::remove_all(dir);
-  view_testing::write_text(dir + "/viewer/index.html", "x");
-  view_testing::write_text(dir + "/viewer/viewer.js", "x");
+  testing::write_text(dir + "/viewer/index.html", "x");
+  testing::write_text(dir + "/viewer/viewer.js", "x");
   try {
     check_web_assets(dir);
     FAIL() << "expected an error";

@@ -7,7 +7,7 @@
 
 #include "body/body_model.h"
 
-namespace mp::testing_body {
+namespace mp::body::testing {
 
 inline at::Tensor test_rest_joints() {
   // Absolute rest positions, y up, left = +x, root at 0.9 m.
@@ -54,4 +54,4 @@ inline std::shared_ptr<const body::BodyModel> make_test_body() {
   return std::make_shared<const body::BodyModel>(make_test_body_arrays());
 }
 
-}  // namespace mp::testing_body
+}  // namespace mp::body::testing

@@ -5,22 +5,22 @@
 #include <ATen/ATen.h>
 #include <gtest/gtest.h>
 
-#include <cstdlib>
 #include <string>
 
 #include "export/onnx_runtime.h"
+#include "support/files.h"
 #include "support/models.h"
 #include "support/tensors.h"
 
-namespace mp::exporting::testing_support {
+namespace mp::exporting::testing {
 
-using mp::testing_support::masked_imu;
-using mp::testing_support::seeded_model;
+using mp::testing::masked_imu;
+using mp::testing::seeded_model;
 
 // max_diff of tests/support, for outputs that must also have the reference's shape.
 inline double max_diff(const at::Tensor& a, const at::Tensor& b) {
   EXPECT_EQ(a.sizes(), b.sizes());
-  return mp::testing_support::max_diff(a, b);
+  return mp::testing::max_diff(a, b);
 }
 
 inline const at::Tensor& named(const NamedTensors& tensors, const std::string& name) {
@@ -33,9 +33,7 @@ inline const at::Tensor& named(const NamedTensors& tensors, const std::string& n
 }
 
 inline std::string run_onnx_script() {
-  const char* source = std::getenv("MP_SOURCE_DIR");
-  return std::string(source != nullptr ? source : MP_SOURCE_DIR_FALLBACK) +
-         "/web/tools/run_onnx.mjs";
+  return mp::testing::source_dir() + "/web/tools/run_onnx.mjs";
 }
 
 // Skips the calling test (with the reason) when node or web/node_modules is missing.
@@ -46,4 +44,4 @@ inline std::string run_onnx_script() {
     }                                                                                   \
   } while (0)
 
-}  // namespace mp::exporting::testing_support
+}  // namespace mp::exporting::testing

@@ -1,5 +1,6 @@
-// A hand-made EvalReport (two combos of one sequence, one skipped item) for the report and plot
-// tests; `has_translation` false gives the n/a translation metrics of D8.
+// Shared fixtures of the eval tests: a hand-made EvalReport (two combos of one sequence, one skipped
+// item) for the report and plot tests; `has_translation` false gives the n/a translation metrics
+// of D8. The tiny evaluation datasets, shared with the e2e tests, are tests/support/datasets.h.
 #pragma once
 
 #include <string>
@@ -7,7 +8,7 @@
 #include "eval/evaluate.h"
 #include "eval/metrics.h"
 
-namespace mp::eval::report_testing {
+namespace mp::eval::testing {
 
 inline size_t count(const std::string& text, const std::string& what) {
   size_t n = 0;
@@ -48,4 +49,4 @@ inline EvalReport make_report(bool has_translation) {
   return r;
 }
 
-}  // namespace mp::eval::report_testing
+}  // namespace mp::eval::testing

@@ -12,7 +12,7 @@
 #include "core/rotations.h"
 #include "view/viewer.h"
 
-namespace mp::view_testing {
+namespace mp::view::testing {
 
 inline void write_text(const std::string& path, const std::string& text) {
   std::filesystem::create_directories(std::filesystem::path(path).parent_path());
@@ -57,4 +57,4 @@ inline view::ViewerItem random_item(int64_t frames, uint64_t seed) {
   return item;
 }
 
-}  // namespace mp::view_testing
+}  // namespace mp::view::testing

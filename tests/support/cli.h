@@ -1,6 +1,7 @@
-// Runs the built `mobileposer` binary in a scratch folder and captures exit code, stdout and
-// stderr (git's t/ style end-to-end tests, docs/style.md §8). No shell is involved: arguments reach
-// the binary as given, so paths with spaces or quotes are tested as users pass them.
+// Test support shared by the e2e, live and install tests: runs the built `mobileposer` binary in a
+// scratch folder and captures exit code, stdout and stderr (git's t/ style end-to-end tests,
+// docs/style.md §8). No shell is involved: arguments reach the binary as given, so paths with
+// spaces or quotes are tested as users pass them.
 #pragma once
 
 #include <cstdlib>
@@ -12,7 +13,7 @@
 
 #include "core/process.h"
 
-namespace mp::e2e {
+namespace mp::testing {
 
 struct CommandResult {
   int exit_code = -1;
@@ -85,4 +86,4 @@ inline CommandResult run_cli(const std::string& args, const std::string& scratch
   return run_cli(split_words(args), scratch);
 }
 
-}  // namespace mp::e2e
+}  // namespace mp::testing
