@@ -7,10 +7,12 @@
 
 #include "io/dataset_file.h"
 #include "support/cli.h"
+#include "support/errors.h"
 
 namespace mp::e2e {
 namespace {
 namespace fs = std::filesystem;
+using mp::testing::expect_bad_input;
 using mp::testing::run_cli;
 
 TEST(BodyE2E, ExportedBuiltinBodySynthesizesIdentically) {
@@ -46,8 +48,7 @@ TEST(BodyE2E, MissingModelFileIsBadInput) {
   const std::string dir = ::testing::TempDir() + "/body_e2e_bad";
   fs::create_directories(dir);
   const auto r = run_cli("body --body-model " + dir + "/nope.npz", dir);
-  EXPECT_EQ(r.exit_code, 2);
-  EXPECT_EQ(r.err.rfind("error: " + dir + "/nope.npz: ", 0), 0u) << r.err;
+  expect_bad_input(r, "error: " + dir + "/nope.npz: ");
 }
 
 }  // namespace

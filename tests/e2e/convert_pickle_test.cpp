@@ -10,13 +10,16 @@
 #include "body/body_model.h"
 #include "core/process.h"
 #include "support/cli.h"
+#include "support/errors.h"
 #include "support/files.h"
 
 namespace mp::e2e {
 namespace {
 namespace fs = std::filesystem;
+using mp::testing::expect_bad_input;
 using mp::testing::read_text;
 using mp::testing::run_cli;
+using mp::testing::run_program_captured;
 
 bool have_numpy() { return core::program_succeeds({"/usr/bin/python3", "-c", "import numpy"}); }
 
@@ -88,14 +91,9 @@ TEST(ConvertPickle, RejectsNonModelPicklesWithOneLine) {
   const std::string dir = ::testing::TempDir() + "/convert_pickle_bad";
   fs::create_directories(dir);
   std::ofstream(dir + "/junk.pkl") << "definitely not a pickle";
-  const std::string out = dir + "/out.txt";
-  const int status = core::run_program(
-      {"/usr/bin/python3", converter(), "--kind", "smpl", dir + "/junk.pkl", dir + "/x.npz"},
-      {out, out});
-  EXPECT_EQ(status, 2);
-  EXPECT_EQ(read_text(out).rfind("error: " + dir + "/junk.pkl: not a readable pickle", 0), 0u)
-      << read_text(out);
-  EXPECT_FALSE(fs::exists(dir + "/x.npz"));
+  const auto r = run_program_captured(
+      {"/usr/bin/python3", converter(), "--kind", "smpl", dir + "/junk.pkl", dir + "/x.npz"}, dir);
+  expect_bad_input(r, "error: " + dir + "/junk.pkl: not a readable pickle", {dir + "/x.npz"});
 }
 
 }  // namespace

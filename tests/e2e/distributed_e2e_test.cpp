@@ -29,12 +29,14 @@
 #include "io/dataset_file.h"
 #include "io/state_dict.h"
 #include "support/cli.h"
+#include "support/errors.h"
 #include "support/files.h"
 
 namespace mp::e2e {
 namespace {
 namespace fs = std::filesystem;
 using mp::testing::binary;
+using mp::testing::expect_bad_input;
 using mp::testing::read_text;
 using mp::testing::run_cli;
 using Clock = std::chrono::steady_clock;
@@ -303,8 +305,7 @@ TEST(SynthShardE2E, PartsReadAsOneEqualASingleRun) {
     ASSERT_EQ(r.exit_code, 0) << r.err;
   }
   r = run_cli("synth --amass " + dir + "/amass --shard 3/3 --out " + dir + "/x.h5", dir);
-  EXPECT_EQ(r.exit_code, 2);
-  EXPECT_NE(r.err.find("--shard 3/3: expected I/N with 0 <= I < N"), std::string::npos) << r.err;
+  expect_bad_input(r, "--shard 3/3: expected I/N with 0 <= I < N", {dir + "/x.h5"});
 
   // Parts 0, 1, 2 in order hold the single run's sequences in its order, frame for frame.
   const io::DatasetReader all(dir + "/all.h5");

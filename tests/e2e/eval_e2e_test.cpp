@@ -13,11 +13,13 @@
 #include "models/weights.h"
 #include "support/cli.h"
 #include "support/datasets.h"
+#include "support/errors.h"
 #include "support/files.h"
 
 namespace mp::e2e {
 namespace {
 namespace fs = std::filesystem;
+using mp::testing::expect_bad_input;
 using mp::testing::run_cli;
 
 class EvalE2E : public ::testing::Test {
@@ -82,29 +84,23 @@ TEST_F(EvalE2E, BadInputExitsWithTwoAndWritesNothing) {
   auto r = run_cli("eval --weights " + dir_ + "/model.pth --data " + dir_ + " --out " + dir_ +
                        "/out --no-progress",
                    dir_);
-  EXPECT_EQ(r.exit_code, 2) << r.err;
-  EXPECT_NE(r.err.find("error: " + dir_ + ": is a folder"), std::string::npos) << r.err;
-  EXPECT_FALSE(fs::exists(dir_ + "/out"));
+  expect_bad_input(r, "error: " + dir_ + ": is a folder", {dir_ + "/out"});
   // A file that is not a dataset.
   std::ofstream(dir_ + "/bad.h5") << "not hdf5";
   r = run_cli("eval --weights " + dir_ + "/model.pth --data " + dir_ + "/bad.h5 --out " + dir_ +
                   "/out --no-progress",
               dir_);
-  EXPECT_EQ(r.exit_code, 2) << r.err;
-  EXPECT_NE(r.err.find(dir_ + "/bad.h5"), std::string::npos) << r.err;
+  expect_bad_input(r, dir_ + "/bad.h5", {dir_ + "/out"});
   EXPECT_EQ(r.out, "");
-  EXPECT_FALSE(fs::exists(dir_ + "/out"));
   // A physics option out of range: one line naming the key and its range.
   r = run_cli("eval --weights " + dir_ + "/model.pth --data " + dir_ + "/test.h5 --out " + dir_ +
                   "/out --combos lw_rp --physics --no-mesh --no-progress"
                   " --set physics.online_lag_frames=40",
               dir_);
-  EXPECT_EQ(r.exit_code, 2) << r.err;
-  EXPECT_NE(r.err.find("error: --set physics.online_lag_frames=40: physics.online_lag_frames = "
-                       "40: must be in [0, 30] frames\n"),
-            std::string::npos)
-      << r.err;
-  EXPECT_FALSE(fs::exists(dir_ + "/out"));
+  expect_bad_input(r,
+                   "error: --set physics.online_lag_frames=40: physics.online_lag_frames = "
+                   "40: must be in [0, 30] frames\n",
+                   {dir_ + "/out"});
 }
 
 }  // namespace

@@ -10,6 +10,7 @@
 #include "models/mobileposer_net.h"
 #include "models/weights.h"
 #include "support/cli.h"
+#include "support/errors.h"
 
 namespace mp::e2e {
 namespace {
@@ -29,12 +30,7 @@ class ExportE2E : public ::testing::Test {
     std::ofstream(dir_ + "/notes.pth") << "not a state dict\n";
   }
   static void expect_error(const CommandResult& r, const std::string& fragment) {
-    EXPECT_EQ(r.exit_code, 2) << r.err;
-    EXPECT_EQ(r.err.rfind("error: ", 0), 0u) << r.err;
-    EXPECT_NE(r.err.find(fragment), std::string::npos) << r.err;
-    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
-    EXPECT_FALSE(fs::exists(dir_ + "/out.onnx"));
-    EXPECT_FALSE(fs::exists(dir_ + "/out.onnx.tmp"));
+    mp::testing::expect_bad_input(r, fragment, {dir_ + "/out.onnx"});
   }
   static std::string dir_;
 };
@@ -85,8 +81,7 @@ TEST_F(ExportE2E, RejectsAnUnknownMode) {
 TEST_F(ExportE2E, RejectsAnUnwritableOutput) {
   const auto r =
       run_cli("export --weights " + dir_ + "/model.pth --out " + dir_ + "/missing/out.onnx", dir_);
-  EXPECT_EQ(r.exit_code, 2) << r.err;
-  EXPECT_NE(r.err.find(dir_ + "/missing"), std::string::npos) << r.err;
+  expect_error(r, dir_ + "/missing");
   EXPECT_FALSE(fs::exists(dir_ + "/missing"));
 }
 

@@ -24,10 +24,12 @@
 #include "io/dataset_file.h"
 #include "io/npz.h"
 #include "support/cli.h"
+#include "support/errors.h"
 
 namespace mp::e2e {
 namespace {
 namespace fs = std::filesystem;
+using mp::testing::expect_bad_input;
 using mp::testing::run_cli;
 using mp::testing::run_program_captured;
 
@@ -259,19 +261,14 @@ TEST_F(ImportE2E, DipWritesTrainAndTestSplitsAndCountsTheNanOnlySequence) {
 TEST_F(ImportE2E, DipMissingKeyOrWrongLayoutIsExitTwoWithoutOutput) {
   auto r = run_cli("import dip " + dir() + "/DIP_missing_key --out " + dir() + "/bad --no-progress",
                    dir());
-  EXPECT_EQ(r.exit_code, 2);
-  EXPECT_NE(r.err.find("error: " + dir() +
+  expect_bad_input(r,
+                   "error: " + dir() +
                        "/DIP_missing_key/s_01/01.pkl: gt: missing; expected keys imu_acc, "
-                       "imu_ori, gt, found [imu_acc, imu_ori]"),
-            std::string::npos)
-      << r.err;
-  EXPECT_FALSE(fs::exists(dir() + "/bad_train.h5"));
-  EXPECT_FALSE(fs::exists(dir() + "/bad_train.h5.tmp"));
+                       "imu_ori, gt, found [imu_acc, imu_ori]",
+                   {dir() + "/bad_train.h5", dir() + "/bad_test.h5"});
   r = run_cli("import dip " + dir() + "/not_dip --out " + dir() + "/bad", dir());
-  EXPECT_EQ(r.exit_code, 2);
-  EXPECT_EQ(r.err.rfind("error: " + dir() + "/not_dip: no DIP-IMU subject folders s_01 … s_10", 0),
-            0u)
-      << r.err;
+  expect_bad_input(r, "error: " + dir() + "/not_dip: no DIP-IMU subject folders s_01 … s_10",
+                   {dir() + "/bad_train.h5", dir() + "/bad_test.h5"});
 }
 
 TEST_F(ImportE2E, TotalCaptureReordersRemovesBiasAddsViconTranslationAndHalvesTheRate) {
@@ -376,9 +373,8 @@ TEST_F(ImportE2E, ImuPoserCompatKeepsTheStoredImuAndTheNativeFrameCount) {
 
 TEST_F(ImportE2E, RejectsOptionsOfOtherDatasets) {
   const auto r = run_cli("import dip " + dir() + "/DIP_IMU --out x --vicon " + dir(), dir());
-  EXPECT_EQ(r.exit_code, 2);
-  EXPECT_EQ(r.err,
-            "error: --vicon does not apply to 'import dip' (see 'mobileposer import --help')\n");
+  expect_bad_input(
+      r, "error: --vicon does not apply to 'import dip' (see 'mobileposer import --help')\n");
 }
 
 TEST_F(ImportE2E, NamesThePythonItNeedsWhenItIsMissing) {
@@ -386,12 +382,10 @@ TEST_F(ImportE2E, NamesThePythonItNeedsWhenItIsMissing) {
   const auto r =
       run_cli("import dip " + dir() + "/DIP_IMU --out " + dir() + "/nopython --no-progress", dir());
   unsetenv("MP_PYTHON");
-  EXPECT_EQ(r.exit_code, 2);
-  EXPECT_NE(r.err.find("error: import dip: needs /nonexistent/python3 with numpy (apt-get install "
-                       "python3-numpy)"),
-            std::string::npos)
-      << r.err;
-  EXPECT_FALSE(fs::exists(dir() + "/nopython_train.h5"));
+  expect_bad_input(r,
+                   "error: import dip: needs /nonexistent/python3 with numpy (apt-get install "
+                   "python3-numpy)",
+                   {dir() + "/nopython_train.h5", dir() + "/nopython_test.h5"});
 }
 
 }  // namespace

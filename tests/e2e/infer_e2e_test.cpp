@@ -18,10 +18,12 @@
 #include "models/weights.h"
 #include "support/cli.h"
 #include "support/datasets.h"
+#include "support/errors.h"
 
 namespace mp::e2e {
 namespace {
 namespace fs = std::filesystem;
+using mp::testing::expect_bad_input;
 using mp::testing::run_cli;
 
 using mp::testing::random_imu_record;
@@ -161,10 +163,8 @@ TEST_F(InferE2E, BadInputExitsTwoWithoutOutput) {
   for (const auto& c : cases) {
     fs::remove(dir_ + "/bad.npz");
     const auto r = run_cli("infer " + c.args + " --out " + dir_ + "/bad.npz --no-progress", dir_);
-    EXPECT_EQ(r.exit_code, 2) << c.args << "\n" << r.err;
-    EXPECT_NE(r.err.find(c.message), std::string::npos) << r.err;
-    EXPECT_FALSE(exists("bad.npz")) << c.args;
-    EXPECT_FALSE(exists("bad.npz.tmp")) << c.args;
+    SCOPED_TRACE(c.args);
+    expect_bad_input(r, c.message, {dir_ + "/bad.npz"});
   }
 }
 
@@ -206,11 +206,7 @@ TEST_F(InferE2E, DamagedDatasetsGiveOneErrorLineExitTwoAndNoOutput) {
     const auto r = run_cli("infer --weights " + dir_ + "/model.pth --data " + c.path +
                                " --combo lw_rp --out " + dir_ + "/bad.npz --no-progress",
                            dir_);
-    EXPECT_EQ(r.exit_code, 2) << r.err;
-    EXPECT_EQ(r.err.rfind(c.message, 0), 0u) << r.err;
-    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
-    EXPECT_FALSE(exists("bad.npz"));
-    EXPECT_FALSE(exists("bad.npz.tmp"));
+    expect_bad_input(r, c.message, {dir_ + "/bad.npz"});
   }
 }
 

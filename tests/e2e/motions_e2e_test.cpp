@@ -8,10 +8,12 @@
 #include "data/synthesize_dataset.h"
 #include "io/dataset_file.h"
 #include "support/cli.h"
+#include "support/errors.h"
 
 namespace mp::e2e {
 namespace {
 namespace fs = std::filesystem;
+using mp::testing::expect_bad_input;
 using mp::testing::run_cli;
 
 TEST(MotionsE2E, WritesClipsInTheAmassLayoutAtSeveralRates) {
@@ -37,11 +39,9 @@ TEST(MotionsE2E, RejectsBadOptions) {
   const std::string dir = ::testing::TempDir() + "/motions_e2e_bad";
   fs::create_directories(dir);
   auto r = run_cli("motions --out " + dir + "/x --duration-scale -1", dir);
-  EXPECT_EQ(r.exit_code, 2);
-  EXPECT_NE(r.err.find("error: motions.duration_scale"), std::string::npos) << r.err;
+  expect_bad_input(r, "error: motions.duration_scale", {dir + "/x"});
   r = run_cli("motions", dir);
-  EXPECT_EQ(r.exit_code, 2);
-  EXPECT_FALSE(fs::exists(dir + "/x"));
+  expect_bad_input(r, "motions: --out is required", {dir + "/x"});
 }
 
 }  // namespace

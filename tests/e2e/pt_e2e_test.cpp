@@ -19,12 +19,14 @@
 #include "models/weights.h"
 #include "support/cli.h"
 #include "support/datasets.h"
+#include "support/errors.h"
 #include "support/files.h"
 #include "support/python.h"
 
 namespace mp::e2e {
 namespace {
 namespace fs = std::filesystem;
+using mp::testing::expect_bad_input;
 using mp::testing::run_cli;
 
 class PtE2E : public ::testing::Test {
@@ -128,10 +130,7 @@ TEST_F(PtE2E, ExportDataRoundTripsThroughImportPt) {
   r = run_cli("export-data " + dir_ + "/test.h5 --record dip --out " + dir_ + "/dip_test.pt", dir_);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   r = run_cli("import pt " + dir_ + "/dip_test.pt --out " + dir_ + "/dip.h5", dir_);
-  EXPECT_EQ(r.exit_code, 2);
-  EXPECT_NE(r.err.find("give --layout mobileposer or --layout imuposer"), std::string::npos)
-      << r.err;
-  EXPECT_FALSE(fs::exists(dir_ + "/dip.h5"));
+  expect_bad_input(r, "give --layout mobileposer or --layout imuposer", {dir_ + "/dip.h5"});
   r = run_cli("import pt " + dir_ + "/dip_test.pt --layout mobileposer --out " + dir_ + "/dip.h5",
               dir_);
   ASSERT_EQ(r.exit_code, 0) << r.err;
@@ -180,21 +179,12 @@ TEST_F(PtE2E, BadFilesExitTwoWithOneLineNamingFileKeyAndSequence) {
     auto r = run_cli("eval --weights " + dir_ + "/model.pth --data " + path + " --out " + dir_ +
                          "/rep --no-progress",
                      dir_);
-    EXPECT_EQ(r.exit_code, 2) << path;
-    EXPECT_EQ(r.err.find("error: " + dir_ + "/" + message), 0u) << r.err;
-    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
-    EXPECT_FALSE(fs::exists(dir_ + "/rep"));
+    expect_bad_input(r, "error: " + dir_ + "/" + message, {dir_ + "/rep"});
     r = run_cli("import pt " + path + " --out " + dir_ + "/bad.h5", dir_);
-    EXPECT_EQ(r.exit_code, 2) << path;
-    EXPECT_NE(r.err.find("error: " + dir_ + "/" + message), std::string::npos) << r.err;
-    EXPECT_FALSE(fs::exists(dir_ + "/bad.h5"));
-    EXPECT_FALSE(fs::exists(dir_ + "/bad.h5.tmp"));
+    expect_bad_input(r, "error: " + dir_ + "/" + message, {dir_ + "/bad.h5"});
   }
   const auto r = run_cli("inspect --layout tranpose " + good, dir_);
-  EXPECT_EQ(r.exit_code, 2);
-  EXPECT_NE(r.err.find("--layout tranpose: expected auto, mobileposer, transpose, pip or imuposer"),
-            std::string::npos)
-      << r.err;
+  expect_bad_input(r, "--layout tranpose: expected auto, mobileposer, transpose, pip or imuposer");
 }
 
 // Python's torch.load reads export-data's file with the original's keys, shapes and dtypes.

@@ -12,11 +12,13 @@
 #include "data/amass.h"
 #include "io/dataset_file.h"
 #include "support/cli.h"
+#include "support/errors.h"
 #include "support/files.h"
 
 namespace mp::e2e {
 namespace {
 namespace fs = std::filesystem;
+using mp::testing::expect_bad_input;
 using mp::testing::run_cli;
 
 class SynthE2E : public ::testing::Test {
@@ -116,34 +118,25 @@ TEST_F(SynthE2E, CompatDropsNonStandardRatesAndKeepsTotalCapture) {
 
 TEST_F(SynthE2E, BadInputGivesOneErrorLineExitTwoAndNoOutput) {
   auto r = run_cli("synth --amass " + dir_ + "/nowhere --out " + dir_ + "/x.h5", dir_);
-  EXPECT_EQ(r.exit_code, 2);
-  EXPECT_EQ(r.err, "error: " + dir_ + "/nowhere: not a folder\n");
-  EXPECT_FALSE(fs::exists(dir_ + "/x.h5"));
+  expect_bad_input(r, "error: " + dir_ + "/nowhere: not a folder\n", {dir_ + "/x.h5"});
 
   r = run_cli("synth --amass " + dir_ + "/amass --out " + dir_ + "/missing_dir/x.h5 --no-progress",
               dir_);
-  EXPECT_EQ(r.exit_code, 2);
-  EXPECT_NE(r.err.find("error: " + dir_ + "/missing_dir/x.h5: cannot write: folder"),
-            std::string::npos)
-      << r.err;
+  expect_bad_input(r, "error: " + dir_ + "/missing_dir/x.h5: cannot write: folder",
+                   {dir_ + "/missing_dir"});
 
   r = run_cli("synth --fsp 30", dir_);
-  EXPECT_EQ(r.exit_code, 2);
-  EXPECT_EQ(r.err, "error: unknown option '--fsp' (see 'mobileposer synth --help')\n");
+  expect_bad_input(r, "error: unknown option '--fsp' (see 'mobileposer synth --help')\n");
 
   r = run_cli("synth --amass " + dir_ + "/amass --out " + dir_ + "/y.h5 --body-model " + dir_ +
                   "/amass/SetA/subject1/broken_poses.npz",
               dir_);
-  EXPECT_EQ(r.exit_code, 2);
-  EXPECT_EQ(r.err.rfind("error: " + dir_ + "/amass/SetA/subject1/broken_poses.npz: ", 0), 0u)
-      << r.err;
-  EXPECT_FALSE(fs::exists(dir_ + "/y.h5"));
-  EXPECT_FALSE(fs::exists(dir_ + "/y.h5.tmp"));
+  expect_bad_input(r,
+                   "error: " + dir_ + "/amass/SetA/subject1/broken_poses.npz: ", {dir_ + "/y.h5"});
 
   fs::create_directories(dir_ + "/empty");
   r = run_cli("synth --amass " + dir_ + "/empty --out " + dir_ + "/z.h5", dir_);
-  EXPECT_EQ(r.exit_code, 2);
-  EXPECT_NE(r.err.find("no motion files"), std::string::npos);
+  expect_bad_input(r, "no motion files", {dir_ + "/z.h5"});
 }
 
 TEST_F(SynthE2E, HelpListsOptionsWithDefaultsAndAnExample) {
@@ -162,8 +155,8 @@ TEST_F(SynthE2E, InspectPrintsTheDatasetTable) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("SetA/subject1/walk_poses.npz"), std::string::npos);
   EXPECT_NE(r.out.find("total: 2 sequences, 105 frames"), std::string::npos) << r.out;
-  const auto bad = run_cli("inspect " + dir_ + "/amass/SetA/subject1/broken_poses.npz", dir_);
-  EXPECT_EQ(bad.exit_code, 2);
+  expect_bad_input(run_cli("inspect " + dir_ + "/amass/SetA/subject1/broken_poses.npz", dir_),
+                   dir_ + "/amass/SetA/subject1/broken_poses.npz: ");
 }
 
 }  // namespace
@@ -182,12 +175,10 @@ TEST_F(SynthE2E, ReadsItsConfigAndRejectsUnknownKeys) {
   r = run_cli(
       "synth --config " + dir_ + "/bad.toml --amass " + dir_ + "/amass --out " + dir_ + "/bad.h5",
       dir_);
-  EXPECT_EQ(r.exit_code, 2);
-  EXPECT_EQ(r.err.rfind("error: " + dir_ + "/bad.toml:3: unknown key 'synth.fsp'", 0), 0u) << r.err;
-  EXPECT_FALSE(fs::exists(dir_ + "/bad.h5"));
+  expect_bad_input(r, "error: " + dir_ + "/bad.toml:3: unknown key 'synth.fsp'",
+                   {dir_ + "/bad.h5"});
   r = run_cli("synth --amass " + dir_ + "/amass --out " + dir_ + "/s.h5 --set synth.fps=-3", dir_);
-  EXPECT_EQ(r.exit_code, 2);
-  EXPECT_NE(r.err.find("synth.fps = -3"), std::string::npos) << r.err;
+  expect_bad_input(r, "synth.fps = -3", {dir_ + "/s.h5"});
 }
 
 }  // namespace

@@ -17,13 +17,14 @@
 #include "io/dataset_file.h"
 #include "io/state_dict.h"
 #include "support/cli.h"
+#include "support/errors.h"
 #include "support/files.h"
 
 namespace mp::e2e {
 namespace {
 namespace fs = std::filesystem;
+using mp::testing::expect_bad_input;
 using mp::testing::run_cli;
-
 using mp::testing::source_dir;
 
 class TrainE2E : public ::testing::Test {
@@ -115,16 +116,11 @@ TEST_F(TrainE2E, QuickConfigTrainsAllModulesAndAssemblesModel) {
 TEST_F(TrainE2E, BadConfigOrDataFailsWithoutOutput) {
   std::ofstream(dir_ + "/unknown.toml") << "[train]\nepochs = 1\nlrr = 2\n";
   auto r = run_cli(train_args(dir_ + "/unknown.toml"), dir_);
-  EXPECT_EQ(r.exit_code, 2);
-  EXPECT_NE(r.err.find("error: " + dir_ + "/unknown.toml:3: unknown key 'train.lrr'"),
-            std::string::npos)
-      << r.err;
-  EXPECT_FALSE(fs::exists(dir_ + "/run"));
+  expect_bad_input(r, "error: " + dir_ + "/unknown.toml:3: unknown key 'train.lrr'",
+                   {dir_ + "/run"});
 
   r = run_cli("train --data " + dir_ + "/missing.h5 --out " + dir_ + "/run --no-progress", dir_);
-  EXPECT_EQ(r.exit_code, 2);
-  EXPECT_NE(r.err.find(dir_ + "/missing.h5"), std::string::npos) << r.err;
-  EXPECT_FALSE(fs::exists(dir_ + "/run"));
+  expect_bad_input(r, dir_ + "/missing.h5", {dir_ + "/run"});
 }
 
 }  // namespace

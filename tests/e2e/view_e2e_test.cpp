@@ -14,24 +14,19 @@
 #include "models/weights.h"
 #include "support/cli.h"
 #include "support/datasets.h"
+#include "support/errors.h"
 #include "support/files.h"
 
 namespace mp::e2e {
 namespace {
 namespace fs = std::filesystem;
 using mp::testing::CommandResult;
+using mp::testing::expect_bad_input;
 using mp::testing::read_text;
 using mp::testing::run_cli;
 using mp::testing::run_program_captured;
-using mp::testing::split_words;
-
 using mp::testing::source_dir;
-
-int count_lines(const std::string& s) {
-  int n = 0;
-  for (const char c : s) n += c == '\n';
-  return n;
-}
+using mp::testing::split_words;
 
 class ViewE2E : public ::testing::Test {
  protected:
@@ -141,15 +136,11 @@ TEST_F(ViewE2E, BadInputNamesBothFilesExitsTwoAndWritesNoFolder) {
   };
   for (const auto& c : cases) {
     const auto r = run_cli("view " + c.args + " --out " + dir_ + "/bad_view --no-progress", dir_);
-    EXPECT_EQ(r.exit_code, 2) << c.args << "\n" << r.err;
-    EXPECT_EQ(count_lines(r.err), 1) << r.err;
-    EXPECT_EQ(r.err.rfind("error: ", 0), 0u) << r.err;
-    EXPECT_NE(r.err.find(c.expected), std::string::npos) << r.err;
+    SCOPED_TRACE(c.args);
+    expect_bad_input(r, c.expected, {dir_ + "/bad_view"});
     EXPECT_NE(r.err.find(dir_ + "/pred.npz"), std::string::npos) << r.err;
     EXPECT_NE(r.err.find(".h5"), std::string::npos) << r.err;
     EXPECT_EQ(r.out, "");
-    EXPECT_FALSE(fs::exists(dir_ + "/bad_view"));
-    EXPECT_FALSE(fs::exists(dir_ + "/bad_view.tmp"));
   }
 }
 

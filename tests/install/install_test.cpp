@@ -21,6 +21,7 @@
 
 #include "io/npz.h"
 #include "support/cli.h"
+#include "support/errors.h"
 #include "support/files.h"
 
 namespace mp::install {
@@ -29,7 +30,6 @@ namespace fs = std::filesystem;
 using mp::testing::CommandResult;
 using mp::testing::read_text;
 using mp::testing::run_program_captured;
-
 using mp::testing::source_dir;
 
 // Hides `dir` behind an empty tmpfs for this process and its children. Needs CAP_SYS_ADMIN.
@@ -210,9 +210,7 @@ TEST_F(InstalledPrefix, EmbeddedStreamEqualsStreamCommand) {
       run_program_captured({build + "/embed_stream", weights, root_ + "/work/missing.h5", "0",
                             "lw_rp", root_ + "/work/bad.npz"},
                            root_ + "/logs/embed-bad");
-  EXPECT_EQ(bad.exit_code, 2);
-  EXPECT_NE(bad.err.find("missing.h5"), std::string::npos) << bad.err;
-  EXPECT_FALSE(fs::exists(root_ + "/work/bad.npz"));
+  mp::testing::expect_bad_input(bad, "missing.h5", {root_ + "/work/bad.npz"});
 }
 
 }  // namespace

@@ -36,6 +36,7 @@
 #include "models/weights.h"
 #include "support/cli.h"
 #include "support/datasets.h"
+#include "support/errors.h"
 #include "support/tensors.h"
 
 namespace mp::live {
@@ -444,12 +445,8 @@ TEST_F(LiveLoopback, CliPortInUseIsOneLineAndExit2) {
   const auto r = mp::testing::run_cli("live --weights " + dir_ + "/model.pth --listen 127.0.0.1:" +
                                           std::to_string(port) + " --duration 1",
                                       dir_ + "/busy");
-  EXPECT_EQ(r.exit_code, 2) << r.err;
-  EXPECT_NE(r.err.find("error: --listen 127.0.0.1:" + std::to_string(port) + ": port " +
-                       std::to_string(port) + " is already in use"),
-            std::string::npos)
-      << r.err;
-  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  mp::testing::expect_bad_input(r, "error: --listen 127.0.0.1:" + std::to_string(port) + ": port " +
+                                       std::to_string(port) + " is already in use");
   EXPECT_TRUE(r.out.empty()) << r.out;
 }
 
