@@ -45,6 +45,38 @@ at::Tensor foot_contact_labels(const at::Tensor& joints, double threshold_m) {
   return contact;
 }
 
+at::Tensor training_joints(const body::BodyModel& model, const at::Tensor& pose) {
+  const auto mean_rest = body::rest_shape(model, at::Tensor());
+  return body::forward_kinematics(pose, mean_rest.joints, at::Tensor(), model.parents()).joints;
+}
+
+at::Tensor lower_foot_contact(const at::Tensor& joints) {
+  MP_CHECK_SHAPE(joints, {-1, body::kNumJoints, 3}, "joints");
+  const auto left = joints.select(1, 10).select(1, 1), right = joints.select(1, 11).select(1, 1);
+  return at::stack({left <= right, right <= left}, 1).to(at::kByte);
+}
+
+io::SequenceRecord posed_record(const body::BodyModel& model, const std::string& name,
+                                const at::Tensor& pose, const at::Tensor& tran,
+                                const at::Tensor& acc, const at::Tensor& ori) {
+  MP_CHECK_SHAPE(pose, {-1, body::kNumJoints, 3, 3}, name + ": pose");
+  const int64_t frames = pose.size(0);
+  MP_CHECK_SHAPE(tran, {frames, 3}, name + ": tran");
+  MP_CHECK_SHAPE(acc, {frames, kNumSlots, 3}, name + ": acc");
+  MP_CHECK_SHAPE(ori, {frames, kNumSlots, 3, 3}, name + ": ori");
+  io::SequenceRecord record;
+  record.name = name;
+  record.pose = pose;
+  record.joints = training_joints(model, pose);
+  record.tran = tran;
+  record.acc = acc;
+  record.ori = ori;
+  record.contact = lower_foot_contact(record.joints);
+  record.present = at::ones({frames, kNumSlots}, at::kByte);
+  record.shape = at::zeros({body::kNumBetas});
+  return record;
+}
+
 io::SequenceRecord synthesize_sequence(const body::BodyModel& model, const SensorSet& sensors,
                                        const SmplSequence& sequence, const std::string& name) {
   MP_CHECK_SHAPE(sequence.local_rot, {-1, body::kNumJoints, 3, 3}, name + ": pose");
@@ -59,11 +91,7 @@ io::SequenceRecord synthesize_sequence(const body::BodyModel& model, const Senso
   record.pose = sequence.local_rot;
   record.tran = sequence.tran;
   record.contact = foot_contact_labels(posed.kinematics.joints, contact_threshold_m(sequence.fps));
-  // Training joints: mean shape, no translation, root rotation included (docs/method.md §4.2).
-  const auto mean_rest = body::rest_shape(model, at::Tensor());
-  record.joints =
-      body::forward_kinematics(sequence.local_rot, mean_rest.joints, at::Tensor(), model.parents())
-          .joints;
+  record.joints = training_joints(model, sequence.local_rot);
   record.present = at::ones({sequence.local_rot.size(0), kNumSlots}, at::kByte);
   record.shape = sequence.betas.defined()
                      ? sequence.betas.reshape({-1}).narrow(0, 0, body::kNumBetas)

@@ -5,6 +5,8 @@
 
 #include <ATen/core/Tensor.h>
 
+#include <string>
+
 #include "body/body_model.h"
 #include "data/amass.h"
 #include "data/sensor_set.h"
@@ -24,6 +26,23 @@ at::Tensor foot_contact_labels(const at::Tensor& joints, double threshold_m = 0.
 
 // The contact threshold for a target rate: 0.008 m per 30-fps frame, i.e. 0.24 m/s.
 double contact_threshold_m(double fps);
+
+// Training joints (docs/method.md §4.2): FK of local rotations pose [N,24,3,3] on `model`'s mean
+// shape, without translation (root at the origin). Returns [N,24,3].
+at::Tensor training_joints(const body::BodyModel& model, const at::Tensor& pose);
+
+// Contact of the lower foot: contact[t] = (y of joint 10 <= y of joint 11, y of 11 <= y of 10)
+// for joints [N,24,3], both on a tie. Returns [N,2] uint8. Labels for motions generated in code
+// (training sets of tests and benchmarks) whose standing foot need not stand still, where the
+// method's foot_contact_labels would find no contact.
+at::Tensor lower_foot_contact(const at::Tensor& joints);
+
+// A dataset record of a motion generated in code: pose [N,24,3,3] local rotations, tran [N,3],
+// acc [N,5,3], ori [N,5,3,3] as given; joints = training_joints, contact = lower_foot_contact of
+// them, present = 1, mean shape.
+io::SequenceRecord posed_record(const body::BodyModel& model, const std::string& name,
+                                const at::Tensor& pose, const at::Tensor& tran,
+                                const at::Tensor& acc, const at::Tensor& ori);
 
 // One sequence synthesized into a dataset record (acc/ori of the 5 slots, pose, tran, mean-shape
 // root-at-origin joints, contact, present = 1).

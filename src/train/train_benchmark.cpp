@@ -14,13 +14,13 @@
 #include <sstream>
 
 #include "body/body_model.h"
-#include "body/forward_kinematics.h"
 #include "core/constants.h"
 #include "core/error.h"
 #include "core/json.h"
 #include "core/process.h"
 #include "core/rotations.h"
 #include "core/runtime.h"
+#include "data/synthesis.h"
 #include "data/training_data.h"
 #include "io/dataset_file.h"
 #include "models/mobileposer_net.h"
@@ -125,7 +125,6 @@ void write_synthetic_training_dataset(const std::string& path, int64_t sequences
                                       uint64_t seed, bool has_translation) {
   MP_CHECK(sequences >= 1 && frames >= 1, "synthetic dataset size");
   const auto body = body::BodyModel::builtin();
-  const auto rest = body::rest_shape(*body, at::Tensor()).joints;
   io::DatasetAttributes attributes;
   attributes.source = "synthetic";
   attributes.body_model_sha256 = body->sha256();
@@ -141,21 +140,14 @@ void write_synthetic_training_dataset(const std::string& path, int64_t sequences
     const auto amplitude = uniform({1, 24, 3}, -0.5, 0.5);
     const auto omega = uniform({1, 24, 3}, 2 * core::kPi * 0.2 / 30, 2 * core::kPi * 1.0 / 30);
     const auto phase = uniform({1, 24, 3}, 0, 2 * core::kPi);
-    io::SequenceRecord r;
-    r.name = "synthetic_" + std::to_string(s);
-    r.pose = core::axis_angle_to_matrix(amplitude * torch::sin(omega * t + phase));
-    r.joints = body::forward_kinematics(r.pose, rest).joints;
-    r.tran = torch::cumsum(uniform({frames, 3}, -0.02, 0.03), 0);
-    if (!has_translation) r.tran.zero_();
-    r.acc = uniform({frames, 5, 3}, -5, 5);
-    r.ori = core::axis_angle_to_matrix(uniform({1, 5, 3}, -1, 1) *
-                                       torch::sin(0.1 * t + uniform({1, 5, 3}, 0, 3)));
-    const auto left = r.joints.select(1, 10).select(1, 1),
-               right = r.joints.select(1, 11).select(1, 1);
-    r.contact = torch::stack({left <= right, right <= left}, 1).to(torch::kUInt8);
-    r.present = torch::ones({frames, 5}, torch::kUInt8);
-    r.shape = torch::zeros({10});
-    writer.append(r);
+    const auto pose = core::axis_angle_to_matrix(amplitude * torch::sin(omega * t + phase));
+    auto tran = torch::cumsum(uniform({frames, 3}, -0.02, 0.03), 0);
+    if (!has_translation) tran.zero_();
+    const auto acc = uniform({frames, 5, 3}, -5, 5);
+    const auto ori = core::axis_angle_to_matrix(uniform({1, 5, 3}, -1, 1) *
+                                                torch::sin(0.1 * t + uniform({1, 5, 3}, 0, 3)));
+    writer.append(
+        data::posed_record(*body, "synthetic_" + std::to_string(s), pose, tran, acc, ori));
   }
   writer.close();
 }

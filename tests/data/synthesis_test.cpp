@@ -8,6 +8,7 @@
 
 #include "body/body_fixtures.h"
 #include "body/forward_kinematics.h"
+#include "core/error.h"
 #include "core/rotations.h"
 
 namespace mp::data {
@@ -72,6 +73,37 @@ TEST(FootContactLabels, ThresholdsFootDisplacementPerFrame) {
   EXPECT_TRUE(at::equal(c, expected)) << c;
   EXPECT_DOUBLE_EQ(contact_threshold_m(30), 0.008);
   EXPECT_DOUBLE_EQ(contact_threshold_m(60), 0.004);
+}
+
+TEST(LowerFootContact, MarksTheLowerFootAndBothOnATie) {
+  auto joints = at::zeros({3, 24, 3});
+  joints[0][10][1] = 0.1f;  // left foot higher
+  joints[1][11][1] = 0.1f;  // right foot higher
+  const auto c = lower_foot_contact(joints);
+  EXPECT_TRUE(at::equal(c, at::tensor({0, 1, 1, 0, 1, 1}, at::kByte).reshape({3, 2}))) << c;
+}
+
+TEST(PosedRecord, KeepsItsInputsAndAddsTrainingJointsAndContacts) {
+  const auto model = body::testing::make_test_body();
+  const int64_t n = 6;
+  at::manual_seed(3);
+  auto axis_angle = at::zeros({n, 24, 3});
+  axis_angle.select(1, 1).select(1, 0).fill_(-0.5);  // left hip forward: the left foot rises
+  const auto pose = core::axis_angle_to_matrix(axis_angle);
+  const auto tran = at::randn({n, 3}), acc = at::randn({n, 5, 3});
+  const auto ori = core::axis_angle_to_matrix(at::randn({n, 5, 3}));
+  const auto r = posed_record(*model, "walk", pose, tran, acc, ori);
+  EXPECT_EQ(r.name, "walk");
+  EXPECT_TRUE(at::equal(r.pose, pose));
+  EXPECT_TRUE(at::equal(r.tran, tran));
+  EXPECT_TRUE(at::equal(r.acc, acc));
+  EXPECT_TRUE(at::equal(r.ori, ori));
+  EXPECT_TRUE(at::equal(r.joints, training_joints(*model, pose)));
+  EXPECT_TRUE(at::equal(r.joints.select(1, 0), at::zeros({n, 3})));  // root at the origin
+  EXPECT_TRUE(at::equal(r.contact, at::tensor({0, 1}, at::kByte).expand({n, 2})));
+  EXPECT_TRUE(at::equal(r.present, at::ones({n, 5}, at::kByte)));
+  EXPECT_TRUE(at::equal(r.shape, at::zeros({10})));
+  EXPECT_THROW(posed_record(*model, "walk", pose, tran.narrow(0, 0, n - 1), acc, ori), Error);
 }
 
 TEST(SynthesizeSequence, OrientationsAreJointGlobalRotationsAndJointsAreRootCentred) {

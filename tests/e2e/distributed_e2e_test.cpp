@@ -19,16 +19,14 @@
 #include <regex>
 #include <thread>
 
-#include "body/body_model.h"
-#include "body/forward_kinematics.h"
 #include "core/constants.h"
 #include "core/json.h"
-#include "core/rotations.h"
 #include "data/amass.h"
 #include "data/training_data.h"
 #include "io/dataset_file.h"
 #include "io/state_dict.h"
 #include "support/cli.h"
+#include "support/datasets.h"
 #include "support/errors.h"
 #include "support/files.h"
 
@@ -46,37 +44,15 @@ using mp::testing::fresh_test_dir;
 // each loss is a mean over windows (losses.h): then the gradient of a batch is the
 // window-weighted mean of its slices' gradients, which is what the ranks' all-reduce forms.
 void write_dataset(const std::string& path, const std::vector<int64_t>& lengths) {
-  const auto body = body::BodyModel::builtin();
-  io::DatasetAttributes attributes;
-  attributes.source = "synthetic";
-  attributes.body_model_sha256 = body->sha256();
-  io::DatasetWriter writer(path, attributes);
+  std::vector<io::SequenceRecord> records;
   for (size_t s = 0; s < lengths.size(); ++s) {
-    const int64_t frames = lengths[s];
-    const auto t = at::arange(frames, at::kFloat) / 30.0;
-    auto axis_angle = at::zeros({frames, 24, 3});
-    axis_angle.select(1, 1).select(1, 0).copy_(0.4 * at::sin(3 * t + static_cast<double>(s)));
-    axis_angle.select(1, 2).select(1, 0).copy_(-0.4 * at::sin(3 * t + static_cast<double>(s)));
-    axis_angle.select(1, 16).select(1, 2).copy_(0.6 * at::sin(2 * t));
-    io::SequenceRecord r;
-    r.name = "seq" + std::to_string(s);
-    r.pose = core::axis_angle_to_matrix(axis_angle);
-    r.joints =
-        body::forward_kinematics(r.pose, body::rest_shape(*body, at::Tensor()).joints).joints;
-    r.tran = at::zeros({frames, 3});
-    r.acc = at::sin(t + static_cast<double>(s))
-                .reshape({frames, 1, 1})
-                .expand({frames, 5, 3})
-                .contiguous();
-    r.ori = core::axis_angle_to_matrix(axis_angle.index_select(1, at::tensor({18, 19, 1, 2, 15})));
-    const auto left = r.joints.select(1, 10).select(1, 1),
-               right = r.joints.select(1, 11).select(1, 1);
-    r.contact = at::stack({left <= right, right <= left}, 1).to(at::kByte);
-    r.present = at::ones({frames, 5}, at::kByte);
-    r.shape = at::zeros({10});
-    writer.append(r);
+    mp::testing::WavingSequence spec;
+    spec.frames = lengths[s];
+    spec.phase = static_cast<double>(s);
+    spec.acc_phase = static_cast<double>(s);
+    records.push_back(mp::testing::waving_record("seq" + std::to_string(s), spec));
   }
-  writer.close();
+  mp::testing::write_builtin_dataset(path, records);
 }
 
 // (epoch, train_loss, val_loss) of each line of log.jsonl after epoch 0.

@@ -9,14 +9,12 @@
 #include <filesystem>
 #include <fstream>
 
-#include "body/body_model.h"
-#include "body/forward_kinematics.h"
 #include "core/config.h"
 #include "core/json.h"
-#include "core/rotations.h"
 #include "io/dataset_file.h"
 #include "io/state_dict.h"
 #include "support/cli.h"
+#include "support/datasets.h"
 #include "support/errors.h"
 #include "support/files.h"
 
@@ -34,38 +32,19 @@ class TrainE2E : public ::testing::Test {
     write_dataset(dir_ + "/tiny.h5", 3, 40);
   }
 
-  // Sequences of a waving, turning body on the built-in model; the lower foot is in contact.
+  // Sequences of a waving, turning, walking body on the built-in model; the lower foot is in
+  // contact.
   static void write_dataset(const std::string& path, int sequences, int64_t frames) {
-    const auto body = body::BodyModel::builtin();
-    io::DatasetAttributes attributes;
-    attributes.source = "synthetic";
-    attributes.body_model_sha256 = body->sha256();
-    io::DatasetWriter writer(path, attributes);
-    const auto t = at::arange(frames, at::kFloat) / 30.0;
+    std::vector<io::SequenceRecord> records;
     for (int s = 0; s < sequences; ++s) {
-      auto axis_angle = at::zeros({frames, 24, 3});
-      axis_angle.select(1, 0).select(1, 1).copy_(0.5 * t * (s + 1));          // root turns about y
-      axis_angle.select(1, 1).select(1, 0).copy_(0.4 * at::sin(3 * t + s));   // left hip swings
-      axis_angle.select(1, 2).select(1, 0).copy_(-0.4 * at::sin(3 * t + s));  // right hip
-      axis_angle.select(1, 16).select(1, 2).copy_(0.6 * at::sin(2 * t));      // left shoulder
-      io::SequenceRecord r;
-      r.name = "seq" + std::to_string(s);
-      r.pose = core::axis_angle_to_matrix(axis_angle);
-      r.joints =
-          body::forward_kinematics(r.pose, body::rest_shape(*body, at::Tensor()).joints).joints;
-      r.tran = at::zeros({frames, 3});
-      r.tran.select(1, 0).copy_(t);
-      r.acc = at::sin(t).reshape({frames, 1, 1}).expand({frames, 5, 3}).contiguous();
-      r.ori =
-          core::axis_angle_to_matrix(axis_angle.index_select(1, at::tensor({18, 19, 1, 2, 15})));
-      const auto left = r.joints.select(1, 10).select(1, 1),
-                 right = r.joints.select(1, 11).select(1, 1);
-      r.contact = at::stack({left <= right, right <= left}, 1).to(at::kByte);
-      r.present = at::ones({frames, 5}, at::kByte);
-      r.shape = at::zeros({10});
-      writer.append(r);
+      mp::testing::WavingSequence spec;
+      spec.frames = frames;
+      spec.phase = s;
+      spec.turn_rate = 0.5 * (s + 1);
+      spec.speed = 1;
+      records.push_back(mp::testing::waving_record("seq" + std::to_string(s), spec));
     }
-    writer.close();
+    mp::testing::write_builtin_dataset(path, records);
   }
 
   std::string train_args(const std::string& config) const {

@@ -14,6 +14,7 @@
 #include "io/dataset_file.h"
 #include "models/mobileposer_net.h"
 #include "models/weights.h"
+#include "support/datasets.h"
 
 namespace mp::infer {
 namespace {
@@ -23,7 +24,7 @@ namespace fs = std::filesystem;
 class InferJob : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = testing::TempDir() + "/infer_job";
+    dir_ = ::testing::TempDir() + "/infer_job";
     fs::create_directories(dir_);
     at::manual_seed(5);
     models::MobilePoserNet net;
@@ -33,17 +34,9 @@ class InferJob : public ::testing::Test {
     io::DatasetWriter writer(dir_ + "/test.h5", attributes);
     for (int s = 0; s < 2; ++s) {
       const int64_t n = 20 + 4 * s;
-      io::SequenceRecord r;
-      r.name = "seq" + std::to_string(s);
-      r.acc = at::randn({n, 5, 3});
-      r.ori = core::axis_angle_to_matrix(at::randn({n, 5, 3}) * 0.3).to(at::kFloat);
-      r.pose = at::eye(3).expand({n, 24, 3, 3}).contiguous();
-      r.tran = at::zeros({n, 3});
-      r.joints = at::zeros({n, 24, 3});
-      r.contact = at::zeros({n, 2}, at::kByte);
-      r.present = at::ones({n, 5}, at::kByte);
-      r.shape = at::zeros({10});
-      writer.append(r);
+      const auto acc = at::randn({n, 5, 3});
+      const auto ori = core::axis_angle_to_matrix(at::randn({n, 5, 3}) * 0.3);
+      writer.append(mp::testing::imu_record("seq" + std::to_string(s), acc, ori));
     }
     writer.close();
   }

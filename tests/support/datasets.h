@@ -8,7 +8,9 @@
 #include <string>
 #include <vector>
 
+#include "body/body_model.h"
 #include "core/rotations.h"
+#include "data/synthesis.h"
 #include "io/dataset_file.h"
 
 namespace mp::testing {
@@ -47,6 +49,47 @@ inline void write_dataset(const std::string& path, const io::SequenceRecord& rec
   attributes.source = "synthetic";
   io::DatasetWriter writer(path, attributes);
   writer.append(record);
+  writer.close();
+}
+
+// A waving body for training (the train and distributed e2e tests), on the built-in model: the hips
+// swing in antiphase (0.4 rad at 3 rad/s, shifted by `phase` rad), the left shoulder 0.6 rad at
+// 2 rad/s, the root turns about y at `turn_rate` rad/s; translation `speed` m/s along x; acc
+// sin(t + acc_phase) m/s² in every slot and axis; ori the local rotations of joints 18, 19, 1,
+// 2, 15; joints and the lower foot's contact by data::posed_record. t in s at 30 fps.
+struct WavingSequence {
+  int64_t frames = 40;
+  double phase = 0;
+  double turn_rate = 0;
+  double speed = 0;
+  double acc_phase = 0;
+};
+
+inline io::SequenceRecord waving_record(const std::string& name, const WavingSequence& spec) {
+  const int64_t frames = spec.frames;
+  const auto t = at::arange(frames, at::kFloat) / 30.0;
+  auto axis_angle = at::zeros({frames, 24, 3});
+  axis_angle.select(1, 0).select(1, 1).copy_(spec.turn_rate * t);
+  axis_angle.select(1, 1).select(1, 0).copy_(0.4 * at::sin(3 * t + spec.phase));
+  axis_angle.select(1, 2).select(1, 0).copy_(-0.4 * at::sin(3 * t + spec.phase));
+  axis_angle.select(1, 16).select(1, 2).copy_(0.6 * at::sin(2 * t));
+  auto tran = at::zeros({frames, 3});
+  tran.select(1, 0).copy_(spec.speed * t);
+  const auto acc = at::sin(t + spec.acc_phase).reshape({frames, 1, 1}).expand({frames, 5, 3});
+  const auto ori =
+      core::axis_angle_to_matrix(axis_angle.index_select(1, at::tensor({18, 19, 1, 2, 15})));
+  return data::posed_record(*body::BodyModel::builtin(), name,
+                            core::axis_angle_to_matrix(axis_angle), tran, acc.contiguous(), ori);
+}
+
+// A dataset file of source "synthetic" made on the built-in body.
+inline void write_builtin_dataset(const std::string& path,
+                                  const std::vector<io::SequenceRecord>& records) {
+  io::DatasetAttributes attributes;
+  attributes.source = "synthetic";
+  attributes.body_model_sha256 = body::BodyModel::builtin()->sha256();
+  io::DatasetWriter writer(path, attributes);
+  for (const auto& record : records) writer.append(record);
   writer.close();
 }
 
