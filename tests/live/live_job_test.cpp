@@ -300,12 +300,11 @@ TEST_F(LiveLoopback, SensorLoggerZipExportRunsOfflineLikeStream) {
   EXPECT_TRUE(fs::exists(dir_ + "/zip/again.npz"));
   // Not an export: one line naming the file, exit 2.
   { std::ofstream(dir_ + "/bad.zip") << "not a zip"; }
-  EXPECT_EQ(core::run_program({bin, "infer", "--weights", dir_ + "/model.pth", "--recording",
-                               dir_ + "/bad.zip", "--out", dir_ + "/bad.npz"},
-                              {"/dev/null", dir_ + "/bad.err"}),
-            2);
-  EXPECT_NE(mp::testing::read_text(dir_ + "/bad.err").find(dir_ + "/bad.zip"), std::string::npos);
-  EXPECT_FALSE(fs::exists(dir_ + "/bad.npz"));
+  mp::testing::expect_bad_input(
+      mp::testing::run_cli({"infer", "--weights", dir_ + "/model.pth", "--recording",
+                            dir_ + "/bad.zip", "--out", dir_ + "/bad.npz"},
+                           dir_ + "/bad"),
+      dir_ + "/bad.zip", {dir_ + "/bad.npz"});
 }
 
 TEST_F(LiveLoopback, SensorLoggerZipReplaysIntoLiveOverHttp) {
