@@ -313,12 +313,6 @@ std::vector<uint32_t> decode_utf8(const std::string& text) {
   return codes;
 }
 
-std::string shape_tuple_text(const std::vector<int64_t>& shape) {
-  std::string text = "(";
-  for (size_t d = 0; d < shape.size(); ++d) text += (d ? ", " : "") + std::to_string(shape[d]);
-  return text + (shape.size() == 1 ? ",)" : ")");
-}
-
 // numpy's own layout: the dict, spaces, '\n', so that the data starts at a multiple of 64.
 std::vector<uint8_t> encode_raw(const std::string& descr, const std::vector<int64_t>& shape,
                                 const void* data, size_t size) {
@@ -593,6 +587,12 @@ void write_npy_file(const std::string& path, const at::Tensor& tensor) {
   out.close();
   if (!out) fail(path, "cannot write " + file.temp_path());
   file.commit();
+}
+
+std::string shape_tuple_text(const std::vector<int64_t>& shape) {
+  std::string text = "(";
+  for (size_t d = 0; d < shape.size(); ++d) text += (d ? ", " : "") + std::to_string(shape[d]);
+  return text + (shape.size() == 1 ? ",)" : ")");
 }
 
 }  // namespace mp::io

@@ -59,6 +59,8 @@ struct NpyArray {
 
 // "<f8", "|i1", "<U4", "|S6", ... as numpy spells the dtype.
 std::string descr_string(DType dtype, int64_t item_size);
+// numpy's spelling of a shape: "()", "(4,)", "(812, 24, 9)".
+std::string shape_tuple_text(const std::vector<int64_t>& shape);
 
 // Parses a whole .npy buffer (header versions 1-3; descr b1, i1 i2 i4 i8, u1 u2 u4 u8, f2 f4 f8,
 // U<n>, S<n> with any byte order '<' '>' '|' '=' or none; big-endian data is byte-swapped;
