@@ -1,5 +1,5 @@
-// Shared importer steps: the converter process, NaN filling, rotation consistency, records and
-// split outputs.
+// Shared importer steps: the converter process, subject folders, NaN filling, rotation
+// consistency, records, split outputs and the frame of an import.
 #include "data/import_common.h"
 
 #include <ATen/ATen.h>
@@ -18,6 +18,8 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <regex>
+#include <tuple>
 #include <vector>
 
 #include "body/forward_kinematics.h"
@@ -260,15 +262,37 @@ std::vector<std::string> list_pickles(const std::string& root, const std::string
   return pickles;
 }
 
-std::shared_ptr<const body::BodyModel> load_import_body(const std::string& what,
-                                                        const std::string& path,
-                                                        const std::string& builtin_note) {
-  auto model = body::BodyModel::load(path);
-  if (model->is_builtin()) {
-    core::log_info(what + ": no --body-model given: " + builtin_note +
-                   " use the built-in body (not SMPL)");
+std::vector<SubjectPickle> find_subject_pickles(const std::string& root,
+                                                const SubjectFolders& folders) {
+  std::error_code ec;
+  MP_CHECK_INPUT(fs::is_directory(root, ec), root + ": not a folder");
+  const std::regex subject_pattern(folders.pattern);
+  std::vector<std::pair<std::string, int>> subjects;
+  for (const auto& entry : fs::directory_iterator(root, ec)) {
+    std::smatch match;
+    const std::string name = entry.path().filename().string();
+    if (!entry.is_directory(ec) || !std::regex_match(name, match, subject_pattern)) continue;
+    const int subject = std::stoi(match[1].str());
+    if (subject < 1 || subject > 10) {
+      core::log_warning(folders.what + ": " + (fs::path(root) / name).string() + ": not one of " +
+                        folders.names + "; ignored");
+      continue;
+    }
+    subjects.emplace_back(name, subject);
   }
-  return model;
+  if (subjects.empty()) throw Error::bad_input(root + ": " + folders.missing);
+  // The original lists folders and files in file-system order (docs/method.md §12.1).
+  std::sort(subjects.begin(), subjects.end(), [&](const auto& a, const auto& b) {
+    return folders.by_number ? std::tie(a.second, a.first) < std::tie(b.second, b.first) : a < b;
+  });
+  std::vector<SubjectPickle> files;
+  for (const auto& [name, subject] : subjects) {
+    for (auto& p : list_pickles(root, name)) files.push_back({std::move(p), subject});
+  }
+  if (files.empty()) {
+    throw Error::bad_input(root + ": no .pkl files in the " + folders.names + " folders");
+  }
+  return files;
 }
 
 io::DatasetAttributes import_attributes(const std::string& source, bool has_translation,
@@ -420,6 +444,16 @@ std::string split_path(const std::string& prefix, const std::string& split) {
   return split.empty() ? base + ".h5" : base + "_" + split + ".h5";
 }
 
+void require_source_and_out(const std::string& what, const std::string& source_dir,
+                            const std::string& source_hint, const std::string& out_prefix) {
+  MP_CHECK_INPUT(!source_dir.empty(), what + ": a source folder (" + source_hint + ") is required");
+  MP_CHECK_INPUT(!out_prefix.empty(), what + ": --out is required");
+}
+
+SplitOutputs train_test_outputs(const std::string& prefix) {
+  return {{"train", split_path(prefix, "train")}, {"test", split_path(prefix, "test")}};
+}
+
 SplitWriters::SplitWriters(const std::string& root, const io::DatasetAttributes& attributes)
     : root_(root), attributes_(attributes) {}
 
@@ -472,6 +506,45 @@ void SplitWriters::close(ImportSummary& summary) {
     summary.frames += output.frames;
     summary.outputs.push_back(output);
   }
+}
+
+// ---- The frame of an import ----
+
+ImportRun::ImportRun(const std::string& source)
+    : source_(source), started_(std::chrono::steady_clock::now()) {
+  summary.source = source;
+}
+
+std::shared_ptr<const body::BodyModel> ImportRun::load_body(const std::string& path,
+                                                            const std::string& builtin_note) const {
+  auto model = body::BodyModel::load(path);
+  if (model->is_builtin()) {
+    core::log_info("import " + source_ + ": no --body-model given: " + builtin_note +
+                   " use the built-in body (not SMPL)");
+  }
+  return model;
+}
+
+io::DatasetAttributes ImportRun::attributes(bool has_translation, const body::BodyModel& model,
+                                            const std::string& model_path) const {
+  return import_attributes(source_, has_translation, model, model_path);
+}
+
+SplitWriters& ImportRun::open_outputs(const std::string& root,
+                                      const io::DatasetAttributes& attributes,
+                                      const SplitOutputs& outputs) {
+  MP_CHECK(!writers_, "ImportRun::open_outputs called twice");
+  writers_ = std::make_unique<SplitWriters>(root, attributes);
+  for (const auto& [split, path] : outputs) writers_->add_split(split, path);
+  return *writers_;
+}
+
+ImportSummary ImportRun::finish() {
+  MP_CHECK(writers_ != nullptr, "ImportRun::finish before open_outputs");
+  writers_->close(summary);
+  summary.seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count();
+  return summary;
 }
 
 }  // namespace mp::data

@@ -1,11 +1,13 @@
 // Steps shared by the real-dataset importers (docs/method.md §3, D10, D11): running the pickle
-// converter over a source tree, NaN gap filling, rotation-consistency checks, building dataset
-// records from real IMU data, and the import summary. The per-dataset rules live in
-// import_dip.h, import_totalcapture.h and import_imuposer.h.
+// converter over a source tree, finding subject folders, NaN gap filling, rotation-consistency
+// checks, building dataset records from real IMU data, the import summary and the frame every
+// import runs in (ImportRun). The per-dataset rules live in import_dip.h, import_totalcapture.h,
+// import_imuposer.h and import_pt.h.
 #pragma once
 
 #include <ATen/core/Tensor.h>
 
+#include <chrono>
 #include <cstdint>
 #include <functional>
 #include <map>
@@ -70,6 +72,27 @@ void for_each_converted_pickle(const std::string& source, const std::string& roo
 // The .pkl files directly in root/folder as "folder/<file>.pkl", sorted by name (the original
 // lists them in file-system order, docs/method.md §12.1).
 std::vector<std::string> list_pickles(const std::string& root, const std::string& folder);
+
+// A source pickle in a numbered subject folder (DIP-IMU's s_01 … s_10, IMUPoser's P1 … P10).
+struct SubjectPickle {
+  std::string relative;  // "<folder>/<file>.pkl", relative to the source root
+  int subject = 0;       // the folder's number, 1 … 10
+};
+
+// How a dataset names its subject folders.
+struct SubjectFolders {
+  std::string what;     // "import dip": starts the warning about a folder numbered outside 1 … 10
+  std::string pattern;  // a folder name, its number as group 1: "s_(\\d+)"
+  std::string names;    // "s_01 … s_10", for messages
+  std::string missing;  // what follows "<root>: " when no folder matches
+  bool by_number;       // sorted by number (P1, P2, …, P10), else by name
+};
+
+// The pickles of `root`'s subject folders 1 … 10 (list_pickles of each; folders numbered
+// otherwise are warned about and ignored), folder by folder in sorted order. kBadInput
+// "<root>: not a folder", "<root>: <missing>" or "<root>: no .pkl files in the <names> folders".
+std::vector<SubjectPickle> find_subject_pickles(const std::string& root,
+                                                const SubjectFolders& folders);
 
 // A private temporary folder, removed with everything in it on destruction.
 class TempFolder {
@@ -163,11 +186,6 @@ class SplitWriters {
   std::vector<Split> splits_;
 };
 
-// The body model of an import (`path` empty = the built-in body, logged as "<what>: no
-// --body-model given: <builtin_note> use the built-in body (not SMPL)").
-std::shared_ptr<const body::BodyModel> load_import_body(const std::string& what,
-                                                        const std::string& path,
-                                                        const std::string& builtin_note);
 // Attributes shared by the imports: 30 fps, `source`, `has_translation`, sensor set "mobileposer",
 // the body model's name ("builtin" or `model_path`) and hash; the caller adjusts the rest.
 io::DatasetAttributes import_attributes(const std::string& source, bool has_translation,
@@ -176,5 +194,64 @@ io::DatasetAttributes import_attributes(const std::string& source, bool has_tran
 
 // "<prefix>_<split>.h5"; a trailing ".h5" on the prefix is dropped first.
 std::string split_path(const std::string& prefix, const std::string& split);
+
+// ---- The frame of an import ----
+
+// kBadInput "<what>: a source folder (<source_hint>) is required" or "<what>: --out is required".
+void require_source_and_out(const std::string& what, const std::string& source_dir,
+                            const std::string& source_hint, const std::string& out_prefix);
+
+// (split, path) of each output.
+using SplitOutputs = std::vector<std::pair<std::string, std::string>>;
+// train and test at split_path(prefix, "train") and split_path(prefix, "test").
+SplitOutputs train_test_outputs(const std::string& prefix);
+
+// What every import does around its dataset's own rules, in this order: start the clock, count
+// the source files found, load the body model, open the split outputs, convert and handle the
+// files, close the outputs into the summary and stop the clock.
+class ImportRun {
+ public:
+  // Starts the clock; `source` ("dip") is the summary's source, messages say "import <source>".
+  explicit ImportRun(const std::string& source);
+  ImportRun(const ImportRun&) = delete;
+  ImportRun& operator=(const ImportRun&) = delete;
+
+  ImportSummary summary;
+
+  // Counts `files` as the source files found (summary.files) and hands them back.
+  template <typename File>
+  std::vector<File> found(std::vector<File> files) {
+    summary.files = static_cast<int64_t>(files.size());
+    return files;
+  }
+  // The body model (`path` empty = the built-in body, logged as "import <source>: no
+  // --body-model given: <builtin_note> use the built-in body (not SMPL)").
+  std::shared_ptr<const body::BodyModel> load_body(const std::string& path,
+                                                   const std::string& builtin_note) const;
+  // import_attributes() for this source.
+  io::DatasetAttributes attributes(bool has_translation, const body::BodyModel& model,
+                                   const std::string& model_path) const;
+  // The outputs, as SplitWriters over `root` (which names the source in errors); call once.
+  SplitWriters& open_outputs(const std::string& root, const io::DatasetAttributes& attributes,
+                             const SplitOutputs& outputs);
+  // for_each_converted_pickle over the files' `relative` paths, calling
+  // on_file(files[converted.index], converted).
+  template <typename File, typename OnFile>
+  void for_each_file(const std::string& root, const std::vector<File>& files,
+                     const OnFile& on_file) const {
+    std::vector<std::string> relative;
+    for (const auto& f : files) relative.push_back(f.relative);
+    for_each_converted_pickle(source_, root, relative, [&](const ConvertedSource& converted) {
+      on_file(files[converted.index], converted);
+    });
+  }
+  // Closes the outputs into the summary (SplitWriters::close) and stops the clock.
+  ImportSummary finish();
+
+ private:
+  std::string source_;
+  std::chrono::steady_clock::time_point started_;
+  std::unique_ptr<SplitWriters> writers_;
+};
 
 }  // namespace mp::data

@@ -3,22 +3,13 @@
 
 #include <ATen/ATen.h>
 
-#include <algorithm>
-#include <chrono>
-#include <filesystem>
-#include <regex>
-
-#include "core/error.h"
-#include "core/log.h"
 #include "core/rotations.h"
 
 namespace mp::data {
-namespace fs = std::filesystem;
 
 void DipImportOptions::validate() const {
-  MP_CHECK_INPUT(!source_dir.empty(),
-                 "import dip: a source folder (the DIP_IMU folder with s_01 … s_10) is required");
-  MP_CHECK_INPUT(!out_prefix.empty(), "import dip: --out is required");
+  require_source_and_out("import dip", source_dir, "the DIP_IMU folder with s_01 … s_10",
+                         out_prefix);
 }
 
 at::Tensor dip_frame_indices(int64_t frames) {
@@ -69,66 +60,28 @@ namespace {
 
 const char* const kDipKeys = "imu_acc, imu_ori, gt";
 
-struct DipFile {
-  std::string relative;
-  int subject = 0;
-};
-
-std::vector<DipFile> find_dip_files(const std::string& root) {
-  std::error_code ec;
-  MP_CHECK_INPUT(fs::is_directory(root, ec), root + ": not a folder");
-  const std::regex subject_pattern("s_(\\d+)");
-  std::vector<std::pair<std::string, int>> subjects;
-  for (const auto& entry : fs::directory_iterator(root, ec)) {
-    std::smatch match;
-    const std::string name = entry.path().filename().string();
-    if (!entry.is_directory(ec) || !std::regex_match(name, match, subject_pattern)) continue;
-    const int subject = std::stoi(match[1].str());
-    if (subject < 1 || subject > 10) {
-      core::log_warning("import dip: " + (fs::path(root) / name).string() +
-                        ": not one of s_01 … s_10; ignored");
-      continue;
-    }
-    subjects.emplace_back(name, subject);
-  }
-  if (subjects.empty()) {
-    throw Error::bad_input(
-        root +
-        ": no DIP-IMU subject folders s_01 … s_10; expected the raw download's DIP_IMU "
-        "folder (s_01/01.pkl, …)");
-  }
-  // Sorted by name (the original lists folders and files in file-system order, docs/method.md
-  // §12.1).
-  std::sort(subjects.begin(), subjects.end());
-  std::vector<DipFile> files;
-  for (const auto& [name, subject] : subjects) {
-    for (auto& p : list_pickles(root, name)) files.push_back({std::move(p), subject});
-  }
-  if (files.empty()) throw Error::bad_input(root + ": no .pkl files in the s_01 … s_10 folders");
-  return files;
+// Folders s_01 … s_10 in name order.
+std::vector<SubjectPickle> find_dip_files(const std::string& root) {
+  return find_subject_pickles(
+      root, {"import dip", "s_(\\d+)", "s_01 … s_10",
+             "no DIP-IMU subject folders s_01 … s_10; expected the raw download's DIP_IMU "
+             "folder (s_01/01.pkl, …)",
+             false});
 }
 
 }  // namespace
 
 ImportSummary import_dip(const DipImportOptions& options) {
   options.validate();
-  const auto started = std::chrono::steady_clock::now();
-  ImportSummary summary;
-  summary.source = "dip";
-  const auto files = find_dip_files(options.source_dir);
-  summary.files = static_cast<int64_t>(files.size());
-  const auto model = load_import_body("import dip", options.body_model, "stored joints");
+  ImportRun run("dip");
+  const auto files = run.found(find_dip_files(options.source_dir));
+  const auto model = run.load_body(options.body_model, "stored joints");
   // DIP sensors 9/10 sit on the thighs, like the pockets: sensor set mobileposer.
-  const auto attributes = import_attributes("dip", false, *model, options.body_model);
-  SplitWriters writers(options.source_dir, attributes);
-  writers.add_split("train", split_path(options.out_prefix, "train"));
-  writers.add_split("test", split_path(options.out_prefix, "test"));
-
-  std::vector<std::string> relative;
-  for (const auto& f : files) relative.push_back(f.relative);
-  for_each_converted_pickle(
-      "dip", options.source_dir, relative, [&](const ConvertedSource& converted) {
-        const auto& file = files[converted.index];
+  auto& writers =
+      run.open_outputs(options.source_dir, run.attributes(false, *model, options.body_model),
+                       train_test_outputs(options.out_prefix));
+  run.for_each_file(
+      options.source_dir, files, [&](const SubjectPickle& file, const ConvertedSource& converted) {
         const auto& npz = converted.npz;
         const auto acc = read_source_array(npz, converted.path, "imu_acc", {-1, 17, 3}, kDipKeys);
         const auto ori =
@@ -138,7 +91,7 @@ ImportSummary import_dip(const DipImportOptions& options) {
         writers.count_file(split);
         const auto sequence = prepare_dip_sequence(acc, ori, gt);
         if (!sequence.skip_category.empty()) {
-          summary.skip(file.relative, sequence.skip_category, sequence.skip_reason);
+          run.summary.skip(file.relative, sequence.skip_category, sequence.skip_reason);
         } else {
           // DIP-IMU has no translation (tran = 0), so the contact labels come from the pose alone:
           // foot motion relative to the root.
@@ -148,10 +101,7 @@ ImportSummary import_dip(const DipImportOptions& options) {
                                                  sequence.pose, at::Tensor(), 30));
         }
       });
-  writers.close(summary);
-  summary.seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-  return summary;
+  return run.finish();
 }
 
 }  // namespace mp::data

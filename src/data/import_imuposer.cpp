@@ -4,11 +4,8 @@
 #include <ATen/ATen.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
-#include <filesystem>
 #include <iomanip>
-#include <regex>
 #include <sstream>
 
 #include "body/forward_kinematics.h"
@@ -20,7 +17,6 @@
 #include "data/amass.h"
 
 namespace mp::data {
-namespace fs = std::filesystem;
 
 namespace {
 
@@ -56,9 +52,7 @@ const char* imu_frame_name(ImuFrame frame) {
 }
 
 void ImuPoserImportOptions::validate() const {
-  MP_CHECK_INPUT(!source_dir.empty(),
-                 "import imuposer: a source folder (the one holding P1 … P10) is required");
-  MP_CHECK_INPUT(!out_prefix.empty(), "import imuposer: --out is required");
+  require_source_and_out("import imuposer", source_dir, "the one holding P1 … P10", out_prefix);
   MP_CHECK_INPUT(
       source_fps > 0 && source_fps <= 1000,
       "import imuposer: --source-fps " + std::to_string(source_fps) + ": must be in (0, 1000]");
@@ -97,53 +91,23 @@ namespace {
 
 const char* const kImuPoserKeys = "imu, pose, trans";
 
-struct ImuPoserFile {
-  std::string relative;
-  int subject = 0;
-};
-
-std::vector<ImuPoserFile> find_imuposer_files(const std::string& root) {
-  std::error_code ec;
-  MP_CHECK_INPUT(fs::is_directory(root, ec), root + ": not a folder");
-  const std::regex subject_pattern("P(\\d+)");
-  std::vector<std::pair<int, std::string>> subjects;
-  for (const auto& entry : fs::directory_iterator(root, ec)) {
-    std::smatch match;
-    const std::string name = entry.path().filename().string();
-    if (!entry.is_directory(ec) || !std::regex_match(name, match, subject_pattern)) continue;
-    const int subject = std::stoi(match[1].str());
-    if (subject < 1 || subject > 10) {
-      core::log_warning("import imuposer: " + (fs::path(root) / name).string() +
-                        ": not one of P1 … P10; ignored");
-      continue;
-    }
-    subjects.emplace_back(subject, name);
-  }
-  if (subjects.empty()) {
-    throw Error::bad_input(
-        root +
-        ": no IMUPoser participant folders P1 … P10; expected the dataset's folder "
-        "(P1/'0. startclapping.pkl', …)");
-  }
-  std::sort(subjects.begin(), subjects.end());  // P1, P2, …, P10 by number
-  std::vector<ImuPoserFile> files;
-  for (const auto& [subject, name] : subjects) {
-    for (auto& p : list_pickles(root, name)) files.push_back({std::move(p), subject});
-  }
-  if (files.empty()) throw Error::bad_input(root + ": no .pkl files in the P1 … P10 folders");
-  return files;
+// Folders P1 … P10 in number order.
+std::vector<SubjectPickle> find_imuposer_files(const std::string& root) {
+  return find_subject_pickles(
+      root, {"import imuposer", "P(\\d+)", "P1 … P10",
+             "no IMUPoser participant folders P1 … P10; expected the dataset's folder "
+             "(P1/'0. startclapping.pkl', …)",
+             true});
 }
 
 }  // namespace
 
 ImportSummary import_imuposer(const ImuPoserImportOptions& options) {
   options.validate();
-  const auto started = std::chrono::steady_clock::now();
-  ImportSummary summary;
-  summary.source = "imuposer";
-  const auto files = find_imuposer_files(options.source_dir);
-  summary.files = static_cast<int64_t>(files.size());
-  const auto model = load_import_body("import imuposer", options.body_model, "stored joints");
+  ImportRun run("imuposer");
+  ImportSummary& summary = run.summary;
+  const auto files = run.found(find_imuposer_files(options.source_dir));
+  const auto model = run.load_body(options.body_model, "stored joints");
   const ImuFrame forced = options.compat ? ImuFrame::kStored : options.imu_frame;
   const bool resample = !options.compat && std::abs(options.source_fps - 30) > 1e-9;
   if (options.compat) {
@@ -155,19 +119,15 @@ ImportSummary import_imuposer(const ImuPoserImportOptions& options) {
                             (resample ? "resampled to 30 fps" : "kept"));
   }
 
-  const auto attributes = import_attributes("imuposer", true, *model, options.body_model);
-  SplitWriters writers(options.source_dir, attributes);
-  writers.add_split("train", split_path(options.out_prefix, "train"));
-  writers.add_split("test", split_path(options.out_prefix, "test"));
+  auto& writers =
+      run.open_outputs(options.source_dir, run.attributes(true, *model, options.body_model),
+                       train_test_outputs(options.out_prefix));
 
   const auto rm = imuposer_alignment();
   const double threshold_rad = options.consistency_threshold_deg * core::kPi / 180.0;
   int64_t chose_stored = 0, chose_rotated = 0, ambiguous = 0;
-  std::vector<std::string> relative;
-  for (const auto& f : files) relative.push_back(f.relative);
-  for_each_converted_pickle(
-      "imuposer", options.source_dir, relative, [&](const ConvertedSource& converted) {
-        const auto& file = files[converted.index];
+  run.for_each_file(
+      options.source_dir, files, [&](const SubjectPickle& file, const ConvertedSource& converted) {
         const std::string& source = converted.path;
         const auto imu = read_source_array(converted.npz, source, "imu", {-1, 60}, kImuPoserKeys);
         const auto pose_aa = read_source_array(converted.npz, source, "pose", {}, kImuPoserKeys);
@@ -244,10 +204,7 @@ ImportSummary import_imuposer(const ImuPoserImportOptions& options) {
       (ambiguous ? " (" + std::to_string(ambiguous) +
                        " with both hypotheses consistent: too little head rotation to tell)"
                  : ""));
-  writers.close(summary);
-  summary.seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-  return summary;
+  return run.finish();
 }
 
 }  // namespace mp::data

@@ -3,8 +3,6 @@
 
 #include <ATen/ATen.h>
 
-#include <chrono>
-
 #include "body/body_model.h"
 #include "body/lbs.h"
 #include "core/error.h"
@@ -17,22 +15,18 @@
 namespace mp::data {
 
 ImportSummary import_pt(const PtImportOptions& options) {
-  const auto start = std::chrono::steady_clock::now();
+  ImportRun run("pt");
   MP_CHECK_INPUT(!options.out.empty(), "import pt: --out FILE.h5 is required");
   const CompletedPtDataset dataset =
       read_completed_pt(options.source_file, {options.layout, options.body_model});
-  ImportSummary summary;
-  summary.source = "pt";
-  summary.files = 1;
-  summary.notes.push_back(options.source_file + ": " + dataset.pt.description());
-  for (const auto& note : dataset.notes) summary.notes.push_back(note);
-  SplitWriters writers(options.source_file, dataset.pt.attributes);
-  writers.add_split("all", options.out);
+  run.summary.files = 1;
+  run.summary.notes.push_back(options.source_file + ": " + dataset.pt.description());
+  for (const auto& note : dataset.notes) run.summary.notes.push_back(note);
+  auto& writers =
+      run.open_outputs(options.source_file, dataset.pt.attributes, {{"all", options.out}});
   writers.count_file("all");
   for (const auto& record : dataset.pt.sequences) writers.append("all", record);
-  writers.close(summary);
-  summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  return summary;
+  return run.finish();
 }
 
 namespace {

@@ -5,7 +5,6 @@
 
 #include <algorithm>
 #include <cctype>
-#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -67,10 +66,8 @@ std::string trim(const std::string& s) {
 }  // namespace
 
 void TotalCaptureImportOptions::validate() const {
-  MP_CHECK_INPUT(
-      !source_dir.empty(),
-      "import totalcapture: a source folder (the DIP-format s<k>_<motion>.pkl files) is required");
-  MP_CHECK_INPUT(!out_prefix.empty(), "import totalcapture: --out is required");
+  require_source_and_out("import totalcapture", source_dir,
+                         "the DIP-format s<k>_<motion>.pkl files", out_prefix);
   std::array<int64_t, 6> sorted = sensor_order;
   std::sort(sorted.begin(), sorted.end());
   for (int i = 0; i < 6; ++i) {
@@ -312,11 +309,9 @@ std::string order_string(const std::array<int64_t, 6>& order) {
 
 ImportSummary import_totalcapture(const TotalCaptureImportOptions& options) {
   options.validate();
-  const auto started = std::chrono::steady_clock::now();
-  ImportSummary summary;
-  summary.source = "totalcapture";
-  const auto files = find_totalcapture_files(options.source_dir, summary);
-  summary.files = static_cast<int64_t>(files.size());
+  ImportRun run("totalcapture");
+  ImportSummary& summary = run.summary;
+  const auto files = run.found(find_totalcapture_files(options.source_dir, summary));
   const bool has_vicon = !options.vicon_dir.empty();
   ViconIndex vicon;
   if (has_vicon) {
@@ -326,8 +321,7 @@ ImportSummary import_totalcapture(const TotalCaptureImportOptions& options) {
         "import totalcapture: no --vicon folder: translation is zero (has_translation = false) and "
         "the acceleration bias is estimated without root motion");
   }
-  const auto model =
-      load_import_body("import totalcapture", options.body_model, "bias correction and joints");
+  const auto model = run.load_body(options.body_model, "bias correction and joints");
 
   // Default (D10): reorder into (lw, rw, left leg, right leg, head, pelvis), bias at 60 Hz with
   // the lower-leg vertices, then 30 fps. Compat: the original's (a)-(d), (f).
@@ -349,21 +343,19 @@ ImportSummary import_totalcapture(const TotalCaptureImportOptions& options) {
         "TotalCapture), sensor_set = transpose");
   }
 
-  auto attributes = import_attributes("totalcapture", has_vicon, *model, options.body_model);
+  auto attributes = run.attributes(has_vicon, *model, options.body_model);
   attributes.fps = out_fps;
   attributes.sensor_set = options.compat ? "mobileposer" : "transpose";
-  SplitWriters writers(options.source_dir, attributes);
-  writers.add_split("all", split_path(options.out_prefix, ""));
+  auto& writers = run.open_outputs(options.source_dir, attributes,
+                                   {{"all", split_path(options.out_prefix, "")}});
 
-  std::vector<std::string> relative;
-  for (const auto& f : files) relative.push_back(f.relative);
   const auto order_index = at::tensor(std::vector<int64_t>(order.begin(), order.end()), at::kLong);
   int64_t truncated = 0;
   bool placement_checked = false;
-  for_each_converted_pickle(
-      "totalcapture", options.source_dir, relative, [&](const ConvertedSource& converted) {
+  run.for_each_file(
+      options.source_dir, files,
+      [&](const TotalCaptureFile& file, const ConvertedSource& converted) {
         const size_t position = converted.index;
-        const auto& file = files[position];
         const std::string& source = converted.path;
         auto ori =
             read_source_array(converted.npz, source, "ori", {-1, 6, 3, 3}, kTotalCaptureKeys);
@@ -456,10 +448,7 @@ ImportSummary import_totalcapture(const TotalCaptureImportOptions& options) {
                             " pickles but " + std::to_string(vicon.sorted.size()) +
                             " Vicon folders");
   }
-  writers.close(summary);
-  summary.seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-  return summary;
+  return run.finish();
 }
 
 }  // namespace mp::data
