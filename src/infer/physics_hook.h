@@ -8,6 +8,7 @@
 #include <memory>
 
 #include "physics/optimizer.h"
+#include "physics/sequence.h"
 
 namespace mp::body {
 class BodyModel;

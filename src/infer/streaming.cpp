@@ -20,6 +20,7 @@
 #include "models/mobileposer_net.h"
 #include "models/network_sizes.h"
 #include "physics/optimizer.h"
+#include "physics/sequence.h"
 
 namespace mp::infer {
 

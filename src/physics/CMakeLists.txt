@@ -2,6 +2,6 @@
 # (docs/physics.md). Eigen only; no LibTorch headers in this library (the built-in body's joints come
 # through body/builtin_skeleton.h, which has none).
 mp_library(physics
-  SOURCES character_model.cpp dynamics.cpp euler.cpp qp_solver.cpp optimizer.cpp effect_check.cpp
-          synthetic_motion.cpp benchmark.cpp
+  SOURCES character_model.cpp dynamics.cpp euler.cpp qp_solver.cpp optimizer_options.cpp
+          optimizer.cpp frame_qp.cpp sequence.cpp effect_check.cpp synthetic_motion.cpp benchmark.cpp
   DEPS mp::body Eigen3::Eigen)

@@ -8,6 +8,7 @@
 
 #include "core/error.h"
 #include "core/runtime.h"
+#include "physics/sequence.h"
 #include "physics/synthetic_motion.h"
 
 namespace mp::physics {

@@ -8,6 +8,7 @@
 #include "core/constants.h"
 #include "core/error.h"
 #include "physics/dynamics.h"
+#include "physics/sequence.h"
 
 namespace mp::physics {
 namespace {

@@ -1,6 +1,7 @@
 mp_test(physics
   SOURCES character_model_test.cpp dynamics_test.cpp euler_test.cpp qp_solver_test.cpp
-          optimizer_test.cpp effect_check_test.cpp synthetic_motion_test.cpp
+          optimizer_options_test.cpp optimizer_test.cpp effect_check_test.cpp
+          synthetic_motion_test.cpp
   DEPS mp::physics)
-# The shipped configs/physics.toml is read by optimizer_test.cpp.
+# The shipped configs/physics.toml is read by optimizer_options_test.cpp.
 target_compile_definitions(physics_tests PRIVATE MP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
