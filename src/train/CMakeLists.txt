@@ -2,7 +2,9 @@
 # data-parallel training on c10d (distributed.cpp).
 mp_library(train
   SOURCES losses.cpp train_options.cpp trainer.cpp train_benchmark.cpp distributed.cpp
-          detail/module_step.cpp detail/checkpoint.cpp
+          detail/module_step.cpp detail/checkpoint.cpp detail/run_setup.cpp
+          detail/train_context.cpp detail/module_checkpoints.cpp detail/model_assembly.cpp
+          detail/preflight.cpp
   DEPS mp::models mp::data)
 mp_use_torch_pch(mp_train)
 # Debian's LibTorch was built with Gloo: its c10d headers declare ProcessGroupGloo only under

@@ -24,10 +24,6 @@ std::string format_double(double value) {
   return text;
 }
 
-const char* optimizer_name(OptimizerKind kind) {
-  return kind == OptimizerKind::kAdamW ? "adamw" : "adam";
-}
-
 OptimizerKind parse_optimizer(const std::string& name, const std::string& key) {
   if (name == "adam") return OptimizerKind::kAdam;
   if (name == "adamw") return OptimizerKind::kAdamW;
@@ -100,6 +96,10 @@ void add_velocity_loss(core::Config& config, const VelocityLossOptions& v) {
 }
 
 }  // namespace
+
+const char* optimizer_name(OptimizerKind kind) {
+  return kind == OptimizerKind::kAdamW ? "adamw" : "adam";
+}
 
 const std::array<ModuleKind, kNumModules>& training_order() {
   static const std::array<ModuleKind, kNumModules> order = {

@@ -36,6 +36,8 @@ std::vector<ModuleKind> parse_modules(const std::vector<std::string>& names,
                                       const std::string& where = "--module");
 
 enum class OptimizerKind { kAdam, kAdamW };
+// "adam" / "adamw": the config value, and the kind a last.pt records.
+const char* optimizer_name(OptimizerKind kind);
 
 struct ModuleTrainOptions {
   int64_t epochs = 60;       // passes over the training windows; >= 1 (§6.5; the paper: 80, §13)

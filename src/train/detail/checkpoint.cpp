@@ -1,4 +1,4 @@
-// Training state files and logs.
+// Training state files, best-k checkpoint names and logs.
 #include "train/detail/checkpoint.h"
 
 #include <torch/torch.h>
@@ -6,6 +6,8 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
+#include <set>
 #include <sstream>
 
 #include "core/atomic_file.h"
@@ -213,6 +215,25 @@ TrainState load_train_state(const std::string& path, torch::nn::Module& module,
     return state;
   } catch (const c10::Error& e) {
     throw Error::bad_input(path + ": damaged training state: " + e.what_without_backtrace());
+  }
+}
+
+std::string best_path(const std::string& dir, int64_t epoch) {
+  return dir + "/best-" + std::to_string(epoch) + ".pth";
+}
+
+void remove_stray_best_files(const std::string& dir, const TrainState& state) {
+  namespace fs = std::filesystem;
+  std::set<std::string> keep;
+  for (const auto& [epoch, loss] : state.best)
+    keep.insert(fs::path(best_path(dir, epoch)).filename().string());
+  std::error_code ec;
+  for (const auto& entry : fs::directory_iterator(dir, ec)) {
+    const std::string name = entry.path().filename().string();
+    if (name.rfind("best-", 0) == 0 && name.size() > 9 &&
+        name.compare(name.size() - 4, 4, ".pth") == 0 && !keep.count(name)) {
+      fs::remove(entry.path(), ec);
+    }
   }
 }
 

@@ -1,6 +1,7 @@
-// The resumable state of one module's training (<out>/<module>/last.pt: weights, optimizer,
-// completed epochs, best-k list, history) and its logs (log.jsonl, log.csv), all written via
-// <path>.tmp and renamed. The loop that fills them is trainer.cpp's.
+// The files of one module's training: the resumable state (<out>/<module>/last.pt: weights,
+// optimizer, completed epochs, best-k list, history), the names of its best-<epoch>.pth
+// checkpoints, and its logs (log.jsonl, log.csv), all written via <path>.tmp and renamed. When
+// they are written and read: module_checkpoints.h; the loop that fills them is trainer.cpp's.
 #pragma once
 
 #include <c10/core/Device.h>
@@ -11,14 +12,8 @@
 #include <utility>
 #include <vector>
 
+#include "train/detail/torch_fwd.h"
 #include "train/trainer.h"
-
-namespace torch::nn {
-class Module;
-}  // namespace torch::nn
-namespace torch::optim {
-class Optimizer;
-}  // namespace torch::optim
 
 namespace mp::train::detail {
 
@@ -43,6 +38,13 @@ TrainState read_train_state(const std::string& path);
 // placed on `device`); kBadInput if the module's parameters do not match the file's.
 TrainState load_train_state(const std::string& path, torch::nn::Module& module,
                             torch::optim::Optimizer& optimizer, const c10::Device& device);
+
+// <dir>/best-<epoch>.pth: the state dict of the epoch's module, with the combined net's keys.
+std::string best_path(const std::string& dir, int64_t epoch);
+
+// Removes the best-<epoch>.pth files of `dir` that `state` does not list (left by an epoch
+// interrupted after writing its checkpoint but before last.pt), so the folder matches the state.
+void remove_stray_best_files(const std::string& dir, const TrainState& state);
 
 // <dir>/log.jsonl and <dir>/log.csv from the whole history (rewritten each epoch, so a resumed
 // run's logs equal an uninterrupted run's). Epoch 0 holds the initial validation loss.
