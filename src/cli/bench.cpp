@@ -2,17 +2,18 @@
 #include <cstdlib>
 #include <iostream>
 
+#include "bench/data/bench_synth.h"
+#include "bench/export/bench_export.h"
+#include "bench/infer/bench_infer.h"
+#include "bench/live/bench_live.h"
+#include "bench/physics/bench_physics.h"
+#include "bench/train/bench_train.h"
 #include "cli/commands.h"
 #include "cli/common.h"
 #include "core/error.h"
 #include "core/resources.h"
 #include "core/runtime.h"
-#include "data/synth_benchmark.h"
-#include "export/benchmark.h"
-#include "infer/benchmark.h"
-#include "live/benchmark.h"
-#include "physics/benchmark.h"
-#include "train/train_benchmark.h"
+#include "train/distributed.h"
 
 namespace mp::cli {
 
@@ -54,20 +55,20 @@ int run_bench(int argc, char** argv) {
         "bench: say what to measure (synth, train, infer, physics, live, export); see 'mobileposer "
         "bench --help'");
   const std::string what = result["what"].as<std::string>();
-  core::BenchmarkReport report;
+  bench::BenchmarkReport report;
   if (what == "synth") {
-    data::SynthBenchmarkOptions opts;
+    bench::SynthBenchmarkOptions opts;
     opts.repetitions = result["repetitions"].as<int>();
     opts.files = result["files"].as<int>();
     opts.reference_every = result["reference-every"].as<int>();
     opts.reference_script = core::find_resource("bench/reference/original_synth.py");
-    report = data::benchmark_synth(opts);
+    report = bench::benchmark_synth(opts);
   } else if (what == "physics") {
-    physics::PhysicsBenchmarkOptions opts;
+    bench::PhysicsBenchmarkOptions opts;
     opts.repetitions = result["repetitions"].as<int>();
-    report = physics::benchmark_physics(opts);
+    report = bench::benchmark_physics(opts);
   } else if (what == "train") {
-    train::TrainBenchmarkOptions opts;
+    bench::TrainBenchmarkOptions opts;
     opts.repetitions = result["repetitions"].as<int>();
     opts.batch_size = result["batch-size"].as<int64_t>();
     opts.frames = result["frames"].as<int64_t>();
@@ -80,29 +81,29 @@ int run_bench(int argc, char** argv) {
       dist.apply_environment();
       const char* result_path = std::getenv("MP_BENCH_RESULT");
       if (dist.worker && result_path) {  // one of the processes started below
-        train::run_train_benchmark_worker(opts, dist, result_path);
+        bench::run_train_benchmark_worker(opts, dist, result_path);
         return 0;
       }
-      report = train::benchmark_train_distributed(opts, result["nproc"].as<std::vector<int>>(),
+      report = bench::benchmark_train_distributed(opts, result["nproc"].as<std::vector<int>>(),
                                                   std::vector<std::string>(argv, argv + argc));
     } else {
-      report = train::benchmark_train(opts);
+      report = bench::benchmark_train(opts);
     }
   } else if (what == "infer") {
-    infer::InferBenchmarkOptions opts;
+    bench::InferBenchmarkOptions opts;
     opts.repetitions = result["repetitions"].as<int>();
-    report = infer::benchmark_infer(opts);
+    report = bench::benchmark_infer(opts);
   } else if (what == "export") {
-    exporting::ExportBenchmarkOptions opts;
+    bench::ExportBenchmarkOptions opts;
     opts.repetitions = result["repetitions"].as<int>();
     opts.calls = result["calls"].as<int>();
     opts.half = result.count("half") > 0;
     opts.onnx_runtime_script = core::find_resource("web/tools/run_onnx.mjs");
-    report = exporting::benchmark_export(opts);
+    report = bench::benchmark_export(opts);
   } else if (what == "live") {
-    live::LiveBenchmarkOptions opts;
+    bench::LiveBenchmarkOptions opts;
     opts.repetitions = result["repetitions"].as<int>();
-    report = live::benchmark_live(opts);
+    report = bench::benchmark_live(opts);
   } else {
     throw Error::bad_input("bench: unknown benchmark '" + what +
                            "' (known: synth, train, infer, physics, live, export)");

@@ -13,7 +13,6 @@ set(MP_DATA_SOURCES
     motions.cpp
     open_dataset.cpp
     sensor_set.cpp
-    synth_benchmark.cpp
     synthesis.cpp
     synthesize_dataset.cpp
     training_data.cpp)

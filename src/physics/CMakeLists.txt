@@ -3,5 +3,5 @@
 # through body/builtin_skeleton.h, which has none).
 mp_library(physics
   SOURCES character_model.cpp dynamics.cpp euler.cpp qp_solver.cpp optimizer.cpp effect_check.cpp
-          synthetic_motion.cpp benchmark.cpp
+          synthetic_motion.cpp
   DEPS mp::body Eigen3::Eigen)

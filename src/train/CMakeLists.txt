@@ -1,7 +1,7 @@
-# Losses, the training loop, checkpoints, fine-tuning, the training benchmark (docs/method.md §6), and
+# Losses, the training loop, checkpoints, fine-tuning (docs/method.md §6), and
 # data-parallel training on c10d (distributed.cpp).
 mp_library(train
-  SOURCES losses.cpp train_options.cpp trainer.cpp train_benchmark.cpp distributed.cpp
+  SOURCES losses.cpp train_options.cpp trainer.cpp distributed.cpp
           detail/module_step.cpp detail/checkpoint.cpp
   DEPS mp::models mp::data)
 mp_use_torch_pch(mp_train)

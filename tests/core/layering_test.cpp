@@ -1,5 +1,6 @@
-// Reads every #include "X/..." under src/ and fails on a dependency arrow docs/architecture.md does
-// not draw, or on X/detail/ used outside X (docs/style.md §1).
+// Reads every #include "X/..." under src/ and bench/ and fails on a dependency arrow
+// docs/architecture.md does not draw, or on X/detail/ used outside X (and bench/X/, which times X
+// as tests/X/ tests it; docs/style.md §1).
 #include <gtest/gtest.h>
 
 #include <cstdlib>
@@ -9,6 +10,7 @@
 #include <regex>
 #include <set>
 #include <string>
+#include <vector>
 
 namespace {
 namespace fs = std::filesystem;
@@ -30,7 +32,8 @@ const std::map<std::string, std::set<std::string>>& arrows() {
       {"live", {"infer"}},
       {"view", {"eval"}},
       {"api", {"infer"}},
-      {"cli", {"train", "eval", "export", "infer", "physics", "data", "live", "view"}},
+      {"bench", {"data", "train", "infer", "physics", "live", "export"}},  // in bench/
+      {"cli", {"train", "eval", "export", "infer", "physics", "data", "live", "view", "bench"}},
   };
   return direct;
 }
@@ -50,31 +53,53 @@ std::set<std::string> reachable(const std::string& lib) {
   return out;
 }
 
-TEST(Layering, IncludesFollowTheDesignArrows) {
+// A source file of a library: src/<lib>/..., or bench/<room>/... of the library bench.
+struct SourceFile {
+  fs::path path;
+  std::string lib;
+  std::string timed;  // bench/<room>/: the room it times, whose detail/ it may use
+};
+
+std::vector<SourceFile> source_files() {
   const char* env = std::getenv("MP_SOURCE_DIR");
-  const fs::path src = fs::path(env ? env : MP_SOURCE_DIR_FALLBACK) / "src";
-  ASSERT_TRUE(fs::is_directory(src)) << src;
+  const fs::path root = fs::path(env ? env : MP_SOURCE_DIR_FALLBACK);
+  std::vector<SourceFile> out;
+  for (const std::string top : {"src", "bench"}) {
+    if (!fs::is_directory(root / top)) continue;
+    for (const auto& entry : fs::recursive_directory_iterator(root / top)) {
+      const auto ext = entry.path().extension();
+      if (!entry.is_regular_file() || (ext != ".h" && ext != ".cpp")) continue;
+      const fs::path relative = fs::relative(entry.path(), root / top);
+      const std::string first = relative.begin()->string();
+      if (top == "src") {
+        out.push_back({entry.path(), first, ""});
+      } else {
+        out.push_back({entry.path(), "bench", relative.has_parent_path() ? first : ""});
+      }
+    }
+  }
+  return out;
+}
+
+TEST(Layering, IncludesFollowTheDesignArrows) {
   const std::regex include_re(R"re(^\s*#\s*include\s+"([a-z_]+)/([^"]+)")re");
   int files = 0;
-  for (const auto& entry : fs::recursive_directory_iterator(src)) {
-    if (!entry.is_regular_file()) continue;
-    const auto ext = entry.path().extension();
-    if (ext != ".h" && ext != ".cpp") continue;
-    const std::string lib = fs::relative(entry.path(), src).begin()->string();
+  for (const auto& file : source_files()) {
+    const auto& lib = file.lib;
     ASSERT_TRUE(arrows().count(lib))
         << "folder src/" << lib << " is not a library of docs/architecture.md";
     const auto allowed = reachable(lib);
-    std::ifstream in(entry.path());
+    std::ifstream in(file.path);
     ++files;
     for (std::string line; std::getline(in, line);) {
       std::smatch m;
       if (!std::regex_search(line, m, include_re)) continue;
       const std::string target = m[1], rest = m[2];
-      EXPECT_TRUE(allowed.count(target)) << entry.path() << " includes " << target << "/" << rest
+      EXPECT_TRUE(allowed.count(target)) << file.path << " includes " << target << "/" << rest
                                          << ": " << lib << " may not depend on " << target;
       if (rest.rfind("detail/", 0) == 0) {
-        EXPECT_EQ(target, lib) << entry.path() << " uses " << target << "/detail/ from outside "
-                               << target;
+        EXPECT_TRUE(target == lib || target == file.timed)
+            << file.path << " uses " << target << "/detail/ from outside " << target;
       }
     }
   }

@@ -10,6 +10,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "bench/train/bench_train.h"
 #include "core/config.h"
 #include "core/error.h"
 #include "core/json.h"
@@ -20,11 +21,11 @@
 #include "models/mobileposer_net.h"
 #include "models/weights.h"
 #include "train/detail/checkpoint.h"
-#include "train/train_benchmark.h"
 
 namespace mp::train {
 namespace {
 namespace fs = std::filesystem;
+using bench::write_synthetic_training_dataset;
 
 class TrainerTest : public ::testing::Test {
  protected:
@@ -297,27 +298,6 @@ TEST_F(TrainerTest, RefusesToOverwriteAnExistingRun) {
   EXPECT_NE(train_error(o).find("--resume"), std::string::npos);
   o.overwrite = true;
   EXPECT_NO_THROW(train(o));
-}
-
-TEST(TrainBenchmark, ReportsSamplesPerSecondAndBareLstm) {
-  core::set_progress_mode(core::ProgressMode::kNever);
-  TrainBenchmarkOptions o;
-  o.batch_size = 2;
-  o.frames = 8;
-  o.repetitions = 1;
-  o.modules = {"foot_contact", "poser"};
-  o.device = "cpu";
-  const auto report = benchmark_train(o);
-  std::vector<std::string> keys;
-  for (const auto& f : report.figures) {
-    keys.push_back(f.key);
-    ASSERT_EQ(f.samples.size(), 1u) << f.key;
-  }
-  EXPECT_EQ(keys, (std::vector<std::string>{"poser_samples_per_s", "foot_contact_samples_per_s",
-                                            "poser_step_ms", "poser_bare_lstm_ms",
-                                            "poser_overhead_percent"}));
-  EXPECT_GT(report.figures[0].samples[0], 0);
-  EXPECT_NE(report.json().find("\"poser_bare_lstm_ms\""), std::string::npos);
 }
 
 }  // namespace

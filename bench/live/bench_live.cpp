@@ -1,5 +1,5 @@
 // Live-path latency benchmark (docs/style.md §9).
-#include "live/benchmark.h"
+#include "bench/live/bench_live.h"
 
 #include <ATen/ATen.h>
 #include <c10/core/GradMode.h>
@@ -17,7 +17,7 @@
 #include "live/sensorlogger.h"
 #include "live/sockets.h"
 
-namespace mp::live {
+namespace mp::bench {
 
 namespace {
 
@@ -25,17 +25,17 @@ namespace {
 // the app's UDP packets or (http) as one Sensor Logger HTTP Push message per tick.
 void send_frames(int port, int frames, bool http) {
   if (port <= 0) return;
-  UdpSender sender("127.0.0.1", "bench live");
-  std::unique_ptr<HttpPoster> poster;
-  if (http) poster = std::make_unique<HttpPoster>("127.0.0.1", port);
+  live::UdpSender sender("127.0.0.1", "bench live");
+  std::unique_ptr<live::HttpPoster> poster;
+  if (http) poster = std::make_unique<live::HttpPoster>("127.0.0.1", port);
   const double unix0 = 1.7e9;
   const auto start = std::chrono::steady_clock::now();
   for (int f = 0; f < frames; ++f) {
     std::this_thread::sleep_until(start +
                                   std::chrono::microseconds(static_cast<int64_t>(f * 1e6 / 30)));
-    std::vector<SlReading> readings;
-    for (Device d : {Device::kLeftWatch, Device::kRightPhone}) {
-      DevicePacket p;
+    std::vector<live::SlReading> readings;
+    for (live::Device d : {live::Device::kLeftWatch, live::Device::kRightPhone}) {
+      live::DevicePacket p;
       p.device = d;
       p.unix_s = unix0 + f / 30.0;
       p.sensor_s = 500 + f / 30.0;
@@ -44,20 +44,20 @@ void send_frames(int port, int frames, bool http) {
           Eigen::AngleAxisd(0.3 * std::sin(f * 0.05), Eigen::Vector3d::UnitY()));
       p.quat_xyzw = {q.x(), q.y(), q.z(), q.w()};
       if (!http) {
-        sender.send(port, format_packet(p));
+        sender.send(port, live::format_packet(p));
         continue;
       }
-      const auto kind = d == Device::kLeftWatch ? SlKind::kWatch : SlKind::kPhone;
-      for (auto& r : to_sensorlogger_readings(p, kind, SlConventionMode::kIos, 0))
+      const auto kind = d == live::Device::kLeftWatch ? live::SlKind::kWatch : live::SlKind::kPhone;
+      for (auto& r : live::to_sensorlogger_readings(p, kind, live::SlConventionMode::kIos, 0))
         readings.push_back(std::move(r));
     }
-    if (http) poster->post("/data", sensorlogger_message(f, "bench", "bench", readings));
+    if (http) poster->post("/data", live::sensorlogger_message(f, "bench", "bench", readings));
   }
 }
 
-LiveSummary run_once(const infer::StreamingPipeline& pipeline, bool low_latency, int frames,
-                     bool http = false) {
-  LiveOptions options;
+live::LiveSummary run_once(const infer::StreamingPipeline& pipeline, bool low_latency, int frames,
+                           bool http = false) {
+  live::LiveOptions options;
   options.listen = "127.0.0.1:0";
   if (http) {
     options.sensorlogger = "127.0.0.1:0";
@@ -66,9 +66,9 @@ LiveSummary run_once(const infer::StreamingPipeline& pipeline, bool low_latency,
   options.low_latency = low_latency;
   options.idle_exit_s = 1;
   options.duration_s = frames / 30.0 + 10;
-  options.session.calibration = Calibration{};
-  for (Device d : {Device::kLeftWatch, Device::kRightPhone})
-    options.session.calibration->devices[static_cast<int>(d)] = DeviceCalibration{};
+  options.session.calibration = live::Calibration{};
+  for (live::Device d : {live::Device::kLeftWatch, live::Device::kRightPhone})
+    options.session.calibration->devices[static_cast<int>(d)] = live::DeviceCalibration{};
   options.send = "127.0.0.1:9";  // the JSON encoding and send are part of the path measured
   std::promise<int> port;
   bool told = false;
@@ -78,9 +78,9 @@ LiveSummary run_once(const infer::StreamingPipeline& pipeline, bool low_latency,
   };
   auto future = port.get_future();
   std::thread sender([&] { send_frames(future.get(), frames, http); });
-  LiveSummary summary;
+  live::LiveSummary summary;
   try {
-    summary = run_live(options, pipeline);
+    summary = live::run_live(options, pipeline);
   } catch (...) {
     if (!told) port.set_value(0);  // releases the sender (port 0: nothing is sent)
     sender.join();
@@ -99,12 +99,12 @@ void LiveBenchmarkOptions::validate() const {
                  "bench live: frames = " + std::to_string(frames) + ": must be >= 10");
 }
 
-core::BenchmarkReport benchmark_live(const LiveBenchmarkOptions& options) {
+BenchmarkReport benchmark_live(const LiveBenchmarkOptions& options) {
   options.validate();
   c10::NoGradGuard no_grad;
   at::manual_seed(42);
   const auto model = infer::random_model();
-  core::BenchmarkReport report;
+  BenchmarkReport report;
   report.title = "bench live";
   for (bool low : {false, true}) {
     infer::StreamingOptions streaming;
@@ -112,9 +112,9 @@ core::BenchmarkReport benchmark_live(const LiveBenchmarkOptions& options) {
     const infer::StreamingPipeline pipeline(model, -0.9, streaming);
     const std::string name = low ? "low-latency mode" : "window mode";
     const std::string key = low ? "low_latency" : "window";
-    core::BenchmarkFigure median{
+    BenchmarkFigure median{
         name + ", packet-in -> pose-out, median", key + "_ms_median", "ms", {}, ""};
-    core::BenchmarkFigure p99{name + ", packet-in -> pose-out, p99", key + "_ms_p99", "ms", {}, ""};
+    BenchmarkFigure p99{name + ", packet-in -> pose-out, p99", key + "_ms_p99", "ms", {}, ""};
     run_once(pipeline, low, 10);  // warm-up
     for (int r = 0; r < options.repetitions; ++r) {
       const auto s = run_once(pipeline, low, options.frames);
@@ -126,8 +126,8 @@ core::BenchmarkReport benchmark_live(const LiveBenchmarkOptions& options) {
     if (low) continue;
     // The same path behind Sensor Logger's HTTP Push: server thread, JSON, the adapter.
     const std::string http = "window mode, Sensor Logger HTTP post-in -> pose-out, ";
-    core::BenchmarkFigure http_median{http + "median", "http_window_ms_median", "ms", {}, ""};
-    core::BenchmarkFigure http_p99{http + "p99", "http_window_ms_p99", "ms", {}, ""};
+    BenchmarkFigure http_median{http + "median", "http_window_ms_median", "ms", {}, ""};
+    BenchmarkFigure http_p99{http + "p99", "http_window_ms_p99", "ms", {}, ""};
     run_once(pipeline, low, 10, true);  // warm-up
     for (int r = 0; r < options.repetitions; ++r) {
       const auto s = run_once(pipeline, low, options.frames, true);
@@ -150,4 +150,4 @@ core::BenchmarkReport benchmark_live(const LiveBenchmarkOptions& options) {
   return report;
 }
 
-}  // namespace mp::live
+}  // namespace mp::bench

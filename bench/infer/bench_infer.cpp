@@ -1,5 +1,5 @@
 // Inference benchmark and its targets (docs/style.md §9).
-#include "infer/benchmark.h"
+#include "bench/infer/bench_infer.h"
 
 #include <ATen/ATen.h>
 #include <c10/core/GradMode.h>
@@ -17,7 +17,7 @@
 #include "infer/streaming.h"
 #include "models/mobileposer_net.h"
 
-namespace mp::infer {
+namespace mp::bench {
 
 namespace {
 
@@ -44,18 +44,19 @@ double percentile(std::vector<double> values, double q) {
 
 // Per-frame latencies of `frames` steps of a fresh stream (after `warmup` untimed steps); the
 // calling thread's CPU time per frame goes to *cpu_ms when given.
-std::vector<double> stream_latencies(const StreamingPipeline& pipeline, const at::Tensor& imu,
-                                     int frames, std::vector<double>* cpu_ms = nullptr) {
-  StreamState state(pipeline);
+std::vector<double> stream_latencies(const infer::StreamingPipeline& pipeline,
+                                     const at::Tensor& imu, int frames,
+                                     std::vector<double>* cpu_ms = nullptr) {
+  infer::StreamState state(pipeline);
   const int warmup = pipeline.warmup_calls() + 2;
-  for (int t = 0; t < warmup; ++t) step(pipeline, state, imu[t % imu.size(0)]);
+  for (int t = 0; t < warmup; ++t) infer::step(pipeline, state, imu[t % imu.size(0)]);
   std::vector<double> out;
   out.reserve(frames);
   for (int t = 0; t < frames; ++t) {
     const auto frame = imu[(warmup + t) % imu.size(0)];
     const double cpu_start = thread_cpu_ms();
     const auto start = Clock::now();
-    step(pipeline, state, frame);
+    infer::step(pipeline, state, frame);
     out.push_back(ms_since(start));
     if (cpu_ms) cpu_ms->push_back(thread_cpu_ms() - cpu_start);
   }
@@ -78,17 +79,17 @@ void InferBenchmarkOptions::validate() const {
     MP_CHECK_INPUT(t >= 1, "bench infer: threads = " + std::to_string(t) + ": must be >= 1");
 }
 
-core::BenchmarkReport benchmark_infer(const InferBenchmarkOptions& options) {
+BenchmarkReport benchmark_infer(const InferBenchmarkOptions& options) {
   options.validate();
   c10::NoGradGuard no_grad;
   const int restore_threads = core::configured_threads();
   at::manual_seed(42);
-  const auto model = random_model();
+  const auto model = infer::random_model();
   // Inputs shaped like real ones: masked slots are zero (combo lw_rp), values of unit scale.
   auto imu = at::randn({std::max(options.offline_frames, options.stream_frames + 64), 60}) * 0.5;
   const double floor_y = -0.9;
 
-  core::BenchmarkReport report;
+  BenchmarkReport report;
   report.title = "bench infer";
   for (int threads : options.threads) {
     core::configure_threads(threads);
@@ -96,60 +97,60 @@ core::BenchmarkReport benchmark_infer(const InferBenchmarkOptions& options) {
     const std::string tk = t + (threads == 1 ? "_thread" : "_threads");
     const std::string tl = t + (threads == 1 ? " thread" : " threads");
 
-    core::BenchmarkFigure offline{"offline, " + tl + " (frames/s)",
-                                  "offline_" + tk + "_frames_per_s",
-                                  "frames/s",
-                                  {},
-                                  ">= 3000"};
+    BenchmarkFigure offline{"offline, " + tl + " (frames/s)",
+                            "offline_" + tk + "_frames_per_s",
+                            "frames/s",
+                            {},
+                            ">= 3000"};
     const auto sequence = imu.narrow(0, 0, options.offline_frames);
-    predict_offline(model.net, sequence.narrow(0, 0, std::min<int64_t>(64, sequence.size(0))),
-                    floor_y, {});
-    core::BenchmarkFigure offline_cpu{"offline, 1 thread, per second of CPU time (frames/s)",
-                                      "offline_cpu_frames_per_s",
-                                      "frames/s",
-                                      {},
-                                      ">= 3000"};
+    infer::predict_offline(
+        model.net, sequence.narrow(0, 0, std::min<int64_t>(64, sequence.size(0))), floor_y, {});
+    BenchmarkFigure offline_cpu{"offline, 1 thread, per second of CPU time (frames/s)",
+                                "offline_cpu_frames_per_s",
+                                "frames/s",
+                                {},
+                                ">= 3000"};
     for (int r = 0; r < options.repetitions; ++r) {
       const double cpu_start = thread_cpu_ms();
       const auto start = Clock::now();
-      predict_offline(model.net, sequence, floor_y, {});
+      infer::predict_offline(model.net, sequence, floor_y, {});
       offline.samples.push_back(options.offline_frames / (ms_since(start) / 1000));
       offline_cpu.samples.push_back(options.offline_frames /
                                     ((thread_cpu_ms() - cpu_start) / 1000));
     }
 
-    StreamingOptions window_options;
-    const StreamingPipeline window(model, floor_y, window_options);
-    StreamingOptions low_options;
+    infer::StreamingOptions window_options;
+    const infer::StreamingPipeline window(model, floor_y, window_options);
+    infer::StreamingOptions low_options;
     low_options.low_latency = true;
-    const StreamingPipeline low(model, floor_y, low_options);
-    core::BenchmarkFigure window_median{"window mode (46 frames, exact), median, " + tl,
-                                        "window_" + tk + "_ms_median",
-                                        "ms",
-                                        {},
-                                        threads >= 2 ? "<= 16.7" : "original: 52"};
-    core::BenchmarkFigure window_p99{"window mode (46 frames, exact), p99, " + tl,
-                                     "window_" + tk + "_ms_p99",
-                                     "ms",
-                                     {},
-                                     threads >= 2 ? "" : "original: 73"};
-    core::BenchmarkFigure low_median{"low-latency mode (stateful), median, " + tl,
-                                     "low_latency_" + tk + "_ms_median",
-                                     "ms",
-                                     {},
-                                     "<= 3"};
-    core::BenchmarkFigure low_p99{
-        "low-latency mode (stateful), p99, " + tl, "low_latency_" + tk + "_ms_p99", "ms", {}, ""};
-    core::BenchmarkFigure window_cpu{"window mode, CPU time per frame, median, 1 thread",
-                                     "window_cpu_ms_median",
-                                     "ms",
-                                     {},
-                                     "<= 16.7"};
-    core::BenchmarkFigure low_cpu{"low-latency mode, CPU time per frame, median, 1 thread",
-                                  "low_latency_cpu_ms_median",
+    const infer::StreamingPipeline low(model, floor_y, low_options);
+    BenchmarkFigure window_median{"window mode (46 frames, exact), median, " + tl,
+                                  "window_" + tk + "_ms_median",
                                   "ms",
                                   {},
-                                  "<= 3"};
+                                  threads >= 2 ? "<= 16.7" : "original: 52"};
+    BenchmarkFigure window_p99{"window mode (46 frames, exact), p99, " + tl,
+                               "window_" + tk + "_ms_p99",
+                               "ms",
+                               {},
+                               threads >= 2 ? "" : "original: 73"};
+    BenchmarkFigure low_median{"low-latency mode (stateful), median, " + tl,
+                               "low_latency_" + tk + "_ms_median",
+                               "ms",
+                               {},
+                               "<= 3"};
+    BenchmarkFigure low_p99{
+        "low-latency mode (stateful), p99, " + tl, "low_latency_" + tk + "_ms_p99", "ms", {}, ""};
+    BenchmarkFigure window_cpu{"window mode, CPU time per frame, median, 1 thread",
+                               "window_cpu_ms_median",
+                               "ms",
+                               {},
+                               "<= 16.7"};
+    BenchmarkFigure low_cpu{"low-latency mode, CPU time per frame, median, 1 thread",
+                            "low_latency_cpu_ms_median",
+                            "ms",
+                            {},
+                            "<= 3"};
     stream_latencies(window, imu, 10);
     stream_latencies(low, imu, 10);
     for (int r = 0; r < options.repetitions; ++r) {
@@ -170,10 +171,10 @@ core::BenchmarkReport benchmark_infer(const InferBenchmarkOptions& options) {
       report.figures.insert(report.figures.end(), {offline_cpu, window_cpu, low_cpu});
 
     if (options.reference_frames > 0 && threads == options.threads.front()) {
-      StreamingOptions reference_options;
+      infer::StreamingOptions reference_options;
       reference_options.optimized = false;
-      const StreamingPipeline reference(model, floor_y, reference_options);
-      core::BenchmarkFigure ref{
+      const infer::StreamingPipeline reference(model, floor_y, reference_options);
+      BenchmarkFigure ref{
           "window mode, straightforward (full LibTorch net per window), median, " + tl,
           "window_reference_" + tk + "_ms_median",
           "ms",
@@ -194,11 +195,11 @@ core::BenchmarkReport benchmark_infer(const InferBenchmarkOptions& options) {
       " streamed frames per repetition. Window mode: default §8.2 semantics (46-frame "
       "window, bidirectional LSTMs re-run from zero state on every window, per-frame "
       "terms cached). Low-latency mode: one carried step per frame, no window. Kernels: " +
-      (detail::uses_avx512() ? "AVX-512 products, AVX2 cells"
-                             : (detail::uses_avx2() ? "AVX2/FMA" : "portable")) +
+      (infer::detail::uses_avx512() ? "AVX-512 products, AVX2 cells"
+                                    : (infer::detail::uses_avx2() ? "AVX2/FMA" : "portable")) +
       ". Wall-clock figures include time other processes held the cores; the CPU-time "
       "rows do not.";
   return report;
 }
 
-}  // namespace mp::infer
+}  // namespace mp::bench

@@ -1,5 +1,5 @@
 // Export benchmark: ONNX Runtime vs our inference, same machine, same run (docs/style.md §9).
-#include "export/benchmark.h"
+#include "bench/export/bench_export.h"
 
 #include <ATen/ATen.h>
 #include <c10/core/GradMode.h>
@@ -21,7 +21,7 @@
 #include "infer/streaming.h"
 #include "models/mobileposer_net.h"
 
-namespace mp::exporting {
+namespace mp::bench {
 
 namespace {
 namespace fs = std::filesystem;
@@ -62,11 +62,11 @@ Timings time_calls(int n, F&& f) {
 }
 
 // Three figures (median, p99 wall time, median CPU time), one sample per repetition of `calls`.
-void add_figures(core::BenchmarkReport& report, const std::string& name, const std::string& key,
+void add_figures(BenchmarkReport& report, const std::string& name, const std::string& key,
                  const Timings& t, int calls) {
-  core::BenchmarkFigure med{name + ", median", key + "_ms_median", "ms", {}, ""};
-  core::BenchmarkFigure p99{name + ", p99", key + "_ms_p99", "ms", {}, ""};
-  core::BenchmarkFigure cpu{name + ", CPU time, median", key + "_cpu_ms_median", "ms", {}, ""};
+  BenchmarkFigure med{name + ", median", key + "_ms_median", "ms", {}, ""};
+  BenchmarkFigure p99{name + ", p99", key + "_ms_p99", "ms", {}, ""};
+  BenchmarkFigure cpu{name + ", CPU time, median", key + "_cpu_ms_median", "ms", {}, ""};
   for (size_t start = 0; start + calls <= t.wall_ms.size(); start += calls) {
     const std::vector<double> wall(t.wall_ms.begin() + start, t.wall_ms.begin() + start + calls);
     const std::vector<double> used(t.cpu_ms.begin() + start, t.cpu_ms.begin() + start + calls);
@@ -77,13 +77,13 @@ void add_figures(core::BenchmarkReport& report, const std::string& name, const s
   report.figures.insert(report.figures.end(), {med, p99, cpu});
 }
 
-std::string write_model(const models::MobilePoserNet& net, ExportMode mode, bool half,
+std::string write_model(const models::MobilePoserNet& net, exporting::ExportMode mode, bool half,
                         const fs::path& path) {
-  OnnxModelOptions o;
+  exporting::OnnxModelOptions o;
   o.mode = mode;
   o.half = half;
   o.floor_y = -0.9;
-  const auto model = build_onnx_model(net, o);
+  const auto model = exporting::build_onnx_model(net, o);
   std::ofstream(path, std::ios::binary)
       .write(model.bytes.data(), static_cast<std::streamsize>(model.bytes.size()));
   return path.string();
@@ -99,9 +99,9 @@ void ExportBenchmarkOptions::validate() const {
   MP_CHECK_INPUT(calls >= 5, "bench export: calls = " + std::to_string(calls) + ": must be >= 5");
 }
 
-core::BenchmarkReport benchmark_export(const ExportBenchmarkOptions& options) {
+BenchmarkReport benchmark_export(const ExportBenchmarkOptions& options) {
   options.validate();
-  const OnnxRuntime runtime(options.onnx_runtime_script);
+  const exporting::OnnxRuntime runtime(options.onnx_runtime_script);
   MP_CHECK_INPUT(runtime.available(), "bench export: " + runtime.unavailable_reason());
   c10::NoGradGuard no_grad;
   const int restore_threads = core::configured_threads();
@@ -110,14 +110,14 @@ core::BenchmarkReport benchmark_export(const ExportBenchmarkOptions& options) {
   const auto model = infer::random_model();
   const double floor_y = -0.9;
   const int R = options.repetitions, N = options.calls, W = options.window_frames;
-  const auto imu = check_input(std::max(W, N + 16));
+  const auto imu = exporting::check_input(std::max(W, N + 16));
   const auto window = imu.narrow(0, 0, W).contiguous();
 
   std::string folder_pattern = (fs::temp_directory_path() / "mobileposer-bench-XXXXXX").string();
   MP_CHECK(mkdtemp(folder_pattern.data()) != nullptr, "bench export: cannot create a temp folder");
   const fs::path folder = folder_pattern;
 
-  core::BenchmarkReport report;
+  BenchmarkReport report;
   report.title = "bench export";
   const std::string w = std::to_string(W);
 
@@ -152,11 +152,11 @@ core::BenchmarkReport benchmark_export(const ExportBenchmarkOptions& options) {
   for (bool half : precisions) {
     const std::string tag = half ? " (fp16 weights)" : "";
     const std::string key = half ? "_fp16" : "";
-    const auto offline_path =
-        write_model(model.net, ExportMode::kOffline, half, folder / ("offline" + key + ".onnx"));
-    const auto step_path =
-        write_model(model.net, ExportMode::kStep, half, folder / ("step" + key + ".onnx"));
-    OnnxRuntimeRequest offline_request;
+    const auto offline_path = write_model(model.net, exporting::ExportMode::kOffline, half,
+                                          folder / ("offline" + key + ".onnx"));
+    const auto step_path = write_model(model.net, exporting::ExportMode::kStep, half,
+                                       folder / ("step" + key + ".onnx"));
+    exporting::OnnxRuntimeRequest offline_request;
     offline_request.model = offline_path;
     offline_request.inputs = {{"imu", window.unsqueeze(0)}};
     offline_request.calls = R * N;
@@ -165,10 +165,10 @@ core::BenchmarkReport benchmark_export(const ExportBenchmarkOptions& options) {
     add_figures(report, "ONNX Runtime: offline model on one " + w + "-frame window" + tag,
                 "onnxruntime_window" + key, {offline_run.ms, offline_run.cpu_ms}, N);
 
-    OnnxRuntimeRequest step_request;
+    exporting::OnnxRuntimeRequest step_request;
     step_request.model = step_path;
     step_request.inputs = {{"imu", imu.narrow(0, 0, N)}};
-    for (const auto& s : initial_step_state(model.net)) step_request.inputs.push_back(s);
+    for (const auto& s : exporting::initial_step_state(model.net)) step_request.inputs.push_back(s);
     step_request.loop_input = "imu";
     step_request.calls = R;  // each call is a loop of N steps
     step_request.warmup = 1;
@@ -193,4 +193,4 @@ core::BenchmarkReport benchmark_export(const ExportBenchmarkOptions& options) {
   return report;
 }
 
-}  // namespace mp::exporting
+}  // namespace mp::bench

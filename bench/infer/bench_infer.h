@@ -7,9 +7,9 @@
 
 #include <vector>
 
-#include "core/benchmark.h"
+#include "bench/report.h"
 
-namespace mp::infer {
+namespace mp::bench {
 
 struct InferBenchmarkOptions {
   int repetitions = 5;                // timed repetitions per figure after one warm-up; >= 1
@@ -22,6 +22,6 @@ struct InferBenchmarkOptions {
   void validate() const;
 };
 
-core::BenchmarkReport benchmark_infer(const InferBenchmarkOptions& options);
+BenchmarkReport benchmark_infer(const InferBenchmarkOptions& options);
 
-}  // namespace mp::infer
+}  // namespace mp::bench

@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-namespace mp::core {
+namespace mp::bench {
 
 struct BenchmarkFigure {
   std::string name;             // row label, e.g. "synth, 2 jobs"
@@ -27,4 +27,4 @@ struct BenchmarkReport {
   std::string json() const;
 };
 
-}  // namespace mp::core
+}  // namespace mp::bench

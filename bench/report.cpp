@@ -1,5 +1,5 @@
 // Benchmark report formatting.
-#include "core/benchmark.h"
+#include "bench/report.h"
 
 #include <cmath>
 #include <cstdio>
@@ -9,7 +9,7 @@
 #include "core/json.h"
 #include "core/version.h"
 
-namespace mp::core {
+namespace mp::bench {
 namespace {
 std::string number(double v) {
   char buffer[64];
@@ -50,18 +50,18 @@ std::string BenchmarkReport::markdown() const {
 }
 
 std::string BenchmarkReport::json() const {
-  Json out;
+  core::Json out;
   out["title"] = title;
   out["machine"] = machine;
   // Which build measured it, so figures can be compared across commits.
-  out["version"] = version();
-  out["commit"] = build_commit();
+  out["version"] = core::version();
+  out["commit"] = core::build_commit();
   // A figure without samples has a NaN mean, written as null.
   for (const auto& f : figures) {
     out[f.key] = f.mean();
     out[f.key + "_sd"] = f.sd();
   }
-  return json_text(out) + "\n";
+  return core::json_text(out) + "\n";
 }
 
-}  // namespace mp::core
+}  // namespace mp::bench

@@ -7,10 +7,10 @@
 #include <string>
 #include <vector>
 
-#include "core/benchmark.h"
+#include "bench/report.h"
 #include "train/distributed.h"
 
-namespace mp::train {
+namespace mp::bench {
 
 struct TrainBenchmarkOptions {
   int64_t batch_size = 256;  // windows per step (docs/method.md §6.5); >= 1
@@ -28,18 +28,18 @@ struct TrainBenchmarkOptions {
   void validate() const;
 };
 
-core::BenchmarkReport benchmark_train(const TrainBenchmarkOptions& options);
+BenchmarkReport benchmark_train(const TrainBenchmarkOptions& options);
 
 // `bench train --nproc 1,2`: for each count N, N worker processes on this machine (launch_workers
 // with `arguments`, this command line, plus --threads cores/N) time the data-parallel step of
 // each module on one global batch split over them: samples/s, the all-reduce wait left after
 // backward and its share of the step, and one blocking all-reduce of the whole net's gradient.
-core::BenchmarkReport benchmark_train_distributed(const TrainBenchmarkOptions& options,
-                                                  const std::vector<int>& nprocs,
-                                                  const std::vector<std::string>& arguments);
+BenchmarkReport benchmark_train_distributed(const TrainBenchmarkOptions& options,
+                                            const std::vector<int>& nprocs,
+                                            const std::vector<std::string>& arguments);
 // The workers' side (RANK set): rank 0 writes the timings to `result_path`.
 void run_train_benchmark_worker(const TrainBenchmarkOptions& options,
-                                const DistributedOptions& distributed,
+                                const train::DistributedOptions& distributed,
                                 const std::string& result_path);
 
 // A consistent synthetic dataset file for benchmarks and tests: `sequences` sequences of
@@ -50,4 +50,4 @@ void run_train_benchmark_worker(const TrainBenchmarkOptions& options,
 void write_synthetic_training_dataset(const std::string& path, int64_t sequences, int64_t frames,
                                       uint64_t seed, bool has_translation = true);
 
-}  // namespace mp::train
+}  // namespace mp::bench

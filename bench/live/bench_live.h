@@ -3,9 +3,9 @@
 // low-latency mode, on a randomly initialised network (timing does not depend on the weights).
 #pragma once
 
-#include "core/benchmark.h"
+#include "bench/report.h"
 
-namespace mp::live {
+namespace mp::bench {
 
 struct LiveBenchmarkOptions {
   int repetitions = 5;  // timed repetitions per mode after one warm-up; >= 1
@@ -13,6 +13,6 @@ struct LiveBenchmarkOptions {
   void validate() const;
 };
 
-core::BenchmarkReport benchmark_live(const LiveBenchmarkOptions& options);
+BenchmarkReport benchmark_live(const LiveBenchmarkOptions& options);
 
-}  // namespace mp::live
+}  // namespace mp::bench

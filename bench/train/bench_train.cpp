@@ -1,5 +1,5 @@
 // Training-step benchmark and its synthetic dataset.
-#include "train/train_benchmark.h"
+#include "bench/train/bench_train.h"
 
 #include <torch/torch.h>
 #include <unistd.h>
@@ -29,7 +29,7 @@
 #include "train/distributed.h"
 #include "train/train_options.h"
 
-namespace mp::train {
+namespace mp::bench {
 namespace {
 
 namespace fs = std::filesystem;
@@ -78,9 +78,9 @@ std::unique_ptr<BenchData> bench_dataset(const TrainBenchmarkOptions& options,
   return out;
 }
 
-std::unique_ptr<torch::optim::Optimizer> bench_optimizer(torch::nn::Module& module,
-                                                         const ModuleTrainOptions& defaults) {
-  if (defaults.optimizer == OptimizerKind::kAdamW) {
+std::unique_ptr<torch::optim::Optimizer> bench_optimizer(
+    torch::nn::Module& module, const train::ModuleTrainOptions& defaults) {
+  if (defaults.optimizer == train::OptimizerKind::kAdamW) {
     return std::make_unique<torch::optim::AdamW>(
         module.parameters(),
         torch::optim::AdamWOptions(defaults.lr).weight_decay(defaults.weight_decay));
@@ -90,11 +90,11 @@ std::unique_ptr<torch::optim::Optimizer> bench_optimizer(torch::nn::Module& modu
 }
 
 // The method's step settings of module m (noise as trained), FK loss on `rest` joints.
-detail::StepSettings bench_settings(ModuleKind m, const at::Tensor& rest) {
-  detail::StepSettings settings;
+train::detail::StepSettings bench_settings(train::ModuleKind m, const at::Tensor& rest) {
+  train::detail::StepSettings settings;
   settings.module = m;
   settings.rest_joints = rest;
-  settings.noise_std = default_module_options(m).noise_std;
+  settings.noise_std = train::default_module_options(m).noise_std;
   return settings;
 }
 
@@ -118,7 +118,7 @@ void TrainBenchmarkOptions::validate() const {
   MP_CHECK_INPUT(frames >= 4, "bench: --frames " + std::to_string(frames) + ": must be >= 4");
   MP_CHECK_INPUT(repetitions >= 1,
                  "bench: --repetitions " + std::to_string(repetitions) + ": must be >= 1");
-  parse_modules(modules);
+  train::parse_modules(modules);
 }
 
 void write_synthetic_training_dataset(const std::string& path, int64_t sequences, int64_t frames,
@@ -160,13 +160,13 @@ void write_synthetic_training_dataset(const std::string& path, int64_t sequences
   writer.close();
 }
 
-core::BenchmarkReport benchmark_train(const TrainBenchmarkOptions& options) {
+BenchmarkReport benchmark_train(const TrainBenchmarkOptions& options) {
   options.validate();
   const auto device = bench_device(options.device);
   // The same memory and thread policy as train().
   core::keep_freed_memory();
   const core::TrainingThreads training_threads;
-  const auto modules = parse_modules(options.modules);
+  const auto modules = train::parse_modules(options.modules);
   const TempDir temp("mobileposer-bench-train-");
   const std::string& dir = temp.dir;
   const auto data = bench_dataset(options, dir, options.batch_size * (options.repetitions + 1));
@@ -178,30 +178,30 @@ core::BenchmarkReport benchmark_train(const TrainBenchmarkOptions& options) {
   const std::string shape =
       std::to_string(options.batch_size) + "×" + std::to_string(options.frames);
 
-  core::BenchmarkReport report;
+  BenchmarkReport report;
   report.title = "bench train";
   std::vector<double> poser_ms;
   for (const auto m : modules) {
-    const auto defaults = default_module_options(m);
+    const auto defaults = train::default_module_options(m);
     const auto settings = bench_settings(m, rest);
-    auto& module = detail::module_of(*net, m);
+    auto& module = train::detail::module_of(*net, m);
     module.train();
     auto optimizer = bench_optimizer(module, defaults);
     // The trainer's step: prefetched batch, copy to the device, forward, loss, backward,
     // clipping, optimizer step.
     data::BatchLoader loader(data->data, items, options.batch_size, /*shuffle=*/true,
                              /*drop_last=*/true, options.seed);
-    core::BenchmarkFigure figure{std::string(module_name(m)) + " training step, " + shape,
-                                 std::string(module_name(m)) + "_samples_per_s",
-                                 "samples/s",
-                                 {},
-                                 ""};
+    BenchmarkFigure figure{std::string(train::module_name(m)) + " training step, " + shape,
+                           std::string(train::module_name(m)) + "_samples_per_s",
+                           "samples/s",
+                           {},
+                           ""};
     for (int rep = 0; rep <= options.repetitions; ++rep) {
       synchronize(device);
       const auto start = Clock::now();
-      const auto batch = detail::batch_to_device(*loader.next(), device);
+      const auto batch = train::detail::batch_to_device(*loader.next(), device);
       optimizer->zero_grad();
-      const auto loss = detail::module_loss(*net, settings, batch, /*add_noise=*/true);
+      const auto loss = train::detail::module_loss(*net, settings, batch, /*add_noise=*/true);
       loss.total.backward();
       torch::nn::utils::clip_grad_norm_(module.parameters(), defaults.grad_clip_norm);
       optimizer->step();
@@ -209,7 +209,7 @@ core::BenchmarkReport benchmark_train(const TrainBenchmarkOptions& options) {
       const double ms = elapsed_ms(start);
       if (rep == 0) continue;  // warm-up
       figure.samples.push_back(static_cast<double>(options.batch_size) / (ms / 1000));
-      if (m == ModuleKind::kPoser) poser_ms.push_back(ms);
+      if (m == train::ModuleKind::kPoser) poser_ms.push_back(ms);
     }
     report.figures.push_back(figure);
   }
@@ -219,7 +219,7 @@ core::BenchmarkReport benchmark_train(const TrainBenchmarkOptions& options) {
   {
     auto& lstm = net->pose->pose->rnn;
     lstm->train();
-    core::BenchmarkFigure bare{
+    BenchmarkFigure bare{
         "poser bare LSTM forward + backward, " + shape, "poser_bare_lstm_ms", "ms", {}, ""};
     for (int rep = 0; rep <= options.repetitions; ++rep) {
       const auto x = torch::randn({options.batch_size, options.frames, lstm->options.input_size()},
@@ -234,9 +234,9 @@ core::BenchmarkReport benchmark_train(const TrainBenchmarkOptions& options) {
       if (rep > 0) bare.samples.push_back(ms);
     }
     if (!poser_ms.empty()) {
-      core::BenchmarkFigure step{"poser full training step, " + shape, "poser_step_ms", "ms",
-                                 poser_ms, ""};
-      core::BenchmarkFigure overhead{
+      BenchmarkFigure step{"poser full training step, " + shape, "poser_step_ms", "ms", poser_ms,
+                           ""};
+      BenchmarkFigure overhead{
           "poser step overhead over bare LSTM (data, losses, FK loss, optimizer)",
           "poser_overhead_percent",
           "%",
@@ -290,7 +290,7 @@ core::BenchmarkReport benchmark_train(const TrainBenchmarkOptions& options) {
                                   {unpacked},
                                   ""});
         if (!poser_ms.empty()) {
-          core::BenchmarkFigure speedup{
+          BenchmarkFigure speedup{
               "speed-up: our full poser step vs the original's packed LSTM alone",
               "poser_speedup_vs_original",
               "x",
@@ -315,12 +315,12 @@ core::BenchmarkReport benchmark_train(const TrainBenchmarkOptions& options) {
 }
 
 void run_train_benchmark_worker(const TrainBenchmarkOptions& options,
-                                const DistributedOptions& distributed,
+                                const train::DistributedOptions& distributed,
                                 const std::string& result_path) {
   options.validate();
   core::keep_freed_memory();
   const core::TrainingThreads training_threads;
-  ProcessGroup group(distributed);
+  train::ProcessGroup group(distributed);
   const int rank = group.rank(), world = group.size();
   const TempDir temp("mobileposer-bench-train-rank" + std::to_string(rank) + "-");
   const auto data =
@@ -329,18 +329,18 @@ void run_train_benchmark_worker(const TrainBenchmarkOptions& options,
   models::MobilePoserNet net;
   const auto rest = body::rest_shape(*body::BodyModel::builtin(), at::Tensor()).joints;
   std::ostringstream out;
-  for (const auto m : parse_modules(options.modules)) {
-    const auto defaults = default_module_options(m);
+  for (const auto m : train::parse_modules(options.modules)) {
+    const auto defaults = train::default_module_options(m);
     const auto settings = bench_settings(m, rest);
-    auto& module = detail::module_of(*net, m);
+    auto& module = train::detail::module_of(*net, m);
     module.train();
     auto optimizer = bench_optimizer(module, defaults);
-    GradientReducer reducer(group, module.parameters(), distributed.bucket_mb);
+    train::GradientReducer reducer(group, module.parameters(), distributed.bucket_mb);
     // The trainer's split: each global batch of batch_size windows cut into the ranks' slices.
     std::vector<std::vector<data::WindowItem>> local;
     for (const auto& global :
          data::batch_groups(data->items, options.batch_size, true, true, options.seed)) {
-      local.push_back(rank_slice(global, rank, world));
+      local.push_back(train::rank_slice(global, rank, world));
     }
     local.resize(static_cast<size_t>(options.repetitions) + 1);
     data::BatchLoader loader(data->data, local);
@@ -350,7 +350,7 @@ void run_train_benchmark_worker(const TrainBenchmarkOptions& options,
       const auto batch = *loader.next();
       optimizer->zero_grad();
       reducer.begin_step();
-      const auto loss = detail::module_loss(*net, settings, batch, /*add_noise=*/true);
+      const auto loss = train::detail::module_loss(*net, settings, batch, /*add_noise=*/true);
       (loss.total * (static_cast<double>(batch.size()) / static_cast<double>(options.batch_size)))
           .backward();
       reducer.finish_step();
@@ -358,7 +358,7 @@ void run_train_benchmark_worker(const TrainBenchmarkOptions& options,
       optimizer->step();
       const double ms = elapsed_ms(start);
       if (rep > 0) {
-        out << module_name(m) << " " << ms << " " << reducer.last_wait_s() * 1000 << " "
+        out << train::module_name(m) << " " << ms << " " << reducer.last_wait_s() * 1000 << " "
             << reducer.num_buckets() << "\n";
       }
     }
@@ -382,9 +382,9 @@ void run_train_benchmark_worker(const TrainBenchmarkOptions& options,
   }
 }
 
-core::BenchmarkReport benchmark_train_distributed(const TrainBenchmarkOptions& options,
-                                                  const std::vector<int>& nprocs,
-                                                  const std::vector<std::string>& arguments) {
+BenchmarkReport benchmark_train_distributed(const TrainBenchmarkOptions& options,
+                                            const std::vector<int>& nprocs,
+                                            const std::vector<std::string>& arguments) {
   options.validate();
   MP_CHECK_INPUT(!nprocs.empty(), "bench: --nproc: no process count given");
   for (const int n : nprocs) {
@@ -392,25 +392,25 @@ core::BenchmarkReport benchmark_train_distributed(const TrainBenchmarkOptions& o
                    "bench: --nproc " + std::to_string(n) + ": must be in [1, --batch-size]");
   }
   const TempDir temp("mobileposer-bench-nproc-");
-  core::BenchmarkReport report;
+  BenchmarkReport report;
   report.title = "bench train --nproc";
   const std::string shape =
       std::to_string(options.batch_size) + "×" + std::to_string(options.frames);
   int64_t parameters = 0;
   for (const int n : nprocs) {
     const std::string result = temp.dir + "/result-" + std::to_string(n) + ".txt";
-    DistributedOptions launch;
+    train::DistributedOptions launch;
     launch.nproc = n;
     const int threads = std::max(1, core::configured_threads() / n);
     std::vector<std::string> args = arguments;
     args.push_back("--threads");
     args.push_back(std::to_string(threads));
-    const int code = launch_workers(launch, args, {"MP_BENCH_RESULT=" + result});
+    const int code = train::launch_workers(launch, args, {"MP_BENCH_RESULT=" + result});
     MP_CHECK(code == 0, "bench: the workers of --nproc " + std::to_string(n) + " failed (exit " +
                             std::to_string(code) + ")");
-    std::map<std::string, std::array<core::BenchmarkFigure, 3>> rows;
+    std::map<std::string, std::array<BenchmarkFigure, 3>> rows;
     std::vector<std::string> order;
-    core::BenchmarkFigure allreduce;
+    BenchmarkFigure allreduce;
     std::ifstream in(result);
     for (std::string line; std::getline(in, line);) {
       std::istringstream fields(line);
@@ -469,4 +469,4 @@ core::BenchmarkReport benchmark_train_distributed(const TrainBenchmarkOptions& o
   return report;
 }
 
-}  // namespace mp::train
+}  // namespace mp::bench

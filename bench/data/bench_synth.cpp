@@ -1,6 +1,6 @@
 // Synthesis benchmark: the real-layout corpus, our synth end to end per job count and
 // compression, compute only, and the original algorithm (bench/reference) in the same run.
-#include "data/synth_benchmark.h"
+#include "bench/data/bench_synth.h"
 
 #include <ATen/ATen.h>
 #include <ATen/Parallel.h>
@@ -25,7 +25,7 @@
 #include "io/dataset_file.h"
 #include "io/npz.h"
 
-namespace mp::data {
+namespace mp::bench {
 namespace fs = std::filesystem;
 
 void SynthBenchmarkOptions::validate() const {
@@ -39,17 +39,17 @@ void SynthBenchmarkOptions::validate() const {
 
 BenchmarkCorpusSummary write_benchmark_corpus(const std::string& dir, int files) {
   // Source motions at 120 Hz; 60 Hz files take every other frame, as a 60 Hz capture would.
-  std::vector<AmassMotion> sources;
-  for (auto spec : default_motion_library()) {
+  std::vector<data::AmassMotion> sources;
+  for (auto spec : data::default_motion_library()) {
     spec.fps = 120;
-    sources.push_back(generate_motion(spec, 7));
+    sources.push_back(data::generate_motion(spec, 7));
   }
-  const auto library = default_motion_library();
+  const auto library = data::default_motion_library();
   const char* sub_datasets[] = {"CMU", "KIT", "BMLmovi", "HDM05"};
   BenchmarkCorpusSummary summary;
   for (int i = 0; i < files; ++i) {
     const size_t c = static_cast<size_t>(i) % sources.size();
-    const AmassMotion& source = sources[c];
+    const data::AmassMotion& source = sources[c];
     const int64_t available = source.poses.size(0);
     // Durations 1.5-6.5 s spread by the golden ratio, so lengths and rates do not correlate.
     const double fraction = std::fmod(0.6180339887 * (i + 1), 1.0);
@@ -90,7 +90,7 @@ BenchmarkCorpusSummary write_benchmark_corpus(const std::string& dir, int files)
 namespace {
 
 struct EndToEnd {
-  core::BenchmarkFigure figure;
+  BenchmarkFigure figure;
   int64_t frames = 0, bytes = 0;
 };
 
@@ -110,13 +110,13 @@ std::vector<EndToEnd> measure_end_to_end(const std::string& dir, const std::vect
   }
   for (int rep = 0; rep <= repetitions; ++rep) {
     for (size_t i = 0; i < jobs.size(); ++i) {
-      SynthOptions synth;
+      data::SynthOptions synth;
       synth.amass_dir = dir + "/amass";
       synth.out = dir + "/bench.h5";
       synth.jobs = jobs[i];
       synth.compression = compression;
       const auto start = std::chrono::steady_clock::now();
-      const auto summary = synthesize_dataset(synth);
+      const auto summary = data::synthesize_dataset(synth);
       const double seconds =
           std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       results[i].frames = summary.frames;
@@ -129,7 +129,7 @@ std::vector<EndToEnd> measure_end_to_end(const std::string& dir, const std::vect
 }
 
 // Ratio of each repetition's pair of runs, which were measured one after the other.
-std::vector<double> paired_ratios(const core::BenchmarkFigure& a, const core::BenchmarkFigure& b) {
+std::vector<double> paired_ratios(const BenchmarkFigure& a, const BenchmarkFigure& b) {
   std::vector<double> ratios;
   for (size_t k = 0; k < std::min(a.samples.size(), b.samples.size()); ++k)
     ratios.push_back(a.samples[k] / b.samples[k]);
@@ -138,7 +138,7 @@ std::vector<double> paired_ratios(const core::BenchmarkFigure& a, const core::Be
 
 }  // namespace
 
-core::BenchmarkReport benchmark_synth(const SynthBenchmarkOptions& options) {
+BenchmarkReport benchmark_synth(const SynthBenchmarkOptions& options) {
   options.validate();
   const std::string dir =
       options.work_dir.empty()
@@ -148,7 +148,7 @@ core::BenchmarkReport benchmark_synth(const SynthBenchmarkOptions& options) {
   fs::create_directories(dir);
   const auto corpus = write_benchmark_corpus(dir + "/amass", options.files);
 
-  core::BenchmarkReport report;
+  BenchmarkReport report;
   report.title = "bench synth";
   std::string stage_split;
   const auto saved_mode_threads = at::get_num_threads();
@@ -156,21 +156,22 @@ core::BenchmarkReport benchmark_synth(const SynthBenchmarkOptions& options) {
   // Compute only: conversion + synthesis of in-memory clips, one thread.
   {
     const auto model = body::BodyModel::builtin();
-    const auto& sensors = sensor_set("mobileposer");
-    std::vector<AmassMotion> clips;
-    for (const auto& spec : default_motion_library()) clips.push_back(generate_motion(spec, 0));
+    const auto& sensors = data::sensor_set("mobileposer");
+    std::vector<data::AmassMotion> clips;
+    for (const auto& spec : data::default_motion_library())
+      clips.push_back(data::generate_motion(spec, 0));
     at::set_num_threads(1);
-    core::BenchmarkFigure figure{"conversion + synthesis in memory (generated library), 1 thread",
-                                 "compute_1_thread_frames_per_s",
-                                 "frames/s",
-                                 {},
-                                 ""};
+    BenchmarkFigure figure{"conversion + synthesis in memory (generated library), 1 thread",
+                           "compute_1_thread_frames_per_s",
+                           "frames/s",
+                           {},
+                           ""};
     for (int rep = 0; rep <= options.repetitions; ++rep) {
       const auto start = std::chrono::steady_clock::now();
       int64_t frames = 0;
       for (const auto& clip : clips) {
-        const auto seq = convert_amass(clip, AmassConversionOptions{});
-        frames += synthesize_sequence(*model, sensors, seq, "bench").frames();
+        const auto seq = data::convert_amass(clip, data::AmassConversionOptions{});
+        frames += data::synthesize_sequence(*model, sensors, seq, "bench").frames();
       }
       const double seconds =
           std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -185,8 +186,8 @@ core::BenchmarkReport benchmark_synth(const SynthBenchmarkOptions& options) {
   // it).
   {
     const auto model = body::BodyModel::builtin();
-    const auto& sensors = sensor_set("mobileposer");
-    const auto files = find_motion_files(dir + "/amass", SynthOptions().patterns);
+    const auto& sensors = data::sensor_set("mobileposer");
+    const auto files = data::find_motion_files(dir + "/amass", data::SynthOptions().patterns);
     at::set_num_threads(1);
     struct Stage {
       const char* short_name;
@@ -219,13 +220,13 @@ core::BenchmarkReport benchmark_synth(const SynthBenchmarkOptions& options) {
       frames = 0;
       for (const auto& file : files) {
         auto start = now();
-        const auto motion = read_amass_npz(dir + "/amass/" + file);
+        const auto motion = data::read_amass_npz(dir + "/amass/" + file);
         t[0] += since(start);
         start = now();
-        const auto sequence = convert_amass(motion, AmassConversionOptions{});
+        const auto sequence = data::convert_amass(motion, data::AmassConversionOptions{});
         t[1] += since(start);
         start = now();
-        records.push_back(synthesize_sequence(*model, sensors, sequence, file));
+        records.push_back(data::synthesize_sequence(*model, sensors, sequence, file));
         t[2] += since(start);
         frames += records.back().frames();
       }
@@ -233,9 +234,9 @@ core::BenchmarkReport benchmark_synth(const SynthBenchmarkOptions& options) {
       {
         io::DatasetWriterOptions writer_options;
         writer_options.compression_level = 0;
-        io::DatasetWriter writer(dir + "/stages.h5",
-                                 synth_attributes(SynthOptions().fps, sensors, *model, ""),
-                                 writer_options);
+        io::DatasetWriter writer(
+            dir + "/stages.h5",
+            data::synth_attributes(data::SynthOptions().fps, sensors, *model, ""), writer_options);
         for (const auto& record : records) writer.append(record);
         writer.close();
       }
@@ -248,7 +249,7 @@ core::BenchmarkReport benchmark_synth(const SynthBenchmarkOptions& options) {
     double total = 0;  // s per frame, all stages
     double per_frame[4];
     for (int i = 0; i < 4; ++i) {
-      core::BenchmarkFigure figure{stages[i].name, stages[i].key, "frames/s", {}, ""};
+      BenchmarkFigure figure{stages[i].name, stages[i].key, "frames/s", {}, ""};
       for (double sec : stages[i].seconds) {
         figure.samples.push_back(static_cast<double>(frames) / sec);
       }
@@ -268,7 +269,7 @@ core::BenchmarkReport benchmark_synth(const SynthBenchmarkOptions& options) {
   // End to end through files, as `mobileposer synth` runs: each job count with the default
   // compression, then the other compressions at the largest job count.
   core::set_progress_mode(core::ProgressMode::kNever);
-  const std::string default_compression = SynthOptions().compression;
+  const std::string default_compression = data::SynthOptions().compression;
   std::vector<EndToEnd> runs =
       measure_end_to_end(dir, options.jobs, default_compression, options.repetitions);
   for (size_t i = 0; i < runs.size(); ++i) {
@@ -362,4 +363,4 @@ core::BenchmarkReport benchmark_synth(const SynthBenchmarkOptions& options) {
   return report;
 }
 
-}  // namespace mp::data
+}  // namespace mp::bench

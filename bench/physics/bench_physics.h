@@ -3,9 +3,9 @@
 // Target: ≤ 0.5 ms median step.
 #pragma once
 
-#include "core/benchmark.h"
+#include "bench/report.h"
 
-namespace mp::physics {
+namespace mp::bench {
 
 struct PhysicsBenchmarkOptions {
   int repetitions = 5;  // passes over the motion after one warm-up pass; >= 1
@@ -13,6 +13,6 @@ struct PhysicsBenchmarkOptions {
   void validate() const;
 };
 
-core::BenchmarkReport benchmark_physics(const PhysicsBenchmarkOptions& options);
+BenchmarkReport benchmark_physics(const PhysicsBenchmarkOptions& options);
 
-}  // namespace mp::physics
+}  // namespace mp::bench

@@ -7,9 +7,9 @@
 #include <string>
 #include <vector>
 
-#include "core/benchmark.h"
+#include "bench/report.h"
 
-namespace mp::data {
+namespace mp::bench {
 
 struct SynthBenchmarkOptions {
   int repetitions = 5;             // timed runs per figure, after one warm-up; >= 1
@@ -28,7 +28,7 @@ struct SynthBenchmarkOptions {
   void validate() const;
 };
 
-core::BenchmarkReport benchmark_synth(const SynthBenchmarkOptions& options);
+BenchmarkReport benchmark_synth(const SynthBenchmarkOptions& options);
 
 struct BenchmarkCorpusSummary {
   int64_t files = 0;
@@ -40,4 +40,4 @@ struct BenchmarkCorpusSummary {
 // CMU, KIT, BMLmovi, HDM05 / subject / <clip>_<i>_poses.npz), deterministic in `files`.
 BenchmarkCorpusSummary write_benchmark_corpus(const std::string& dir, int files);
 
-}  // namespace mp::data
+}  // namespace mp::bench

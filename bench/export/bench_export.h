@@ -6,9 +6,9 @@
 
 #include <string>
 
-#include "core/benchmark.h"
+#include "bench/report.h"
 
-namespace mp::exporting {
+namespace mp::bench {
 
 struct ExportBenchmarkOptions {
   int repetitions = 5;              // timed repetitions per figure after one warm-up; >= 1
@@ -19,6 +19,6 @@ struct ExportBenchmarkOptions {
   void validate() const;
 };
 
-core::BenchmarkReport benchmark_export(const ExportBenchmarkOptions& options);
+BenchmarkReport benchmark_export(const ExportBenchmarkOptions& options);
 
-}  // namespace mp::exporting
+}  // namespace mp::bench

@@ -1,0 +1,1 @@
+mp_test(bench SOURCES report_test.cpp train/bench_train_test.cpp DEPS mp::bench)
