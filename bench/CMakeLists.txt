@@ -4,7 +4,7 @@
 mp_library(bench
   SOURCES report.cpp data/bench_synth.cpp train/bench_train.cpp infer/bench_infer.cpp
           physics/bench_physics.cpp live/bench_live.cpp export/bench_export.cpp
-  DEPS mp::data mp::train mp::infer mp::physics mp::live mp::export)
+  DEPS mp::data mp::motion mp::train mp::infer mp::physics mp::live mp::export)
 target_include_directories(mp_bench PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 mp_use_torch_pch(mp_bench)
 

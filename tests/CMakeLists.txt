@@ -6,6 +6,7 @@ add_library(mp_test_support INTERFACE)
 target_include_directories(mp_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(mp_test_support INTERFACE GTest::gtest)
 
-foreach(lib core io body data models train physics infer eval export live view api bench e2e install)
+foreach(lib core io body data motion models train physics infer eval export live view api bench e2e
+            install)
   add_subdirectory(${lib})
 endforeach()

@@ -19,11 +19,11 @@
 #include "core/progress.h"
 #include "core/runtime.h"
 #include "data/amass.h"
-#include "data/motions.h"
 #include "data/synthesis.h"
 #include "data/synthesize_dataset.h"
 #include "io/dataset_file.h"
 #include "io/npz.h"
+#include "motion/motions.h"
 
 namespace mp::bench {
 namespace fs = std::filesystem;
@@ -40,11 +40,11 @@ void SynthBenchmarkOptions::validate() const {
 BenchmarkCorpusSummary write_benchmark_corpus(const std::string& dir, int files) {
   // Source motions at 120 Hz; 60 Hz files take every other frame, as a 60 Hz capture would.
   std::vector<data::AmassMotion> sources;
-  for (auto spec : data::default_motion_library()) {
+  for (auto spec : motion::default_motion_library()) {
     spec.fps = 120;
-    sources.push_back(data::generate_motion(spec, 7));
+    sources.push_back(motion::generate_motion(spec, 7));
   }
-  const auto library = data::default_motion_library();
+  const auto library = motion::default_motion_library();
   const char* sub_datasets[] = {"CMU", "KIT", "BMLmovi", "HDM05"};
   BenchmarkCorpusSummary summary;
   for (int i = 0; i < files; ++i) {
@@ -158,8 +158,8 @@ BenchmarkReport benchmark_synth(const SynthBenchmarkOptions& options) {
     const auto model = body::BodyModel::builtin();
     const auto& sensors = data::sensor_set("mobileposer");
     std::vector<data::AmassMotion> clips;
-    for (const auto& spec : data::default_motion_library())
-      clips.push_back(data::generate_motion(spec, 0));
+    for (const auto& spec : motion::default_motion_library())
+      clips.push_back(motion::generate_motion(spec, 0));
     at::set_num_threads(1);
     BenchmarkFigure figure{"conversion + synthesis in memory (generated library), 1 thread",
                            "compute_1_thread_frames_per_s",

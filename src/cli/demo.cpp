@@ -16,13 +16,13 @@
 #include "core/log.h"
 #include "core/progress.h"
 #include "core/resources.h"
-#include "data/motions.h"
 #include "data/synthesize_dataset.h"
 #include "eval/evaluate.h"
 #include "eval/report.h"
 #include "infer/infer_job.h"
 #include "infer/model.h"
 #include "io/table.h"
+#include "motion/motions.h"
 #include "train/train_options.h"
 #include "train/trainer.h"
 #include "view/html_report.h"
@@ -41,12 +41,12 @@ void step(int k, const std::string& what) {
 // Generated clips -> synthesized dataset; returns the dataset path.
 std::string make_dataset(const std::string& out, const std::string& name, uint64_t seed,
                          double duration_scale, int jobs) {
-  data::MotionsOptions motions;
+  motion::MotionsOptions motions;
   motions.seed = seed;
   motions.duration_scale = duration_scale;
   motions.sub_dataset = name == "train" ? "Generated" : "GeneratedTest";
   core::Progress progress("motions", 0, "clips");
-  const auto library = data::write_motion_library(out + "/amass_" + name, motions, &progress);
+  const auto library = motion::write_motion_library(out + "/amass_" + name, motions, &progress);
   progress.finish();
   print_wrote(library.root, std::to_string(library.clips) + " clips, " +
                                 io::format_fixed(library.duration_s / 60.0, 1) + " min");

@@ -5,8 +5,8 @@
 #include "cli/common.h"
 #include "core/error.h"
 #include "core/progress.h"
-#include "data/motions.h"
 #include "io/table.h"
+#include "motion/motions.h"
 
 namespace mp::cli {
 
@@ -31,7 +31,7 @@ int run_motions(int argc, char** argv) {
   const auto common = apply_common(result);
   if (!result.count("out"))
     throw Error::bad_input("motions: --out is required (see 'mobileposer motions --help')");
-  data::MotionsOptions opts;
+  motion::MotionsOptions opts;
   opts.seed = common.seed;
   opts.duration_scale = result["duration-scale"].as<double>();
   set_if_given<std::vector<double>>(result, "fps", opts.fps);
@@ -40,7 +40,7 @@ int run_motions(int argc, char** argv) {
   opts.validate();
   const std::string out = result["out"].as<std::string>();
   core::Progress progress("motions", 0, "clips");
-  const auto summary = data::write_motion_library(out, opts, &progress);
+  const auto summary = motion::write_motion_library(out, opts, &progress);
   progress.finish();
   print_wrote(summary.root, std::to_string(summary.clips) + " clips, " +
                                 io::format_count(summary.frames) + " frames, " +

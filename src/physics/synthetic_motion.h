@@ -1,7 +1,7 @@
 // Generated in-place motions with noisy "network outputs", for tests, benchmarks and effect checks,
 // on the built-in body's skeleton (body/builtin_skeleton.h), y up, facing +z, left = +x. The
-// clips of data/motions.h are out of reach here (physics sits below data) and walk away from the
-// origin; these stay in place, as the optimizer checks need.
+// clips of motion/motions.h are out of reach here (physics sits below motion) and walk away from
+// the origin; these stay in place, as the optimizer checks need.
 #pragma once
 
 #include <Eigen/Core>

@@ -23,6 +23,7 @@ const std::map<std::string, std::set<std::string>>& arrows() {
       {"io", {"core"}},
       {"body", {"io"}},
       {"data", {"body"}},
+      {"motion", {"data"}},
       {"models", {"data"}},
       {"train", {"models"}},
       {"physics", {"body"}},
@@ -32,8 +33,9 @@ const std::map<std::string, std::set<std::string>>& arrows() {
       {"live", {"infer"}},
       {"view", {"eval"}},
       {"api", {"infer"}},
-      {"bench", {"data", "train", "infer", "physics", "live", "export"}},  // in bench/
-      {"cli", {"train", "eval", "export", "infer", "physics", "data", "live", "view", "bench"}},
+      {"bench", {"data", "motion", "train", "infer", "physics", "live", "export"}},  // in bench/
+      {"cli",
+       {"train", "eval", "export", "infer", "physics", "data", "live", "view", "motion", "bench"}},
   };
   return direct;
 }

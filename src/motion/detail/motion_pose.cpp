@@ -1,5 +1,5 @@
 // Poses of the generated motions (motion_pose.h).
-#include "data/detail/motion_pose.h"
+#include "motion/detail/motion_pose.h"
 
 #include <ATen/ATen.h>
 
@@ -9,7 +9,7 @@
 #include "body/forward_kinematics.h"
 #include "core/error.h"
 
-namespace mp::data::detail {
+namespace mp::motion::detail {
 
 Eigen::Matrix3d euler(const Angles& a) { return rot_y(a.y) * rot_x(a.x) * rot_z(a.z); }
 
@@ -91,4 +91,4 @@ Skeleton make_skeleton(const body::BodyModel& model) {
   return s;
 }
 
-}  // namespace mp::data::detail
+}  // namespace mp::motion::detail

@@ -8,9 +8,9 @@
 #include <vector>
 
 #include "body/body_model.h"
-#include "data/detail/motion_math.h"
+#include "motion/detail/motion_math.h"
 
-namespace mp::data::detail {
+namespace mp::motion::detail {
 
 // Local joint angles, rad: R = Ry(y)·Rx(x)·Rz(z). For the root, y is the heading (yaw about the
 // world's up axis), x the forward lean, z the sideways tilt. In the rest pose the body faces +z
@@ -79,4 +79,4 @@ struct Skeleton {
 // kInternal unless the rest legs are straight and vertical (the IK bends them from there).
 Skeleton make_skeleton(const body::BodyModel& model);
 
-}  // namespace mp::data::detail
+}  // namespace mp::motion::detail

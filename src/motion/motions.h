@@ -1,7 +1,7 @@
 // Generated motions (the `motions` command): procedural clips (walking, jogging, turning, jumping,
 // jumping jacks, arm waving, squats, sitting down, standing still) written as AMASS SMPL+H files
 // (docs/formats.md §1), so the whole pipeline runs without a download. Feet are kept planted with
-// the built-in body's kinematics. Reading the files back: amass.h.
+// the built-in body's kinematics. Reading the files back: data/amass.h.
 #pragma once
 
 #include <cstdint>
@@ -14,7 +14,7 @@ namespace mp::core {
 class Progress;
 }  // namespace mp::core
 
-namespace mp::data {
+namespace mp::motion {
 
 enum class MotionKind {
   kWalking,         // straight walking with gentle curves and speed changes
@@ -49,7 +49,7 @@ std::vector<MotionClipSpec> default_motion_library();
 //     §1.8), with the floor at z = 0 for the built-in body at zero shape.
 //   betas [16] zeros, mocap_framerate = spec.fps, gender "neutral".
 // kBadInput for a non-positive duration or rate.
-AmassMotion generate_motion(const MotionClipSpec& spec, uint64_t seed);
+data::AmassMotion generate_motion(const MotionClipSpec& spec, uint64_t seed);
 
 struct MotionsOptions {
   uint64_t seed = 0;          // --seed; clips differ in timing, amplitudes and turns
@@ -76,4 +76,4 @@ struct MotionsSummary {
 MotionsSummary write_motion_library(const std::string& out_dir, const MotionsOptions& options,
                                     core::Progress* progress = nullptr);
 
-}  // namespace mp::data
+}  // namespace mp::motion

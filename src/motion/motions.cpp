@@ -4,7 +4,7 @@
 // interpolate poses (detail/keyframed_clips.h) and then solve the translation with the built-in
 // body's FK so that the weight-bearing foot stays put and the lowest foot touches the floor, with
 // ballistic flight (detail/translation_solver.h).
-#include "data/motions.h"
+#include "motion/motions.h"
 
 #include <ATen/ATen.h>
 
@@ -24,12 +24,12 @@
 #include "core/random.h"
 #include "core/rotations.h"
 #include "core/world_frame.h"
-#include "data/detail/gait.h"
-#include "data/detail/keyframed_clips.h"
-#include "data/detail/motion_pose.h"
-#include "data/detail/translation_solver.h"
+#include "motion/detail/gait.h"
+#include "motion/detail/keyframed_clips.h"
+#include "motion/detail/motion_pose.h"
+#include "motion/detail/translation_solver.h"
 
-namespace mp::data {
+namespace mp::motion {
 namespace {
 
 using detail::Clip;
@@ -102,7 +102,7 @@ std::vector<MotionClipSpec> default_motion_library() {
   };
 }
 
-AmassMotion generate_motion(const MotionClipSpec& spec, uint64_t seed) {
+data::AmassMotion generate_motion(const MotionClipSpec& spec, uint64_t seed) {
   if (!(spec.duration_s > 0) || !std::isfinite(spec.duration_s)) {
     throw Error::bad_input("motion clip '" + spec.name +
                            "': duration_s = " + std::to_string(spec.duration_s) + ": must be > 0");
@@ -179,7 +179,7 @@ AmassMotion generate_motion(const MotionClipSpec& spec, uint64_t seed) {
     t[f][1] = clip.tran[f].y();
     t[f][2] = clip.tran[f].z();
   }
-  AmassMotion motion;
+  data::AmassMotion motion;
   motion.poses = poses_smplh.reshape({frames, 3 * kNumSmplhJoints}).contiguous();
   motion.trans = at::matmul(tran_yup, align).contiguous();  // rows: (Aᵀ·tran)ᵀ = tranᵀ·A
   motion.betas = at::zeros({16}, at::kDouble);
@@ -245,8 +245,8 @@ MotionsSummary write_motion_library(const std::string& out_dir, const MotionsOpt
     if (error)
       throw Error::bad_input(folder.string() + ": cannot create folder: " + error.message());
     const std::string path = (folder / (spec.name + "_poses.npz")).string();
-    const AmassMotion motion = generate_motion(spec, options.seed);
-    write_amass_npz(path, motion);
+    const data::AmassMotion motion = generate_motion(spec, options.seed);
+    data::write_amass_npz(path, motion);
     summary.files.push_back(path);
     ++summary.clips;
     summary.frames += motion.poses.size(0);
@@ -256,4 +256,4 @@ MotionsSummary write_motion_library(const std::string& out_dir, const MotionsOpt
   return summary;
 }
 
-}  // namespace mp::data
+}  // namespace mp::motion

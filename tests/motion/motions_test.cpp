@@ -1,6 +1,6 @@
 // Generated motions: declared length and rate, AMASS conventions, planted feet, plausible speeds,
 // ballistic flight, determinism, and the written library read back.
-#include "data/motions.h"
+#include "motion/motions.h"
 
 #include <ATen/ATen.h>
 #include <gtest/gtest.h>
@@ -18,7 +18,7 @@
 #include "core/error.h"
 #include "core/rotations.h"
 
-namespace mp::data {
+namespace mp::motion {
 namespace {
 
 MotionClipSpec clip(MotionKind kind, double duration_s, double fps) {
@@ -33,10 +33,10 @@ struct World {
   double fps;
 };
 
-World to_world(const AmassMotion& motion) {
-  AmassConversionOptions options;
+World to_world(const data::AmassMotion& motion) {
+  data::AmassConversionOptions options;
   options.target_fps = motion.mocap_framerate;
-  const SmplSequence seq = convert_amass(motion, options);
+  const data::SmplSequence seq = data::convert_amass(motion, options);
   const auto model = body::BodyModel::builtin();
   const auto rest = body::rest_shape(*model, at::Tensor()).joints;
   const auto fk = body::forward_kinematics(seq.local_rot.to(at::kDouble), rest.to(at::kDouble),
@@ -306,7 +306,7 @@ TEST(GenerateMotion, ReproducesPinnedFramesOfTheDefaultLibrary) {
     const auto spec = std::find_if(library.begin(), library.end(),
                                    [&](const MotionClipSpec& s) { return s.name == p.name; });
     ASSERT_NE(spec, library.end()) << p.name;
-    const AmassMotion motion = generate_motion(*spec, 42);
+    const data::AmassMotion motion = generate_motion(*spec, 42);
     const auto trans = motion.trans[p.frame];
     const auto poses = motion.poses[p.frame];
     for (int i = 0; i < 3; ++i) {
@@ -356,15 +356,16 @@ TEST(WriteMotionLibrary, WritesAmassFilesThatReadBack) {
   EXPECT_EQ(s.files[2], out + "/Generated/S3/standing_still_poses.npz");
   int64_t frames = 0;
   for (const auto& path : s.files) {
-    const AmassMotion m = read_amass_npz(path);
+    const data::AmassMotion m = data::read_amass_npz(path);
     frames += m.poses.size(0);
   }
   EXPECT_EQ(frames, s.frames);
   // walking 1.5 s · 60 Hz + jumping 1 s · 120 Hz + standing 1.5 s · 100 Hz
   EXPECT_EQ(s.frames, 90 + 120 + 150);
   EXPECT_NEAR(s.duration_s, 4.0, 1e-9);
-  const AmassMotion back = read_amass_npz(s.files[1]);
-  const AmassMotion direct = generate_motion({"jumping", MotionKind::kJumping, 1.0, 120, "S2"}, 0);
+  const data::AmassMotion back = data::read_amass_npz(s.files[1]);
+  const data::AmassMotion direct =
+      generate_motion({"jumping", MotionKind::kJumping, 1.0, 120, "S2"}, 0);
   EXPECT_TRUE(at::allclose(back.poses, direct.poses));
   EXPECT_TRUE(at::allclose(back.trans, direct.trans));
   EXPECT_EQ(back.mocap_framerate, 120);
@@ -381,8 +382,8 @@ TEST(WriteMotionLibrary, WritesEachClipOncePerRequestedRate) {
   const MotionsSummary s = write_motion_library(out, o);
   ASSERT_EQ(s.files.size(), 2u);
   EXPECT_EQ(s.files[0], out + "/Generated/S2/squats_60hz_poses.npz");
-  EXPECT_EQ(read_amass_npz(s.files[1]).mocap_framerate, 120);
+  EXPECT_EQ(data::read_amass_npz(s.files[1]).mocap_framerate, 120);
 }
 
 }  // namespace
-}  // namespace mp::data
+}  // namespace mp::motion

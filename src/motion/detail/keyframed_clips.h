@@ -7,9 +7,9 @@
 #include <vector>
 
 #include "core/random.h"
-#include "data/detail/motion_pose.h"
+#include "motion/detail/motion_pose.h"
 
-namespace mp::data::detail {
+namespace mp::motion::detail {
 
 // `frames` poses at `fps` Hz each; Pose::contact says which feet may bear weight.
 std::vector<Pose> jumping(core::Random& rng, int64_t frames, double fps);
@@ -19,4 +19,4 @@ std::vector<Pose> arm_waving(core::Random& rng, int64_t frames, double fps);
 std::vector<Pose> squats(core::Random& rng, int64_t frames, double fps);
 std::vector<Pose> sitting_down(core::Random& rng, int64_t frames, double fps);
 
-}  // namespace mp::data::detail
+}  // namespace mp::motion::detail

@@ -1,5 +1,5 @@
 // The translation solver (translation_solver.h).
-#include "data/detail/translation_solver.h"
+#include "motion/detail/translation_solver.h"
 
 #include <ATen/core/Tensor.h>
 
@@ -7,10 +7,10 @@
 #include <array>
 #include <cmath>
 
-#include "data/detail/gait.h"
-#include "data/detail/motion_math.h"
+#include "motion/detail/gait.h"
+#include "motion/detail/motion_math.h"
 
-namespace mp::data::detail {
+namespace mp::motion::detail {
 
 Translation solve_translation(const body::KinematicsResult& fk, const std::vector<Pose>& poses,
                               const Skeleton& sk, double fps) {
@@ -125,4 +125,4 @@ void hold_second_foot(const body::KinematicsResult& fk, const Translation& trans
   }
 }
 
-}  // namespace mp::data::detail
+}  // namespace mp::motion::detail

@@ -8,7 +8,7 @@
 
 #include "core/constants.h"
 
-namespace mp::data::detail {
+namespace mp::motion::detail {
 
 inline constexpr double kDeg = core::kPi / 180;  // rad per degree
 inline constexpr double kGravity = 9.81;         // m/s², for the flight phases
@@ -51,4 +51,4 @@ inline Eigen::Matrix3d rot_z(double a) {
   return (Eigen::Matrix3d() << c, -s, 0, s, c, 0, 0, 0, 1).finished();
 }
 
-}  // namespace mp::data::detail
+}  // namespace mp::motion::detail

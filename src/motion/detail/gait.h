@@ -7,9 +7,9 @@
 #include <cstdint>
 
 #include "core/random.h"
-#include "data/detail/motion_pose.h"
+#include "motion/detail/motion_pose.h"
 
-namespace mp::data::detail {
+namespace mp::motion::detail {
 
 // Where a foot is: its ankle (world, m) and the foot's yaw and pitch (rad, heel up > 0).
 struct FootState {
@@ -30,4 +30,4 @@ Clip walking(core::Random& rng, int64_t frames, double fps, bool turns, const Sk
 Clip jogging(core::Random& rng, int64_t frames, double fps, const Skeleton& sk);
 Clip turning_in_place(core::Random& rng, int64_t frames, double fps, const Skeleton& sk);
 
-}  // namespace mp::data::detail
+}  // namespace mp::motion::detail

@@ -1,16 +1,16 @@
 // Gait internals of the generated motions: the analytic leg IK reaches its target with the
 // requested foot orientation, on the built-in body's skeleton.
-#include "data/detail/gait.h"
+#include "motion/detail/gait.h"
 
 #include <gtest/gtest.h>
 
 #include <Eigen/Core>
 
 #include "body/body_model.h"
-#include "data/detail/motion_math.h"
-#include "data/detail/motion_pose.h"
+#include "motion/detail/motion_math.h"
+#include "motion/detail/motion_pose.h"
 
-namespace mp::data::detail {
+namespace mp::motion::detail {
 namespace {
 
 // Ankle position and foot orientation of leg `side` from the IK's joint matrices, by forward
@@ -87,4 +87,4 @@ TEST(LegIk, StretchesTheLegTowardsAnUnreachableTarget) {
 }
 
 }  // namespace
-}  // namespace mp::data::detail
+}  // namespace mp::motion::detail

@@ -7,9 +7,9 @@
 #include <vector>
 
 #include "body/forward_kinematics.h"
-#include "data/detail/motion_pose.h"
+#include "motion/detail/motion_pose.h"
 
-namespace mp::data::detail {
+namespace mp::motion::detail {
 
 // Pelvis positions (y up, m) for root-relative kinematics: on the ground the lowest contact point
 // sits on y = 0 and the weight-bearing foot joint keeps its horizontal position; in the air the
@@ -30,4 +30,4 @@ Translation solve_translation(const body::KinematicsResult& fk, const std::vecto
 void hold_second_foot(const body::KinematicsResult& fk, const Translation& translation,
                       const Skeleton& sk, std::vector<Pose>& poses);
 
-}  // namespace mp::data::detail
+}  // namespace mp::motion::detail

@@ -1,6 +1,6 @@
 // Gait clips (gait.h): the path and gait-cycle timeline, footsteps, swing arcs, leg IK, pelvis
 // height.
-#include "data/detail/gait.h"
+#include "motion/detail/gait.h"
 
 #include <algorithm>
 #include <array>
@@ -9,9 +9,9 @@
 #include <vector>
 
 #include "core/constants.h"
-#include "data/detail/motion_math.h"
+#include "motion/detail/motion_math.h"
 
-namespace mp::data::detail {
+namespace mp::motion::detail {
 namespace {
 
 struct GaitStyle {
@@ -385,4 +385,4 @@ Clip turning_in_place(core::Random& rng, int64_t frames, double fps, const Skele
   return sample_gait(segments, kWalkStyle, rng.uniform(-core::kPi, core::kPi), frames, fps, sk);
 }
 
-}  // namespace mp::data::detail
+}  // namespace mp::motion::detail

@@ -1,6 +1,6 @@
 // Keyframed clips (keyframed_clips.h): pose keys with easing, overlays of small periodic
 // motions, and the clips built from them.
-#include "data/detail/keyframed_clips.h"
+#include "motion/detail/keyframed_clips.h"
 
 #include <algorithm>
 #include <cmath>
@@ -9,9 +9,9 @@
 
 #include "core/constants.h"
 #include "core/error.h"
-#include "data/detail/motion_math.h"
+#include "motion/detail/motion_math.h"
 
-namespace mp::data::detail {
+namespace mp::motion::detail {
 namespace {
 
 enum class Ease { kInOut, kIn, kOut };
@@ -264,4 +264,4 @@ std::vector<Pose> sitting_down(core::Random& rng, int64_t frames, double fps) {
   return sample_keys(track.keys(), frames, fps, look);
 }
 
-}  // namespace mp::data::detail
+}  // namespace mp::motion::detail
