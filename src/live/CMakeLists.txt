@@ -5,7 +5,7 @@ pkg_check_modules(CPP_HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 pkg_check_modules(MOSQUITTO REQUIRED IMPORTED_TARGET libmosquitto)
 mp_library(live
   SOURCES packet.cpp slot_map.cpp device_stream.cpp calibration.cpp combo_tracker.cpp session.cpp
-          outputs.cpp sockets.cpp live_job.cpp replay.cpp benchmark.cpp sensorlogger.cpp
+          outputs.cpp sockets.cpp live_job.cpp replay.cpp benchmark.cpp sensorlogger.cpp sensorlogger_conventions.cpp sensorlogger_messages.cpp
           sensorlogger_recording.cpp message_sources.cpp doctor.cpp
   DEPS mp::infer Eigen3::Eigen
   PRIVATE_DEPS PkgConfig::CPP_HTTPLIB PkgConfig::MOSQUITTO)

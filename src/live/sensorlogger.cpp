@@ -1,6 +1,7 @@
 // Sensor Logger messages → app packets, with per-device convention detection
 // (docs/sensor-logger.md; the app's schema and conventions: its PUSHING.md, COORDINATES.md,
-// UNITS.md, CROSSPLATFORM.md).
+// UNITS.md, CROSSPLATFORM.md). Option parsing and descriptions: sensorlogger_conventions.cpp;
+// the inverse (packets as messages): sensorlogger_messages.cpp.
 #include "live/sensorlogger.h"
 
 #include <algorithm>
@@ -17,8 +18,6 @@
 namespace mp::live {
 
 namespace {
-
-constexpr double kStandardGravity = 9.80665;  // the app's g (UNITS.md)
 
 // Every reading name the app documents; others are counted as unknown.
 const std::set<std::string>& known_sensors() {
@@ -117,105 +116,6 @@ double median(std::vector<double> v) {
 }
 
 }  // namespace
-
-const char* sl_kind_name(SlKind kind) {
-  switch (kind) {
-    case SlKind::kPhone:
-      return "phone";
-    case SlKind::kWatch:
-      return "watch";
-    case SlKind::kHeadphone:
-      return "headphone";
-  }
-  return "?";
-}
-
-SlConventionMode parse_conventions(const std::string& text) {
-  if (text.empty() || text == "detect") return SlConventionMode::kDetect;
-  if (text == "ios") return SlConventionMode::kIos;
-  if (text == "android") return SlConventionMode::kAndroid;
-  if (text == "standardised" || text == "standardized") return SlConventionMode::kStandardised;
-  throw Error::bad_input("--conventions " + text +
-                         ": expected detect, ios, android or standardised");
-}
-
-std::string SlConventions::describe() const {
-  auto unit = [](double u) { return u == 1 ? std::string("m/s²") : std::string("g"); };
-  std::string s = std::string(ios_axes ? "iOS axes" : "Android axes") + ", acceleration in " +
-                  unit(acc_unit) + ", gravity in " + unit(gravity_unit) + ", quaternion " +
-                  (world_to_device ? "world→device" : "device→world");
-  if (rate_hz > 0) {
-    char line[64];
-    std::snprintf(line, sizeof line, ", %.0f Hz (jitter %.1f ms)", rate_hz, jitter_ms);
-    s += line;
-  }
-  if (!detected) s += " (from --conventions)";
-  return s;
-}
-
-SlConventions documented_conventions(SlConventionMode mode, SlKind kind) {
-  SlConventions c;
-  if (mode == SlConventionMode::kAndroid) return c;
-  if (mode == SlConventionMode::kStandardised) {
-    // Standardisation conforms iOS to Android's axes and m/s², and flips iOS quaternions.
-    c.world_to_device = true;
-    return c;
-  }
-  c.ios_axes = true;  // iOS default (also the base of kDetect)
-  if (kind == SlKind::kWatch) c.acc_unit = c.gravity_unit = kStandardGravity;
-  if (kind == SlKind::kHeadphone) c.acc_unit = kStandardGravity;  // gravity stays m/s² (UNITS.md)
-  return c;
-}
-
-SlSites parse_sites(const std::string& text) {
-  SlSites sites;
-  auto site = [&](const std::string& name, const std::string& entry) {
-    if (name == "lw") return Device::kLeftWatch;
-    if (name == "rw") return Device::kRightWatch;
-    if (name == "lp") return Device::kLeftPhone;
-    if (name == "rp") return Device::kRightPhone;
-    if (name == "h") return Device::kLeftHeadphone;
-    throw Error::bad_input("--sites " + text + ": " + entry + ": site " + name +
-                           " is not one of lw, rw, lp, rp, h");
-  };
-  size_t start = 0;
-  while (start <= text.size() && !text.empty()) {
-    const size_t comma = std::min(text.find(',', start), text.size());
-    const std::string entry = text.substr(start, comma - start);
-    const size_t eq = entry.find('=');
-    MP_CHECK_INPUT(eq != std::string::npos && eq > 0 && eq + 1 < entry.size(),
-                   "--sites " + text + ": " + entry + ": expected NAME=SITE");
-    const std::string key = entry.substr(0, eq);
-    const Device d = site(entry.substr(eq + 1), entry);
-    if (key == "phone") {
-      sites.by_kind[0] = d;
-    } else if (key == "watch") {
-      sites.by_kind[1] = d;
-    } else if (key == "headphone") {
-      sites.by_kind[2] = d;
-    } else {
-      sites.phone_by_id[key] = d;  // a deviceId
-    }
-    start = comma + 1;
-  }
-  return sites;
-}
-
-std::string SlCounters::describe() const {
-  char line[512];
-  std::snprintf(line, sizeof line,
-                "%lld messages, %lld readings (%lld used, %lld other sensors); dropped: malformed "
-                "%lld, unknown reading %lld, bad value %lld, oversized %lld, duplicate %lld, late "
-                "%lld, other session %lld, unmapped device %lld; %lld reordered, %lld gaps skipped",
-                static_cast<long long>(messages), static_cast<long long>(readings),
-                static_cast<long long>(used), static_cast<long long>(other_sensors),
-                static_cast<long long>(malformed), static_cast<long long>(unknown_reading),
-                static_cast<long long>(bad_value), static_cast<long long>(oversized),
-                static_cast<long long>(duplicates), static_cast<long long>(late),
-                static_cast<long long>(other_session), static_cast<long long>(unmapped),
-                static_cast<long long>(reordered), static_cast<long long>(gaps_skipped));
-  return line;
-}
 
 // One parsed message.
 struct SlMessage {
@@ -467,7 +367,7 @@ bool SensorLoggerAdapter::decide(const Source& source, Track& track, bool forced
     c.ios_axes = z < 0;  // iOS's gravity points down, Android's up (COORDINATES.md)
     const double g = median(magnitude);
     if (g > 0.5 && g < 1.5) {
-      c.gravity_unit = kStandardGravity;
+      c.gravity_unit = kSlStandardGravity;
     } else if (g > 5 && g < 15) {
       c.gravity_unit = 1;
     } else {
@@ -481,7 +381,7 @@ bool SensorLoggerAdapter::decide(const Source& source, Track& track, bool forced
     if (track.kind == SlKind::kPhone) c.acc_unit = 1;
     if (track.kind == SlKind::kWatch) c.acc_unit = c.gravity_unit;
     if (track.kind == SlKind::kHeadphone)
-      c.acc_unit = (c.gravity_unit != 1 || c.ios_axes) ? kStandardGravity : 1;
+      c.acc_unit = (c.gravity_unit != 1 || c.ios_axes) ? kSlStandardGravity : 1;
     if (!decisive)
       say("warning: " + label +
           ": the device was never tilted, so the quaternion direction is undecidable; taking "
@@ -659,102 +559,6 @@ void SensorLoggerAdapter::finish() {
       if (!track.conventions && !track.pending.empty()) decide(*entry.second, track, true);
     }
   }
-}
-
-// ---------------------------------------------------------------------------------------------
-// The inverse (tests, benchmarks, replay).
-
-std::vector<SlReading> to_sensorlogger_readings(const DevicePacket& packet, SlKind kind,
-                                                SlConventionMode mode, double heading_rad) {
-  const auto c = documented_conventions(
-      mode == SlConventionMode::kDetect ? SlConventionMode::kIos : mode, kind);
-  const auto& pq = packet.quat_xyzw;
-  const Eigen::Quaterniond heading(Eigen::AngleAxisd(heading_rad, Eigen::Vector3d::UnitZ()));
-  const Eigen::Quaterniond q_dw =
-      heading * Eigen::Quaterniond(pq[3], pq[0], pq[1], pq[2]).normalized();
-  const double sign = c.ios_axes ? -1 : 1;
-  const Eigen::Vector3d acc_ms2 =
-      kAccPerG * Eigen::Vector3d(packet.acc_g[0], packet.acc_g[1], packet.acc_g[2]);
-  const Eigen::Vector3d up_device = q_dw.conjugate() * Eigen::Vector3d(0, 0, kStandardGravity);
-  const Eigen::Vector3d acc = sign * acc_ms2 / c.acc_unit;
-  const Eigen::Vector3d grav = sign * up_device / c.gravity_unit;
-  const Eigen::Quaterniond q = c.world_to_device ? q_dw.conjugate() : q_dw;
-  // Tait-Bryan Z-X'-Y'' (COORDINATES.md): yaw, pitch, roll.
-  const Eigen::Vector3d ypr = q.toRotationMatrix().eulerAngles(2, 0, 1);
-  const auto time_ns = static_cast<int64_t>(std::llround(packet.unix_s * 1e9));
-  std::vector<SlReading> out;
-  if (kind == SlKind::kPhone) {
-    out.push_back({"accelerometer", time_ns, {{"z", acc.z()}, {"y", acc.y()}, {"x", acc.x()}}});
-    out.push_back({"gravity", time_ns, {{"z", grav.z()}, {"y", grav.y()}, {"x", grav.x()}}});
-    out.push_back({"orientation",
-                   time_ns,
-                   {{"qz", q.z()},
-                    {"qy", q.y()},
-                    {"qx", q.x()},
-                    {"qw", q.w()},
-                    {"roll", ypr[2]},
-                    {"pitch", ypr[1]},
-                    {"yaw", ypr[0]}}});
-    return out;
-  }
-  SlReading r{kind == SlKind::kWatch ? "wrist motion" : "headphone", time_ns, {}};
-  r.values = {{"rotationRateX", 0},       {"rotationRateY", 0},
-              {"rotationRateZ", 0},       {"gravityX", grav.x()},
-              {"gravityY", grav.y()},     {"gravityZ", grav.z()},
-              {"accelerationX", acc.x()}, {"accelerationY", acc.y()},
-              {"accelerationZ", acc.z()}, {"quaternionW", q.w()},
-              {"quaternionX", q.x()},     {"quaternionY", q.y()},
-              {"quaternionZ", q.z()},     {"pitch", ypr[1]},
-              {"roll", ypr[2]},           {"yaw", ypr[0]}};
-  out.push_back(std::move(r));
-  return out;
-}
-
-std::string sensorlogger_message(int64_t message_id, const std::string& session_id,
-                                 const std::string& device_id,
-                                 const std::vector<SlReading>& readings) {
-  core::Json payload = core::Json::array();
-  for (const auto& r : readings) {
-    core::Json values = core::Json::object();
-    if (r.name == "headphone") values["devicelocation"] = "left";
-    for (const auto& kv : r.values) values[kv.first] = kv.second;
-    payload.push_back({{"name", r.name}, {"time", r.time_ns}, {"values", std::move(values)}});
-  }
-  core::Json message = {{"messageId", message_id},
-                        {"sessionId", session_id},
-                        {"deviceId", device_id},
-                        {"payload", std::move(payload)}};
-  return core::json_text(message);
-}
-
-std::vector<SlTimedMessage> to_sensorlogger_messages(const std::vector<RecordedPacket>& packets,
-                                                     SlConventionMode mode, double heading_rad,
-                                                     double batch_s, const std::string& device_id,
-                                                     const std::string& session_id) {
-  std::vector<SlTimedMessage> out;
-  std::vector<SlReading> batch;
-  double batch_start = 0, last = 0;
-  auto close = [&] {
-    if (batch.empty()) return;
-    out.push_back({last, sensorlogger_message(static_cast<int64_t>(out.size()), session_id,
-                                              device_id, batch)});
-    batch.clear();
-  };
-  for (const auto& recorded : packets) {
-    const auto parsed = parse_packet(recorded.payload);
-    MP_CHECK(parsed.packet.has_value(), "to_sensorlogger_messages: not an app packet");
-    const std::string type = device_type(parsed.packet->device);
-    const SlKind kind = type == "phone"   ? SlKind::kPhone
-                        : type == "watch" ? SlKind::kWatch
-                                          : SlKind::kHeadphone;
-    if (!batch.empty() && recorded.receive_s - batch_start >= batch_s - 1e-9) close();
-    if (batch.empty()) batch_start = recorded.receive_s;
-    for (auto& r : to_sensorlogger_readings(*parsed.packet, kind, mode, heading_rad))
-      batch.push_back(std::move(r));
-    last = recorded.receive_s;
-  }
-  close();
-  return out;
 }
 
 }  // namespace mp::live

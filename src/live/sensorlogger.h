@@ -1,10 +1,10 @@
 // Sensor Logger as a live source (docs/sensor-logger.md): its HTTP Push / MQTT messages
 // `{messageId, sessionId, deviceId, payload: [{name, time (UTC epoch ns), values}]}` become the
 // same per-device packets as the original app's UDP (packet.h), so resampling, calibration, combo
-// tracking and outputs stay shared (docs/method.md §11). Conventions (platform axes, units, quaternion
-// direction, rate) are detected per device from the readings themselves: gravity rotated into the
-// reference frame is vertical only for the right quaternion direction, and points down (iOS) or
-// up (Android); its magnitude says g or m/s².
+// tracking and outputs stay shared (docs/method.md §11). Conventions (platform axes, units,
+// quaternion direction, rate) are detected per device from the readings themselves: gravity rotated
+// into the reference frame is vertical only for the right quaternion direction, and points down
+// (iOS) or up (Android); its magnitude says g or m/s².
 #pragma once
 
 #include <Eigen/Core>
@@ -25,6 +25,8 @@
 #include "live/packet.h"
 
 namespace mp::live {
+
+constexpr double kSlStandardGravity = 9.80665;  // m/s², the app's g (UNITS.md)
 
 struct SlMessage;  // one parsed message (sensorlogger.cpp)
 struct SlFrame;    // one pose reading before conventions (sensorlogger.cpp)
