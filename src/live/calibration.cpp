@@ -104,7 +104,10 @@ void save_calibration(const std::string& path, const Calibration& calibration) {
 
 Calibration load_calibration(const std::string& path) {
   const core::Json j = core::read_json_file(path);
-  MP_CHECK_INPUT(j.is_object() && j.value("format", "") == "mobileposer-calibration",
+  // Json::value("format", "") would throw nlohmann's type_error for a non-string format (found
+  // by fuzzing); comparing the element itself is false for every other type.
+  const auto format = j.is_object() ? j.find("format") : j.end();
+  MP_CHECK_INPUT(format != j.end() && *format == "mobileposer-calibration",
                  path + ": format: expected \"mobileposer-calibration\"");
   MP_CHECK_INPUT(j.contains("smpl_from_imu"), path + ": smpl_from_imu: missing");
   MP_CHECK_INPUT(j.contains("devices") && j["devices"].is_object(), path + ": devices: missing");

@@ -155,7 +155,9 @@ ParseResult parse_packet(std::string_view bytes, size_t size) {
 std::string format_packet(const DevicePacket& packet) {
   std::string out =
       std::string(device_side(packet.device)) + ";" + device_type(packet.device) + ":";
-  char buffer[64];
+  // %f of a double takes up to 309 digits before the point: a 64-byte buffer cut the text of a
+  // parsed packet with an absurd timestamp, and it no longer parsed back (found by fuzzing).
+  char buffer[2 * 330];
   std::snprintf(buffer, sizeof buffer, "%.6f %.6f", packet.unix_s, packet.sensor_s);
   out += buffer;
   auto add = [&](double v) {

@@ -37,6 +37,12 @@ TEST(ParseJson, NamesWhereAndWhyOnBadText) {
             std::string::npos);
 }
 
+// Found by fuzzing: nlohmann's out_of_range (not a parse_error) escaped as a foreign exception.
+TEST(ParseJson, NumberBeyondDoubleIsBadInputNamingTheFile) {
+  const auto message = bad_input_message([] { parse_json("{\"a\": 5E550}", "cal.json"); });
+  EXPECT_EQ(message.rfind("cal.json: invalid JSON: number overflow", 0), 0u) << message;
+}
+
 TEST(JsonMembers, CheckPresenceAndType) {
   const auto j = parse_json(R"({"fps": 30, "name": "lw_rp"})", "model.json");
   EXPECT_DOUBLE_EQ(json_number(j, "fps", "model.json"), 30.0);

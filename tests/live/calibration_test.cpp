@@ -100,6 +100,10 @@ TEST(CalibrationFile, RoundTripsAndRejectsBadFiles) {
       R"({"format": "mobileposer-calibration", "smpl_from_imu": [1,0,0,0,1,0,0,0,1], "devices": {"nose": {}}})",
       "devices.nose: unknown device");
   expect_error(R"({"format": "x"})", "format");
+  // Found by fuzzing: both escaped as nlohmann exceptions instead of naming the file.
+  expect_error(R"({"format": 7})", "format: expected \"mobileposer-calibration\"");
+  expect_error(R"({"format": "mobileposer-calibration", "smpl_from_imu": [1e999]})",
+               "invalid JSON: number overflow");
 }
 
 }  // namespace

@@ -92,6 +92,21 @@ TEST(FormatPacket, RoundTripsThroughTheParser) {
   for (int k = 0; k < 4; ++k) EXPECT_NEAR(r.packet->quat_xyzw[k], p.quat_xyzw[k], 1e-8);
 }
 
+// Found by fuzzing: a timestamp of 80 digits (parsed as a number like any other) was cut by a
+// fixed 64-byte buffer, and the text no longer parsed.
+TEST(FormatPacket, KeepsEveryDigitOfAnAbsurdTimestamp) {
+  DevicePacket p;
+  p.device = Device::kLeftWatch;
+  p.unix_s = 8.8e79;
+  p.sensor_s = -1e300;
+  p.quat_xyzw = {0, 0, 0, 1};
+  const std::string text = format_packet(p);
+  const auto r = parse_packet(text);
+  ASSERT_TRUE(r.packet.has_value()) << text;
+  EXPECT_EQ(r.packet->unix_s, p.unix_s);
+  EXPECT_EQ(r.packet->sensor_s, p.sensor_s);
+}
+
 TEST(SlotMap, MapsBySideByDefaultAndSwapsPhonesUnderCompat) {
   // D19 default: lw, rw from the watches, lp/rp from the left/right phone, h from either headphone.
   const std::array<int, kNumDevices> by_side = {2, 0, 4, 3, 1, 4};
