@@ -13,6 +13,29 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 option(MP_WERROR "Treat warnings as errors on project targets (CI)" OFF)
 option(MP_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(MP_BUILD_BENCH "Build the Google Benchmark micro benchmarks" ON)
+set(MP_SANITIZE "" CACHE STRING
+    "Sanitizers every target is compiled and linked with, e.g. address,undefined (docs/style.md §12)")
+option(MP_FUZZ "Build the libFuzzer targets of tests/fuzz (clang only; docs/style.md §12)" OFF)
+
+if(MP_SANITIZE)
+  # Global, so the static libraries, tests, fuzz targets and the CLI the e2e tests run are all
+  # instrumented. -fno-sanitize-recover: a UBSan report fails the test instead of scrolling by.
+  # -g1: line tables for the reports at a fraction of full debug info's compile time.
+  add_compile_options(-fsanitize=${MP_SANITIZE} -fno-sanitize-recover=all -fno-omit-frame-pointer -g1)
+  add_link_options(-fsanitize=${MP_SANITIZE})
+  set(MP_SANITIZER_ENV
+      "ASAN_OPTIONS=detect_leaks=1:detect_stack_use_after_return=1:strict_init_order=1"
+      "UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1"
+      "LSAN_OPTIONS=suppressions=${PROJECT_SOURCE_DIR}/tests/sanitizers/lsan.supp:print_suppressions=0")
+endif()
+if(MP_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "MP_FUZZ needs clang (libFuzzer): configure with the fuzz preset, "
+                        "or -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_C_COMPILER=clang")
+  endif()
+  # Coverage feedback in every library the targets reach; only the targets link libFuzzer's main.
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
@@ -57,6 +80,9 @@ if(MP_BUILD_TESTS)
   find_package(GTest REQUIRED)
   include(GoogleTest)
   add_subdirectory(tests)
+endif()
+if(MP_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
 if(MP_BUILD_BENCH)
   find_package(benchmark QUIET)

@@ -45,6 +45,10 @@ function(mp_test name)
   # One ctest entry per executable: each test process loads LibTorch (~0.5 s), so per-test
   # registration would spend most of the suite's time starting processes.
   add_test(NAME ${name} COMMAND ${name}_tests --gtest_brief=1)
-  set_tests_properties(${name} PROPERTIES
-    ENVIRONMENT "MP_BINARY=${PROJECT_BINARY_DIR}/mobileposer;MP_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+  set(env "MP_BINARY=${PROJECT_BINARY_DIR}/mobileposer;MP_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+  if(MP_SANITIZE)
+    # Inherited by the CLI processes the e2e tests start (docs/style.md §12).
+    list(APPEND env ${MP_SANITIZER_ENV})
+  endif()
+  set_tests_properties(${name} PROPERTIES ENVIRONMENT "${env}")
 endfunction()
