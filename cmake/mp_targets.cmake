@@ -30,6 +30,10 @@ function(mp_library name)
   add_library(mp::${name} ALIAS mp_${name})
   target_include_directories(mp_${name} PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/src>)
   target_link_libraries(mp_${name} PUBLIC ${A_DEPS} PRIVATE ${A_PRIVATE_DEPS})
+  if(MP_SANITIZE)
+    # Instrumented objects need the sanitizer runtime in whatever links them, an installed app too.
+    target_link_options(mp_${name} INTERFACE -fsanitize=${MP_SANITIZE})
+  endif()
   mp_warnings(mp_${name})
 endfunction()
 

@@ -178,7 +178,10 @@ TEST_F(InstalledPrefix, EmbeddedStreamEqualsStreamCommand) {
   const auto& dir = demo();
   const std::string build = root_ + "/embed-build";
   const auto configured = run_program_captured(
-      {MP_CMAKE_COMMAND, "-S", root_ + "/embed-src", "-B", build, "-DCMAKE_PREFIX_PATH=" + prefix_},
+      // The build's own compiler: the static libraries are its objects (clang's sanitizer
+      // runtime in the fuzz preset).
+      {MP_CMAKE_COMMAND, "-S", root_ + "/embed-src", "-B", build, "-DCMAKE_PREFIX_PATH=" + prefix_,
+       std::string("-DCMAKE_CXX_COMPILER=") + MP_CXX_COMPILER},
       root_ + "/logs/embed-configure");
   ASSERT_EQ(configured.exit_code, 0) << configured.out << configured.err;
   const auto built =

@@ -222,9 +222,10 @@ TEST_P(SensorLoggerLoopback, HttpPushReproducesStreamAfterCalibration) {
   }
   EXPECT_EQ(first_status, 499);  // the calibration instructions, shown by the app
   EXPECT_EQ(bad_status, 413);
-  // Once the session streams, the answer is a plain 200 (the loop may still be catching up).
+  // Once the session streams, the answer is a plain 200 (the loop may still be catching up: up to
+  // 10 s, for sanitizer builds on a loaded machine).
   int last = 0;
-  for (int k = 0; k < 40 && (last = poster.post("/data", messages.back().body)) != 200; ++k)
+  for (int k = 0; k < 400 && (last = poster.post("/data", messages.back().body)) != 200; ++k)
     std::this_thread::sleep_for(std::chrono::milliseconds(25));
   EXPECT_EQ(last, 200);
   const auto summary = live.get();
@@ -237,6 +238,7 @@ TEST_P(SensorLoggerLoopback, HttpPushReproducesStreamAfterCalibration) {
   for (auto n : summary.counters.samples) accepted += n;
   EXPECT_EQ(summary.recorded_packets, accepted);
   EXPECT_EQ(read_recording(options.record).size(), static_cast<size_t>(accepted));
+  SCOPED_TRACE(summary.sensorlogger_counts);
   expect_like_stream(options.out, dir_);
 }
 
