@@ -32,8 +32,8 @@ uint64_t rank_seed(uint64_t seed, int rank) {
 
 c10::Device resolve_device(const std::string& name) {
   if (name == "auto")
-    return torch::cuda::is_available() ? c10::Device(torch::kCUDA) : c10::Device(torch::kCPU);
-  if (name == "cpu") return c10::Device(torch::kCPU);
+    return torch::cuda::is_available() ? c10::Device(c10::kCUDA) : c10::Device(c10::kCPU);
+  if (name == "cpu") return c10::Device(c10::kCPU);
   if (!torch::cuda::is_available()) {
     throw Error::bad_input(
         "train.device = \"" + name +
