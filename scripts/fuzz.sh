@@ -13,17 +13,7 @@ SECONDS_EACH=${2:-60}
 BUILD_DIR=${BUILD_DIR:-build-fuzz}
 JOBS=${FUZZ_JOBS:-1}
 
-missing=()
-for p in clang libfuzzer-14-dev llvm-14; do
-  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
-done
-if [ ${#missing[@]} -gt 0 ]; then
-  echo "fuzz: installing ${missing[*]}"
-  SUDO=""
-  [ "$(id -u)" -ne 0 ] && SUDO="sudo"
-  $SUDO apt-get update -qq
-  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq "${missing[@]}" >/dev/null
-fi
+scripts/ensure_packages.sh fuzz clang libfuzzer-14-dev llvm-14
 
 mapfile -t all < <(sed -n 's/^mp_fuzz(\([a-z_]*\) .*/\1/p' tests/fuzz/CMakeLists.txt)
 if [ "$TARGET" = all ]; then

@@ -10,17 +10,7 @@ PRESET=${PRESET:-fuzz}
 BUILD_DIR=${BUILD_DIR:-build-$PRESET}
 
 if [ "$PRESET" = fuzz ]; then
-  missing=()
-  for p in clang libfuzzer-14-dev llvm-14; do
-    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
-  done
-  if [ ${#missing[@]} -gt 0 ]; then
-    echo "sanitize: installing ${missing[*]}"
-    SUDO=""
-    [ "$(id -u)" -ne 0 ] && SUDO="sudo"
-    $SUDO apt-get update -qq
-    DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq "${missing[@]}" >/dev/null
-  fi
+  scripts/ensure_packages.sh sanitize clang libfuzzer-14-dev llvm-14
   export ASAN_SYMBOLIZER_PATH=${ASAN_SYMBOLIZER_PATH:-/usr/bin/llvm-symbolizer-14}
 fi
 

@@ -17,17 +17,7 @@ PACKAGES=(
   libcpp-httplib-dev libmosquitto-dev mosquitto  # Sensor Logger: HTTP Push, MQTT (+ broker for tests)
 )
 
-missing=()
-for p in "${PACKAGES[@]}"; do
-  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
-done
-if [ ${#missing[@]} -gt 0 ]; then
-  echo "setup: installing ${missing[*]}"
-  SUDO=""
-  [ "$(id -u)" -ne 0 ] && SUDO="sudo"
-  $SUDO apt-get update -qq
-  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq "${missing[@]}" >/dev/null
-fi
+scripts/ensure_packages.sh setup "${PACKAGES[@]}"
 
 # three.js for `mobileposer view` (pinned in web/package-lock.json); optional, the rest builds
 # and runs without it.
