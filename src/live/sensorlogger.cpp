@@ -83,12 +83,24 @@ std::optional<double> number_of(const core::Json& object, const char* key) {
   return v;
 }
 
+// ns since the epoch, in [0, 2^62) (until the year 2116): differences of two such times cannot
+// overflow, which a time of -2^63 made them do (found by fuzzing under UBSan).
 std::optional<int64_t> time_of(const core::Json& reading) {
+  constexpr int64_t kMaxTimeNs = int64_t{1} << 62;
   const auto it = reading.find("time");
   if (it == reading.end()) return std::nullopt;
-  if (it->is_number_integer()) return it->get<int64_t>();
+  if (it->is_number_unsigned()) {
+    const auto t = it->get<uint64_t>();
+    if (t >= static_cast<uint64_t>(kMaxTimeNs)) return std::nullopt;
+    return static_cast<int64_t>(t);
+  }
+  if (it->is_number_integer()) {
+    const auto t = it->get<int64_t>();
+    if (t < 0 || t >= kMaxTimeNs) return std::nullopt;
+    return t;
+  }
   const auto v = number_of(reading, "time");
-  if (!v) return std::nullopt;
+  if (!v || !(*v >= 0 && *v < static_cast<double>(kMaxTimeNs))) return std::nullopt;
   return static_cast<int64_t>(std::llround(*v));
 }
 

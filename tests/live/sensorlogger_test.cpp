@@ -245,6 +245,27 @@ TEST(SensorLoggerAdapter, BadInputIsCountedAndDropped) {
   EXPECT_GT(n, 0);  // still working after all of it
 }
 
+// Found by fuzzing under UBSan: a time of -2^63 overflowed the difference to the first reading's.
+TEST(SensorLoggerAdapter, TimesOutsideTheEpochRangeAreBadValues) {
+  const auto good = bodies_of(
+      to_sensorlogger_messages(session_packets(), SlConventionMode::kIos, kHeading, 0.2, "p", "s"));
+  int64_t n = 0;
+  SensorLoggerAdapter adapter({}, [&](const DevicePacket&, double) { ++n; });
+  adapter.on_message = [](const std::string&) {};
+  adapter.receive(good[0], 0);
+  adapter.receive(
+      R"({"messageId":1,"sessionId":"s","deviceId":"p","payload":[)"
+      R"({"name":"accelerometer","time":-9223372036854775808,"values":{"x":0,"y":0,"z":0}},)"
+      R"({"name":"accelerometer","time":18446744073709551615,"values":{"x":0,"y":0,"z":0}},)"
+      R"({"name":"accelerometer","time":1e30,"values":{"x":0,"y":0,"z":0}},)"
+      R"({"name":"accelerometer","time":-1,"values":{"x":0,"y":0,"z":0}}]})",
+      0);
+  EXPECT_EQ(adapter.counters().bad_value, 4);
+  for (size_t i = 2; i < good.size(); ++i) adapter.receive(good[i], 0);
+  adapter.finish();
+  EXPECT_GT(n, 0);
+}
+
 TEST(SensorLoggerAdapter, ContradictingReadingsAreRefusedWithOneLine) {
   const auto packets = session_packets();
   auto bodies =
