@@ -1,6 +1,7 @@
-// The frame fields of the project's HDF5 dataset (docs/architecture.md "Data formats the project
-// owns") and the conversion of a SequenceRecord's tensors to their stored form, shared by the
-// writer (dataset_writer.cpp) and the reader (dataset_reader.cpp). Only src/io includes it.
+// The frame fields of the project's HDF5 dataset
+// (docs/architecture.md "Data formats the project owns") and the conversion of a SequenceRecord's
+// tensors to their stored form, shared by the writer (dataset_writer.cpp) and the reader
+// (dataset_reader.cpp). Only src/io includes it.
 #pragma once
 
 #include <ATen/core/Tensor.h>
