@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <map>
@@ -128,9 +129,13 @@ DatasetReader::DatasetReader(const std::string& path) : impl_(std::make_unique<I
       throw Error::bad_input(
           "not a mobileposer dataset (attribute format = \"mobileposer-dataset\" missing)");
     }
-    const auto version = static_cast<int64_t>(read_double_attribute(root, "version"));
-    if (version != kDatasetVersion) {
-      throw Error::bad_input("dataset version " + std::to_string(version) +
+    // Compared as a double: casting a huge stored value to int64_t was undefined (found by
+    // fuzzing under UBSan).
+    const double version = read_double_attribute(root, "version");
+    if (version != static_cast<double>(kDatasetVersion)) {
+      char text[32];
+      std::snprintf(text, sizeof text, "%g", version);
+      throw Error::bad_input("dataset version " + std::string(text) +
                              " is not supported; expected " + std::to_string(kDatasetVersion));
     }
     m.attributes.fps = read_double_attribute(root, "fps");

@@ -425,6 +425,18 @@ std::string reader_error(const std::string& path) {
   });
 }
 
+// Found by fuzzing under UBSan: a version of 1.76e159 was cast to int64_t (undefined).
+TEST(DatasetFile, AHugeVersionIsBadInputNamingIt) {
+  const std::string path = ::testing::TempDir() + "/huge_version.h5";
+  const hid_t file = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  write_strings(file, "format", {"mobileposer-dataset"}, Strings::kFixedAscii, true, true);
+  write_attribute<double>(file, "version", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, 1.75788e159);
+  H5Fclose(file);
+  EXPECT_NE(reader_error(path).find("dataset version 1.75788e+159 is not supported; expected 1"),
+            std::string::npos)
+      << reader_error(path);
+}
+
 TEST(DatasetFile, NamesFileDatasetAndWhatIsWrongForBadInput) {
   const std::string path = ::testing::TempDir() + "/foreign_bad.h5";
   ForeignFile spec;
