@@ -6,6 +6,8 @@
 # tests/fuzz/corpus/<target>/regression_<what> so every later run replays it.
 # Usage: scripts/fuzz.sh [TARGET|all] [SECONDS]   (default: all, 60 s each)
 #   FUZZ_JOBS=N runs N targets at once (default 1); BUILD_DIR=build-fuzz.
+#   FUZZ_RUNS=N: N executions from seed 1 instead of SECONDS, the same inputs on every machine
+#   (CI: a budget that cannot find something new on one run and not the next).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 TARGET=${1:-all}
@@ -37,7 +39,9 @@ run_one() {
   local t=$1 work="$BUILD_DIR/fuzz-corpus/$1" log="$BUILD_DIR/fuzz-logs/$1.log"
   mkdir -p "$work"
   # New inputs go to the work corpus (the first folder), never into the tree's seeds.
-  "$BUILD_DIR/fuzz/fuzz_$t" -max_total_time="$SECONDS_EACH" -timeout=10 -rss_limit_mb=4096 \
+  local budget=(-max_total_time="$SECONDS_EACH")
+  [ -n "${FUZZ_RUNS:-}" ] && budget=(-runs="$FUZZ_RUNS" -seed=1)
+  "$BUILD_DIR/fuzz/fuzz_$t" "${budget[@]}" -timeout=10 -rss_limit_mb=4096 \
     -print_final_stats=1 -artifact_prefix="$BUILD_DIR/findings/$t-" "$work" "tests/fuzz/corpus/$t" \
     >"$log" 2>&1
 }
@@ -66,7 +70,7 @@ for t in "${targets[@]}"; do
   if printf '%s\n' "${failed[@]}" | grep -qx "$t"; then
     result="FINDING: $(grep -m1 -E '^==[0-9]+==ERROR|^fuzz:|runtime error|^SUMMARY' "$log" || echo see log) ($log)"
   fi
-  printf '%-14s %8s %12s %9s %6s %7s  %s\n' "$t" "$SECONDS_EACH" "${execs:-?}" "${rate:-?}" \
+  printf '%-14s %8s %12s %9s %6s %7s  %s\n' "$t" "${FUZZ_RUNS:+runs}${FUZZ_RUNS:-$SECONDS_EACH}" "${execs:-?}" "${rate:-?}" \
     "${cov:-?}" "$corpus" "$result"
 done
 if [ ${#failed[@]} -gt 0 ]; then
