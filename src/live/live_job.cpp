@@ -183,14 +183,51 @@ LiveSummary run_live(const LiveOptions& options, const infer::StreamingPipeline&
   bool any_input = false, answered_streaming = false;
   int64_t status_frames = 0;
   if (!options.recording.empty()) {
-    // Offline: the session decides every tick from device time alone, so no waiting is needed.
+    // Offline: the session decides every tick from device time alone, so no waiting is needed;
+    // the reorder wait runs on the recorded receive clock, as it does live.
     for (const auto& m : recorded) {
       if (core::interrupted()) break;
+      adapter->flush(start + m.send_s);
       adapter->receive(m.body, start + m.send_s);
       session.process();
     }
     summary.stop_reason = core::interrupted() ? "Ctrl-C" : "end of recording";
   }
+  // One poll of the input; what it hands over goes through the session. input_seen_s: the
+  // steady time up to which everything received has been handed over.
+  double input_seen_s = start;
+  auto poll_input = [&](int wait_ms) {
+    int n = 0;
+    if (source) {
+      // The reorder wait runs on the receive clock: a held message has waited until this one
+      // arrived, however long it sat in the queue.
+      n = source->poll(wait_ms, kMaxDatagramsPerPoll, [&](std::string_view body, double receive_s) {
+        adapter->flush(receive_s);
+        adapter->receive(body, receive_s);
+      });
+      input_seen_s = source->seen_until();
+      adapter->flush(input_seen_s);
+    } else {
+      double last_receive_s = input_seen_s;
+      n = receiver->poll(
+          wait_ms, kMaxDatagramsPerPoll,
+          [&](std::string_view bytes, size_t size, int port_index, double receive_s) {
+            last_receive_s = receive_s;
+            session.receive(bytes, size, receive_s);
+            if (recorder && size == bytes.size() && size <= kMaxPacketBytes &&
+                is_valid_utf8(bytes)) {
+              recorder->add({receive_s - start, port_index, std::string(bytes)});
+            }
+          });
+      input_seen_s = n < kMaxDatagramsPerPoll ? steady_seconds() : last_receive_s;
+    }
+    if (n > 0) {
+      last_packet = steady_seconds();
+      any_input = true;
+    }
+    session.process();
+    return n;
+  };
   while (options.recording.empty()) {
     const double now = steady_seconds();
     if (core::interrupted()) {
@@ -201,33 +238,15 @@ LiveSummary run_live(const LiveOptions& options, const infer::StreamingPipeline&
       summary.stop_reason = "--duration";
       break;
     }
-    // Counted from the first packet: waiting for the app to start is not idling.
-    if (options.idle_exit_s > 0 && any_input && now - last_packet >= options.idle_exit_s) {
+    const int n = poll_input(kPollMs);
+    // Idle only when a poll found nothing waiting: a loop that was busy running ticks has input
+    // queued, and stopping then would lose it. Counted from the first packet: waiting for the
+    // app to start is not idling.
+    if (options.idle_exit_s > 0 && any_input && n == 0 &&
+        steady_seconds() - last_packet >= options.idle_exit_s) {
       summary.stop_reason = "--idle-exit";
       break;
     }
-    int n = 0;
-    if (source) {
-      n = source->poll(kPollMs, kMaxDatagramsPerPoll, [&](std::string_view body, double receive_s) {
-        adapter->receive(body, receive_s);
-      });
-      adapter->flush(steady_seconds());
-    } else {
-      n = receiver->poll(
-          kPollMs, kMaxDatagramsPerPoll,
-          [&](std::string_view bytes, size_t size, int port_index, double receive_s) {
-            session.receive(bytes, size, receive_s);
-            if (recorder && size == bytes.size() && size <= kMaxPacketBytes &&
-                is_valid_utf8(bytes)) {
-              recorder->add({receive_s - start, port_index, std::string(bytes)});
-            }
-          });
-    }
-    if (n > 0) {
-      last_packet = steady_seconds();
-      any_input = true;
-    }
-    session.process();
     if (source && !answered_streaming && session.phase() == Phase::kStreaming) {
       source->set_answer(200, "ok");
       answered_streaming = true;
@@ -244,6 +263,13 @@ LiveSummary run_live(const LiveOptions& options, const infer::StreamingPipeline&
       core::log_info(line);
       last_status = now;
       status_frames = c.emitted;
+    }
+  }
+  // What had arrived when the loop stopped (Ctrl-C, --duration) is still used: nothing received
+  // is lost. Only that: a sender that keeps sending does not hold the stop up.
+  if (options.recording.empty()) {
+    const double stopped_s = steady_seconds();
+    while (input_seen_s < stopped_s && poll_input(0) > 0) {
     }
   }
   if (adapter) {

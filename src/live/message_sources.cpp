@@ -9,6 +9,7 @@
 #include <chrono>
 #include <condition_variable>
 #include <deque>
+#include <limits>
 #include <mutex>
 #include <thread>
 #include <utility>
@@ -26,9 +27,10 @@ class Queue {
   // memory.
   static constexpr size_t kCapacity = 4096;
   bool push(std::string body) {
-    const double t = steady_seconds();
     {
       std::lock_guard<std::mutex> lock(mutex_);
+      // Stamped under the lock, so receive times rise in queue order and seen_until() is exact.
+      const double t = steady_seconds();
       if (items_.size() >= kCapacity) {
         ++dropped_;
         return false;
@@ -51,16 +53,19 @@ class Queue {
         taken.push_back(std::move(items_.front()));
         items_.pop_front();
       }
+      seen_until_ = items_.empty() ? steady_seconds() : taken.back().second;
     }
     for (const auto& item : taken) handler(item.first, item.second);
     return static_cast<int>(taken.size());
   }
+  double seen_until() const { return seen_until_; }  // the draining thread's own
 
  private:
   std::mutex mutex_;
   std::condition_variable ready_;
   std::deque<std::pair<std::string, double>> items_;
   int64_t dropped_ = 0;
+  double seen_until_ = -std::numeric_limits<double>::infinity();
 };
 
 class HttpPushServer final : public MessageSource {
@@ -123,6 +128,7 @@ class HttpPushServer final : public MessageSource {
   int poll(int wait_ms, int max_count, const Handler& handler) override {
     return queue_.drain(wait_ms, max_count, handler);
   }
+  double seen_until() const override { return queue_.seen_until(); }
   void set_answer(int status, const std::string& text) override {
     std::lock_guard<std::mutex> lock(answer_mutex_);
     status_ = status;
@@ -190,6 +196,7 @@ class MqttSubscriber final : public MessageSource {
   int poll(int wait_ms, int max_count, const Handler& handler) override {
     return queue_.drain(wait_ms, max_count, handler);
   }
+  double seen_until() const override { return queue_.seen_until(); }
   void set_answer(int, const std::string&) override {}
   int port() const override { return 0; }
   int64_t dropped() override { return queue_.dropped(); }

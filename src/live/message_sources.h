@@ -21,6 +21,11 @@ class MessageSource {
   // Waits up to wait_ms for messages, then hands each queued one to handler (at most max_count);
   // returns how many.
   virtual int poll(int wait_ms, int max_count, const Handler& handler) = 0;
+  // Steady time up to which every message received has been handed out by poll: the receive
+  // clock that waits for out-of-order messages are measured on. It lags the wall clock while
+  // messages wait in the queue (the live loop was busy), so a slow loop does not give up on a
+  // message that has already arrived.
+  virtual double seen_until() const = 0;
   // What the app is told: HTTP answers with this status and text (Sensor Logger shows the text of
   // a 499 answer once per recording); MQTT has no answer.
   virtual void set_answer(int status, const std::string& text) = 0;

@@ -13,6 +13,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -238,7 +239,7 @@ TEST_P(SensorLoggerLoopback, HttpPushReproducesStreamAfterCalibration) {
   for (auto n : summary.counters.samples) accepted += n;
   EXPECT_EQ(summary.recorded_packets, accepted);
   EXPECT_EQ(read_recording(options.record).size(), static_cast<size_t>(accepted));
-  SCOPED_TRACE(summary.sensorlogger_counts);
+  SCOPED_TRACE(format_summary(summary));
   expect_like_stream(options.out, dir_);
 }
 
@@ -252,6 +253,33 @@ INSTANTIATE_TEST_SUITE_P(Conventions, SensorLoggerLoopback,
                                       ? std::string("IosStandardised")
                                       : std::string("Android");
                          });
+
+TEST_F(LiveLoopback, SensorLoggerLoopThatFellBehindLosesNothing) {
+  // Everything arrives while the loop stands still (on_listening runs on its thread): 511 bad
+  // messages, then the session with its first pair swapped across the loop's 512-message poll,
+  // and the loop starts 0.5 s later. The held message waited well under the reorder wait on the
+  // receive clock, and input still queued at the idle check is not idleness.
+  auto options = sensorlogger_options(dir_, "sl_behind.npz");
+  options.idle_exit_s = 1e-6;
+  const auto messages = sensorlogger_session(SlConventionMode::kIos, dir_);
+  ASSERT_GT(messages.size(), 3u);
+  options.on_listening = [&](const std::vector<int>& ports) {
+    HttpPoster poster("127.0.0.1", ports.front());
+    for (int i = 0; i < 511; ++i) poster.post("/data", "{}");
+    poster.post("/data", messages[1].body);
+    poster.post("/data", messages[0].body);
+    for (size_t i = 2; i < messages.size(); ++i) poster.post("/data", messages[i].body);
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  };
+  const auto summary = run_live(options);
+  SCOPED_TRACE(format_summary(summary));
+  EXPECT_EQ(summary.stop_reason, "--idle-exit");
+  const auto& counts = summary.sensorlogger_counts;
+  EXPECT_NE(counts.find("malformed 511,"), std::string::npos);
+  EXPECT_NE(counts.find("late 0,"), std::string::npos);
+  EXPECT_NE(counts.find(" 0 gaps skipped"), std::string::npos);
+  expect_like_stream(options.out, dir_);
+}
 
 // The same session as a zip export written the way the app writes it (one CSV per sensor).
 std::string write_export(SlConventionMode mode, const std::string& dir, const std::string& name) {

@@ -10,9 +10,11 @@
 #include <fstream>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <map>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "core/error.h"
@@ -23,6 +25,7 @@
 #include "live/outputs.h"
 #include "live/replay.h"
 #include "live/sensorlogger_recording.h"
+#include "live/sockets.h"
 
 namespace mp::live {
 namespace {
@@ -348,6 +351,27 @@ TEST(HttpPushServer, AFullQueueAnswers503AndCountsWhatItDropped) {
   int drained = server->poll(0, 5000, [](std::string_view, double) {});
   EXPECT_EQ(drained, 4096);
   EXPECT_EQ(poster.post("/data", "{}"), 200);  // room again
+}
+
+TEST(HttpPushServer, SeenUntilStaysAtTheLastMessageHandedOutWhileOthersWait) {
+  // The receive clock the reorder wait runs on: a loop that was busy has messages queued, and
+  // for it time has only reached the last one it took.
+  auto server = make_http_push_server({"127.0.0.1", 0, 0}, "--sensorlogger", 1 << 10);
+  HttpPoster poster("127.0.0.1", server->port());
+  ASSERT_EQ(poster.post("/data", "{\"n\":1}"), 200);
+  std::this_thread::sleep_for(std::chrono::milliseconds(30));
+  ASSERT_EQ(poster.post("/data", "{\"n\":2}"), 200);
+  std::this_thread::sleep_for(std::chrono::milliseconds(60));  // the loop is busy
+  std::vector<double> received;
+  auto take = [&](std::string_view, double receive_s) { received.push_back(receive_s); };
+  const double before = steady_seconds();
+  ASSERT_EQ(server->poll(0, 1, take), 1);
+  EXPECT_EQ(server->seen_until(), received[0]);  // the second still waits
+  EXPECT_LT(server->seen_until(), before - 0.08);
+  ASSERT_EQ(server->poll(0, 10, take), 1);
+  EXPECT_GT(received[1], received[0] + 0.025);  // stamped when it arrived, not when taken
+  EXPECT_LT(received[1], before);
+  EXPECT_GE(server->seen_until(), before);  // nothing waits: seen up to the poll
 }
 
 TEST(HttpPushServer, RefusesAPortInUseAndStopsRightAfterStarting) {
