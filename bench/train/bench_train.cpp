@@ -26,6 +26,7 @@
 #include "models/mobileposer_net.h"
 #include "models/weights.h"
 #include "train/detail/module_step.h"
+#include "train/detail/run_setup.h"
 #include "train/distributed.h"
 #include "train/train_options.h"
 
@@ -41,16 +42,6 @@ void synchronize(const c10::Device& device) {
 
 double elapsed_ms(Clock::time_point start) {
   return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
-}
-
-c10::Device bench_device(const std::string& name) {
-  if (name == "auto")
-    return torch::cuda::is_available() ? c10::Device(torch::kCUDA) : c10::Device(torch::kCPU);
-  if (name != "cpu" && !torch::cuda::is_available()) {
-    throw Error::bad_input("bench: device " + name +
-                           ": CUDA is not available in this LibTorch build; use cpu");
-  }
-  return c10::Device(name);
 }
 
 // Two sequences × 12 combos × m windows of exactly `frames` frames, repeated to `count` items:
@@ -76,17 +67,6 @@ std::unique_ptr<BenchData> bench_dataset(const TrainBenchmarkOptions& options,
                       out->data.train_items().end());
   }
   return out;
-}
-
-std::unique_ptr<torch::optim::Optimizer> bench_optimizer(
-    torch::nn::Module& module, const train::ModuleTrainOptions& defaults) {
-  if (defaults.optimizer == train::OptimizerKind::kAdamW) {
-    return std::make_unique<torch::optim::AdamW>(
-        module.parameters(),
-        torch::optim::AdamWOptions(defaults.lr).weight_decay(defaults.weight_decay));
-  }
-  return std::make_unique<torch::optim::Adam>(module.parameters(),
-                                              torch::optim::AdamOptions(defaults.lr));
 }
 
 // The method's step settings of module m (noise as trained), FK loss on `rest` joints.
@@ -154,7 +134,7 @@ void write_synthetic_training_dataset(const std::string& path, int64_t sequences
 
 BenchmarkReport benchmark_train(const TrainBenchmarkOptions& options) {
   options.validate();
-  const auto device = bench_device(options.device);
+  const auto device = train::detail::resolve_device(options.device, "bench --device");
   // The same memory and thread policy as train().
   core::keep_freed_memory();
   const core::TrainingThreads training_threads;
@@ -178,7 +158,7 @@ BenchmarkReport benchmark_train(const TrainBenchmarkOptions& options) {
     const auto settings = bench_settings(m, rest);
     auto& module = train::detail::module_of(*net, m);
     module.train();
-    auto optimizer = bench_optimizer(module, defaults);
+    auto optimizer = train::detail::make_optimizer(module, defaults);
     // The trainer's step: prefetched batch, copy to the device, forward, loss, backward,
     // clipping, optimizer step.
     data::BatchLoader loader(data->data, items, options.batch_size, /*shuffle=*/true,
@@ -326,7 +306,7 @@ void run_train_benchmark_worker(const TrainBenchmarkOptions& options,
     const auto settings = bench_settings(m, rest);
     auto& module = train::detail::module_of(*net, m);
     module.train();
-    auto optimizer = bench_optimizer(module, defaults);
+    auto optimizer = train::detail::make_optimizer(module, defaults);
     train::GradientReducer reducer(group, module.parameters(), distributed.bucket_mb);
     // The trainer's split: each global batch of batch_size windows cut into the ranks' slices.
     std::vector<std::vector<data::WindowItem>> local;

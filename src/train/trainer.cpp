@@ -42,16 +42,6 @@ double seconds_since(Clock::time_point start) {
   return std::chrono::duration<double>(Clock::now() - start).count();
 }
 
-std::unique_ptr<torch::optim::Optimizer> make_optimizer(torch::nn::Module& module,
-                                                        const ModuleTrainOptions& o) {
-  if (o.optimizer == OptimizerKind::kAdamW) {
-    return std::make_unique<torch::optim::AdamW>(
-        module.parameters(), torch::optim::AdamWOptions(o.lr).weight_decay(o.weight_decay));
-  }
-  return std::make_unique<torch::optim::Adam>(
-      module.parameters(), torch::optim::AdamOptions(o.lr).weight_decay(o.weight_decay));
-}
-
 std::string format_loss(double value) {
   char buffer[32];
   std::snprintf(buffer, sizeof buffer, "%.5g", value);
@@ -203,7 +193,7 @@ ModuleRun begin_module(Context& ctx, ModuleKind m) {
   const std::string dir = options.out + "/" + name;
   auto settings = step_settings(ctx, m);
   auto& module = detail::module_of(*ctx.net, m);
-  auto optimizer = make_optimizer(module, mo);
+  auto optimizer = detail::make_optimizer(module, mo);
   const bool compat = options.compat;
   // Differs from the original (§6.5): gradient clipping on by default; compat turns it off.
   return ModuleRun{m,

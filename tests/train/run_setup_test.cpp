@@ -51,6 +51,12 @@ TEST(ResolveDevice, ReadsCpuAndAutoAndNamesMissingCuda) {
               0u)
         << e.what();
   }
+  try {
+    resolve_device("cuda", "bench --device");
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("bench --device = \"cuda\": CUDA", 0), 0u) << e.what();
+  }
 }
 
 }  // namespace

@@ -74,4 +74,14 @@ LossTerms module_loss(models::MobilePoserNetImpl& net, const StepSettings& setti
   return {};
 }
 
+std::unique_ptr<torch::optim::Optimizer> make_optimizer(torch::nn::Module& module,
+                                                        const ModuleTrainOptions& o) {
+  if (o.optimizer == OptimizerKind::kAdamW) {
+    return std::make_unique<torch::optim::AdamW>(
+        module.parameters(), torch::optim::AdamWOptions(o.lr).weight_decay(o.weight_decay));
+  }
+  return std::make_unique<torch::optim::Adam>(
+      module.parameters(), torch::optim::AdamOptions(o.lr).weight_decay(o.weight_decay));
+}
+
 }  // namespace mp::train::detail

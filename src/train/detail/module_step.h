@@ -1,13 +1,16 @@
 // The loss of one module on one batch (docs/method.md §6.1–6.4): its input built from GT joints
 // plus fresh Gaussian noise and the IMU vector, its forward and its loss. Shared by the trainer and
-// the training benchmark; optimizers and the loop are trainer.cpp's.
+// the training benchmark, with the optimizer of each module; the loop is trainer.cpp's.
 #pragma once
 
 #include <ATen/core/Tensor.h>
 #include <c10/core/Device.h>
 
+#include <memory>
+
 #include "data/training_data.h"
 #include "models/mobileposer_net.h"
+#include "train/detail/torch_fwd.h"
 #include "train/losses.h"
 #include "train/train_options.h"
 
@@ -32,5 +35,9 @@ torch::nn::Module& module_of(models::MobilePoserNetImpl& net, ModuleKind module)
 // under compat, D16). Joints never gets noise (its input is the IMU vector only).
 LossTerms module_loss(models::MobilePoserNetImpl& net, const StepSettings& settings,
                       const data::Batch& batch, bool add_noise);
+
+// The optimizer o names (§6.1: Adam or AdamW, o.lr, o.weight_decay) over module's parameters.
+std::unique_ptr<torch::optim::Optimizer> make_optimizer(torch::nn::Module& module,
+                                                        const ModuleTrainOptions& o);
 
 }  // namespace mp::train::detail

@@ -30,13 +30,13 @@ uint64_t rank_seed(uint64_t seed, int rank) {
   return rank == 0 ? seed : mix(seed ^ mix(static_cast<uint64_t>(rank))) >> 1;
 }
 
-c10::Device resolve_device(const std::string& name) {
+c10::Device resolve_device(const std::string& name, const std::string& setting) {
   if (name == "auto")
     return torch::cuda::is_available() ? c10::Device(c10::kCUDA) : c10::Device(c10::kCPU);
   if (name == "cpu") return c10::Device(c10::kCPU);
   if (!torch::cuda::is_available()) {
     throw Error::bad_input(
-        "train.device = \"" + name +
+        setting + " = \"" + name +
         "\": CUDA is not available (this LibTorch build has no CUDA support or no GPU is "
         "visible); use cpu");
   }
@@ -44,7 +44,7 @@ c10::Device resolve_device(const std::string& name) {
   const auto count = static_cast<int64_t>(torch::cuda::device_count());
   MP_CHECK_INPUT(
       !device.has_index() || device.index() < count,
-      "train.device = \"" + name + "\": only " + std::to_string(count) + " CUDA device(s) visible");
+      setting + " = \"" + name + "\": only " + std::to_string(count) + " CUDA device(s) visible");
   return device;
 }
 

@@ -20,8 +20,9 @@ uint64_t epoch_seed(uint64_t seed, int module, int64_t epoch);
 // repeat each other's masks on different windows; rank 0 keeps the single-process stream.
 uint64_t rank_seed(uint64_t seed, int rank);
 
-// train.device: "auto" (CUDA when this LibTorch build sees a GPU, else the CPU), "cpu", "cuda" or
-// "cuda:N"; kBadInput naming the key when CUDA or device N is not available.
-c10::Device resolve_device(const std::string& name);
+// A device name: "auto" (CUDA when this LibTorch build sees a GPU, else the CPU), "cpu", "cuda" or
+// "cuda:N"; kBadInput naming `setting` (train.device, bench --device) when CUDA or device N is not
+// available.
+c10::Device resolve_device(const std::string& name, const std::string& setting = "train.device");
 
 }  // namespace mp::train::detail
