@@ -5,23 +5,13 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export BUILD_DIR=${BUILD_DIR:-build}
-# Optional interoperability tests (Python torch.load of our weights, numpy reading our npz, our
-# reader on Python-written files) need Debian's python3-torch; they are skipped without it.
-if ! dpkg-query -W -f='${Status}' python3-torch 2>/dev/null | grep -q "install ok installed"; then
-  SUDO=""
-  [ "$(id -u)" -ne 0 ] && SUDO="sudo"
-  { $SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq python3-torch >/dev/null; } ||
-    echo "test: python3-torch not installed; interoperability tests will be skipped"
-fi
-# Browser tests (viewer) need Debian's chromium; python3-h5py writes fixtures the way users' h5py
-# does. Both are optional: the tests that need them skip with a message when absent.
-for p in chromium python3-h5py; do
-  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
-    SUDO=""
-    [ "$(id -u)" -ne 0 ] && SUDO="sudo"
-    { $SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq "$p" >/dev/null; } ||
-      echo "test: $p not installed; the tests that need it will be skipped"
-  fi
+# Optional, each on its own so one that fails to install skips only its tests: python3-torch for
+# the interoperability tests (Python torch.load of our weights, numpy reading our npz, our reader
+# on Python-written files), chromium for the viewer's browser tests, python3-h5py to write
+# fixtures the way users' h5py does. The tests that need one skip with a message when it is absent.
+for p in python3-torch chromium python3-h5py; do
+  scripts/ensure_packages.sh test "$p" ||
+    echo "test: $p not installed; the tests that need it will be skipped"
 done
 # Pinned npm packages (web/package-lock.json): three.js, playwright-core, onnxruntime-node. The
 # ONNX Runtime package's install script downloads extras from elsewhere; its CPU library ships

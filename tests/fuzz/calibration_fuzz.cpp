@@ -7,7 +7,7 @@
 #include "live/calibration.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-  const std::string& path = mp::fuzz::write_scratch(data, size, ".json");
+  const std::string path = mp::fuzz::write_scratch(data, size, ".json");
   mp::fuzz::expect_clean_rejection(path, [&] { mp::live::load_calibration(path); });
   return 0;
 }

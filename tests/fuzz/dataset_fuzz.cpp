@@ -155,7 +155,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   static const bool quiet = [] { return H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr) >= 0; }();
   (void)quiet;
   FuzzedDataProvider in(data, size);
-  const std::string& path = mp::fuzz::write_scratch(nullptr, 0, ".h5");
+  const std::string path = mp::fuzz::scratch_path(".h5");
   {
     const hid_t file = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
     if (file < 0) return 0;

@@ -15,16 +15,20 @@
 
 namespace mp::fuzz {
 
-// A path of this process's own (targets may run as parallel jobs), rewritten with each input.
+// A path of this process's own (targets may run as parallel jobs), the same for every input.
 // /dev/shm when there is one: the targets rewrite it thousands of times a second.
-inline const std::string& write_scratch(const uint8_t* data, size_t size, const char* suffix = "") {
+inline std::string scratch_path(const char* suffix = "") {
   static const std::string base = [] {
     const char* dir = std::getenv("TMPDIR");
     std::string d = access("/dev/shm", W_OK) == 0 ? "/dev/shm" : (dir ? dir : "/tmp");
     return d + "/mp_fuzz_" + std::to_string(getpid());
   }();
-  static std::string path;
-  path = base + suffix;
+  return base + suffix;
+}
+
+// scratch_path(suffix), rewritten with this input.
+inline std::string write_scratch(const uint8_t* data, size_t size, const char* suffix = "") {
+  const std::string path = scratch_path(suffix);
   FILE* f = std::fopen(path.c_str(), "wb");
   if (!f) std::abort();
   if (size > 0 && std::fwrite(data, 1, size, f) != size) std::abort();

@@ -6,7 +6,7 @@
 #include "io/npz.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-  const std::string& path = mp::fuzz::write_scratch(data, size, ".npz");
+  const std::string path = mp::fuzz::write_scratch(data, size, ".npz");
   mp::fuzz::expect_clean_rejection(path, [&] {
     const mp::io::NpzReader reader(path);
     for (const std::string& key : reader.keys()) {

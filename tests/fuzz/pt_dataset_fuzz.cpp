@@ -7,7 +7,7 @@
 #include "io/pt_dataset.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-  const std::string& path = mp::fuzz::write_scratch(data, size, ".pt");
+  const std::string path = mp::fuzz::write_scratch(data, size, ".pt");
   mp::fuzz::expect_clean_rejection(path, [&] { mp::io::read_pt_dataset(path); });
   return 0;
 }

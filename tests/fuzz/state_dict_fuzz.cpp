@@ -7,7 +7,7 @@
 #include "io/state_dict.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-  const std::string& path = mp::fuzz::write_scratch(data, size, ".pth");
+  const std::string path = mp::fuzz::write_scratch(data, size, ".pth");
   mp::fuzz::expect_clean_rejection(path, [&] { mp::io::load_state_dict(path); });
   return 0;
 }

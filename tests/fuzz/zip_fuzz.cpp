@@ -6,7 +6,7 @@
 #include "io/detail/zip.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-  const std::string& path = mp::fuzz::write_scratch(data, size, ".zip");
+  const std::string path = mp::fuzz::write_scratch(data, size, ".zip");
   mp::fuzz::expect_clean_rejection(path, [&] {
     const mp::io::detail::ZipReader zip(path);
     for (const std::string& name : zip.names()) {
