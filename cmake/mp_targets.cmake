@@ -49,7 +49,11 @@ function(mp_test name)
   # One ctest entry per executable: each test process loads LibTorch (~0.5 s), so per-test
   # registration would spend most of the suite's time starting processes.
   add_test(NAME ${name} COMMAND ${name}_tests --gtest_brief=1)
-  set(env "MP_BINARY=${PROJECT_BINARY_DIR}/mobileposer;MP_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+  # GoogleTest's TempDir() (every fixture folder) inside this build: two builds' suites (plain and
+  # sanitizer) can run at once without sharing /tmp/<name> folders.
+  set(tmp "${PROJECT_BINARY_DIR}/Testing/tmp/${name}")
+  file(MAKE_DIRECTORY "${tmp}")
+  set(env "MP_BINARY=${PROJECT_BINARY_DIR}/mobileposer;MP_SOURCE_DIR=${PROJECT_SOURCE_DIR};TEST_TMPDIR=${tmp}")
   if(MP_SANITIZE)
     # Inherited by the CLI processes the e2e tests start (docs/style.md §12).
     list(APPEND env ${MP_SANITIZER_ENV})

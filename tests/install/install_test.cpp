@@ -42,7 +42,10 @@ std::string hide(const std::string& dir) {
 class InstalledPrefix : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    root_ = ::testing::TempDir() + "/mobileposer_install";
+    // Outside the build tree, which is hidden below (TempDir() lies inside it), and of this
+    // process's own, so a second build's install suite can run at the same time.
+    root_ =
+        (fs::temp_directory_path() / ("mobileposer_install_" + std::to_string(getpid()))).string();
     fs::remove_all(root_);
     fs::create_directories(root_ + "/work");
     const std::string staged = root_ + "/staged";
@@ -69,6 +72,11 @@ class InstalledPrefix : public ::testing::Test {
       if (hidden_.empty()) hidden_ = hide(source_dir());
     }
     ASSERT_EQ(chdir((root_ + "/work").c_str()), 0);
+  }
+
+  static void TearDownTestSuite() {
+    std::error_code ignored;
+    fs::remove_all(root_, ignored);
   }
 
   void SetUp() override {
