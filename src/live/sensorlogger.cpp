@@ -266,17 +266,18 @@ void SensorLoggerAdapter::receive(std::string_view body, double receive_s) {
     process_message(source, message, receive_s);
     ++*source.next_id;
   }
-  auto release = [&] {
-    while (!source.held.empty() && source.held.begin()->first == *source.next_id) {
-      auto node = source.held.extract(source.held.begin());
-      process_message(source, node.mapped().first, node.mapped().second);
-      ++*source.next_id;
-    }
-  };
-  release();
+  release_held(source);
   while (static_cast<int>(source.held.size()) > options_.reorder_messages) {
     skip_gap(source);
-    release();
+    release_held(source);
+  }
+}
+
+void SensorLoggerAdapter::release_held(Source& source) {
+  while (!source.held.empty() && source.held.begin()->first == *source.next_id) {
+    auto node = source.held.extract(source.held.begin());
+    process_message(source, node.mapped().first, node.mapped().second);
+    ++*source.next_id;
   }
 }
 
@@ -288,11 +289,7 @@ void SensorLoggerAdapter::flush(double now_s) {
       for (const auto& h : source.held) oldest = std::min(oldest, h.second.second);
       if (now_s - oldest < options_.reorder_wait_s) break;
       skip_gap(source);
-      while (!source.held.empty() && source.held.begin()->first == *source.next_id) {
-        auto node = source.held.extract(source.held.begin());
-        process_message(source, node.mapped().first, node.mapped().second);
-        ++*source.next_id;
-      }
+      release_held(source);
     }
   }
 }

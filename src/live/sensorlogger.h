@@ -116,7 +116,8 @@ class SensorLoggerAdapter {
   struct Track;
   void process_message(Source& source, const SlMessage& message, double receive_s);
   void emit(Track& track, const SlFrame& frame);
-  void skip_gap(Source& source);  // gives up waiting for the messages before the first held
+  void skip_gap(Source& source);      // gives up waiting for the messages before the first held
+  void release_held(Source& source);  // processes the held messages that are next in order
   // Decides the track's conventions from its pending frames (false: not yet decidable); forced:
   // with whatever was sent.
   bool decide(const Source& source, Track& track, bool forced);
